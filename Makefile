@@ -1,0 +1,51 @@
+# slidecert: `make test` and `make demo` do all the set-up on a fresh Debian machine.
+PYTHON ?= python3.11
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+TEX_PACKAGES := texlive-latex-base texlive-latex-recommended texlive-fonts-recommended latexmk poppler-utils
+
+.PHONY: test demo venv tex lint types bench clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (slidecert needs Python 3.11+)"; exit 2; }
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	@touch $(STAMP)
+
+# TeX Live from Debian's packages, only when pdflatex (or pdftotext) is missing.
+tex:
+	@if command -v pdflatex >/dev/null && command -v latexmk >/dev/null && command -v pdftotext >/dev/null; then \
+	  echo "TeX: $$(command -v pdflatex)"; \
+	elif command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	  echo "installing TeX Live from Debian's packages: $(TEX_PACKAGES)"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $(TEX_PACKAGES) >/dev/null; \
+	elif command -v apt-get >/dev/null && command -v sudo >/dev/null; then \
+	  sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $(TEX_PACKAGES) >/dev/null; \
+	else \
+	  echo "error: pdflatex is missing and cannot be installed here (no root/apt)."; \
+	  echo "       install these Debian packages: $(TEX_PACKAGES)"; exit 2; \
+	fi
+
+lint: venv
+	$(BIN)/ruff check .
+
+types: venv
+	$(BIN)/mypy slidecert analysis proofs sim reports
+
+test: venv tex lint types
+	$(BIN)/python -m pytest -q -p no:cacheprovider
+
+demo: venv tex
+	$(BIN)/slidecert certify examples/cho_noncircular.toml
+	$(BIN)/slidecert report examples/cho_noncircular.toml -o build
+	@echo "report: $$(pwd)/build/report.pdf"
+
+bench: venv
+	$(BIN)/python bench/run_all.py
+
+clean:
+	rm -rf $(VENV) build .pytest_cache .mypy_cache .ruff_cache

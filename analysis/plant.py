@@ -1,0 +1,189 @@
+"""The plant model (1): y(k) = z^-d B(z^-1)/A(z^-1) u(k) + η(k), and its assumptions.
+
+A :class:`Plant` holds exact rational coefficients.  From discrete data they are the
+spec's decimals exactly; from a continuous transfer function they are the 60-digit ZOH
+values (:mod:`slidecert.analysis.zoh`), with ``coefficient_error`` their relative error
+bound.  :func:`check_nominal` refuses a nominal model that breaks an assumption of the
+paper, naming the field and the assumption.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from slidecert.errors import SpecError
+
+from .poly import Poly, as_fraction, poly, poly_gcd, roots_z, schur_stable, trim
+from .zoh import ZOH_ERROR, zoh
+
+__all__ = ["Plant", "SlidecertWarning", "check_nominal", "plant_from_continuous",
+           "plant_from_discrete", "plant_from_transfer_function"]
+
+COPRIME_WARN_DISTANCE = 1e-6
+"""A zero of B this close to a pole (in z) draws a warning: A1 holds, but barely."""
+
+
+class SlidecertWarning(UserWarning):
+    """An assumption holds, but by a margin small enough to distrust the numbers."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Plant:
+    """Discrete plant z^-d B(z^-1)/A(z^-1), A monic, coefficients ascending in z^-1."""
+
+    A: Poly
+    B: Poly
+    d: int
+    Ts: Fraction | None = None
+    continuous_num: Poly | None = None  # descending powers of s, as given
+    continuous_den: Poly | None = None
+    coefficient_error: Fraction = Fraction(0)  # relative bound; 0 = exact data
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def n(self) -> int:
+        return len(self.A) - 1
+
+    @property
+    def m(self) -> int:
+        return len(self.B) - 1
+
+    @property
+    def theta_1(self) -> Poly:
+        """θ1 of A3: [a_1, ..., a_n, b_0, ..., b_m]."""
+        return tuple(self.A[1:]) + tuple(self.B)
+
+    def poles(self) -> np.ndarray:
+        """Poles in z (roots of z^n A(z^-1))."""
+        return roots_z(self.A)
+
+    def zeros(self) -> np.ndarray:
+        """Zeros in z of B (roots of z^m B(z^-1))."""
+        return roots_z(self.B)
+
+    def A_float(self) -> np.ndarray:
+        return np.array([float(c) for c in self.A])
+
+    def B_float(self) -> np.ndarray:
+        return np.array([float(c) for c in self.B])
+
+
+def plant_from_discrete(A: Sequence[object], B: Sequence[object], d: int, *,
+                        Ts: object | None = None, field_prefix: str = "plant") -> Plant:
+    """Plant from discrete coefficients (ascending powers of z^-1); A normalised to monic."""
+    if isinstance(d, bool) or not isinstance(d, int):
+        raise SpecError(f"{field_prefix}.d", f"d={d!r} must be an integer delay (the paper: d >= 1)")
+    if d < 1:
+        raise SpecError(f"{field_prefix}.d", f"d={d} < 1: the model (1) has a delay of at least one step")
+    Ap = poly(A)
+    Bp = poly(B)
+    if len(Ap) < 2:
+        raise SpecError(f"{field_prefix}.A", f"A={list(A)} has degree < 1: the paper needs n >= 1")
+    if not Bp:
+        raise SpecError(f"{field_prefix}.B", "B is the zero polynomial (b0 != 0 is assumed)")
+    notes: list[str] = []
+    if Ap[0] == 0:
+        raise SpecError(f"{field_prefix}.A", "a0 = 0: A must have a nonzero constant term (A monic)")
+    if Ap[0] != 1:
+        a0 = Ap[0]
+        notes.append(f"A normalised to monic: A and B divided by a0={float(a0):g}")
+        Ap = tuple(c / a0 for c in Ap)
+        Bp = tuple(c / a0 for c in Bp)
+    Bp = trim(Bp)
+    ts = as_fraction(Ts) if Ts is not None else None
+    return Plant(A=Ap, B=Bp, d=d, Ts=ts, notes=tuple(notes))
+
+
+def plant_from_continuous(num: Sequence[object], den: Sequence[object], Ts: object, *,
+                          field_prefix: str = "plant") -> Plant:
+    """Plant from num(s)/den(s) (descending powers of s) by zero-order hold at Ts."""
+    ts = as_fraction(Ts)
+    if ts <= 0:
+        raise SpecError(f"{field_prefix}.Ts", f"Ts={float(ts):g} must be > 0 (sampling period)")
+    nump = [as_fraction(c) for c in num]
+    denp = [as_fraction(c) for c in den]
+    while nump and nump[0] == 0:
+        nump.pop(0)
+    while denp and denp[0] == 0:
+        denp.pop(0)
+    if not nump:
+        raise SpecError(f"{field_prefix}.continuous.num", "num is zero: the plant has no input path")
+    if len(denp) < 2:
+        raise SpecError(f"{field_prefix}.continuous.den",
+                        f"den={[float(c) for c in den]} has order < 1: the paper needs n >= 1")
+    if len(nump) >= len(denp):
+        raise SpecError(f"{field_prefix}.continuous.num",
+                        f"deg num={len(nump) - 1} >= deg den={len(denp) - 1}: the plant must be "
+                        "strictly proper so that its ZOH equivalent has a delay d >= 1")
+    tf = zoh(nump, denp, ts)
+    return Plant(A=tf.A, B=tf.B, d=tf.d, Ts=ts, continuous_num=tuple(nump),
+                 continuous_den=tuple(denp), coefficient_error=ZOH_ERROR,
+                 notes=(f"ZOH of the continuous plant at Ts={float(ts):g} s (60-digit evaluation)",))
+
+
+def plant_from_transfer_function(tf: object, Ts: object | None = None) -> Plant:
+    """Plant from a ``control.TransferFunction``: continuous (with ``Ts``) or discrete."""
+    import control
+
+    if not isinstance(tf, control.TransferFunction):
+        raise SpecError("plant", f"expected a control.TransferFunction, got {type(tf).__name__}")
+    if tf.ninputs != 1 or tf.noutputs != 1:
+        raise SpecError("plant", "the paper's plant is SISO")
+    num = [float(c) for c in np.atleast_1d(tf.num[0][0])]
+    den = [float(c) for c in np.atleast_1d(tf.den[0][0])]
+    if tf.isctime():
+        if Ts is None:
+            raise SpecError("plant.Ts", "a continuous transfer function needs Ts for the ZOH")
+        return plant_from_continuous(num, den, Ts)
+    # discrete: num(z)/den(z), descending powers of z
+    while num and num[0] == 0:
+        num.pop(0)
+    d = len(den) - len(num)
+    dt = tf.dt if tf.dt not in (None, True) else None
+    return plant_from_discrete(den, num, d, Ts=Ts if Ts is not None else dt)
+
+
+def check_nominal(plant: Plant, field_prefix: str = "plant") -> None:
+    """Refuse a nominal model that breaks an assumption of the paper (SpecError).
+
+    Checks: b0 != 0, d >= 1, A1 (A and B coprime, decided exactly by Euclid's
+    algorithm over the rationals; a warning when a zero of B lies within
+    ``COPRIME_WARN_DISTANCE`` of a pole), and B minimum phase (decided exactly by the
+    Jury test): the perfect-tracking law (24) cancels B.
+    """
+    if plant.d < 1:
+        raise SpecError(f"{field_prefix}.d", f"d={plant.d} < 1: the model (1) has d >= 1")
+    if not plant.B or plant.B[0] == 0:
+        raise SpecError(f"{field_prefix}.B", "b0 = 0: the paper assumes b0 != 0 (model (1))")
+    if len(plant.B) > 1:
+        g = poly_gcd(plant.A, plant.B)
+        if len(g) > 1:
+            common = roots_z(g)
+            raise SpecError(f"{field_prefix}.B",
+                            f"A and B share the root(s) z={_fmt_roots(common)}: "
+                            "assumption A1 (A and B coprime) is broken")
+        poles, zeros = plant.poles(), plant.zeros()
+        if poles.size and zeros.size:
+            dist = float(np.min(np.abs(poles[:, None] - zeros[None, :])))
+            if dist < COPRIME_WARN_DISTANCE:
+                warnings.warn(f"{field_prefix}: a zero of B lies {dist:.2e} from a pole; A1 holds "
+                              "exactly but the cancellation is numerically fragile",
+                              SlidecertWarning, stacklevel=2)
+        if not schur_stable(plant.B):
+            z = plant.zeros()
+            bad = z[np.abs(z) >= 1 - 1e-12]
+            raise SpecError(f"{field_prefix}.B",
+                            f"B has a zero at z={_fmt_roots(bad if bad.size else z)} on or outside "
+                            "the unit circle: (24) cancels it (the paper assumes a minimum-phase plant)")
+
+
+def _fmt_roots(r: np.ndarray) -> str:
+    out = []
+    for z in r:
+        out.append(f"{z.real:.6g}" if abs(z.imag) < 1e-12 else f"{z.real:.6g}{z.imag:+.6g}j")
+    return ", ".join(out)

@@ -1,0 +1,52 @@
+"""Desired outputs y_m(k): the ellipse of Section 4 (noncircular turning).
+
+y_m(k) = w(k) (r(θ_k) - r̄), r(θ) = ab / sqrt((b cos θ)^2 + (a sin θ)^2), θ_k = 2πk/N,
+r̄ the mean of r over one revolution, w a raised-cosine ramp from 0 to 1 over
+``ramp_revs`` revolutions, in ``unit``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+__all__ = ["UNITS", "Reference", "reference_signal"]
+
+UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
+"""Metres per unit."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Reference:
+    """The ellipse reference of Section 4 (semi-axes in mm)."""
+
+    kind: str
+    semi_axes: tuple[Fraction, Fraction]
+    points_per_rev: int
+    revolutions: int
+    ramp_revs: int
+    unit: str
+
+    @property
+    def steps(self) -> int:
+        return self.points_per_rev * self.revolutions
+
+
+def reference_signal(ref: Reference, steps: int | None = None) -> np.ndarray:
+    """y_m(k) for k = 0..steps-1 (default: the whole run, plus nothing), in ``ref.unit``."""
+    N = ref.points_per_rev
+    total = ref.steps if steps is None else steps
+    a, b = (float(x) * 1e-3 / UNITS[ref.unit] for x in ref.semi_axes)  # mm -> unit
+    k = np.arange(total)
+    theta = 2 * np.pi * k / N
+    rad = a * b / np.sqrt((b * np.cos(theta)) ** 2 + (a * np.sin(theta)) ** 2)
+    theta_rev = 2 * np.pi * np.arange(N) / N
+    r_bar = np.mean(a * b / np.sqrt((b * np.cos(theta_rev)) ** 2 + (a * np.sin(theta_rev)) ** 2))
+    ramp = ref.ramp_revs * N
+    if ramp > 0:
+        w = np.where(k < ramp, 0.5 - 0.5 * np.cos(np.pi * np.minimum(k, ramp) / ramp), 1.0)
+    else:
+        w = np.ones(total)
+    return w * (rad - r_bar)

@@ -1,0 +1,379 @@
+"""The spec file (TOML) -> a frozen :class:`Spec`.
+
+Numbers are parsed with ``parse_float=decimal.Decimal`` so every value enters exactly
+(``0.00599`` is 599/100000).  Unknown keys, missing sections, wrong types, NaN and inf
+are :class:`~slidecert.errors.SpecError` naming the key path and, for a misspelt key,
+the closest valid one.  The format is documented in the README and in DESIGN.md.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from decimal import Decimal
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+from slidecert.analysis.design import (
+    Design,
+    Uncertainty,
+    check_design,
+    check_uncertainty,
+    d1_from_roots,
+)
+from slidecert.analysis.plant import (
+    Plant,
+    check_nominal,
+    plant_from_continuous,
+    plant_from_discrete,
+)
+from slidecert.analysis.poly import poly
+from slidecert.analysis.reference import UNITS, Reference
+from slidecert.errors import SpecError
+
+__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "load", "loads", "parse"]
+
+MAX_ORDER = 40
+"""Largest plant order accepted (keeps exact arithmetic and ZOH affordable)."""
+
+_SCHEMA: dict[str, set[str]] = {
+    "": {"title", "plant", "design", "uncertainty", "reference", "plants", "families",
+         "simulation", "notes"},
+    "plant": {"continuous", "Ts", "A", "B", "d"},
+    "continuous": {"num", "den"},
+    "design": {"D1", "D1_roots", "Phi", "K", "lambda", "eta0"},
+    "uncertainty": {"sigma", "norm", "mu", "rho1", "rho2", "sigma_p"},
+    "reference": {"kind", "semi_axes", "points_per_rev", "revolutions", "ramp_revs", "unit"},
+    "plants": {"name", "continuous", "A", "B", "d"},
+    "families": {"name", "samples", "continuous"},
+    "simulation": {"divergence_bound", "steady_revs"},
+}
+_REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
+             "design": ["Phi", "K"], "uncertainty": ["sigma"]}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TruePlant:
+    """A true plant for simulation and cross-checks (the nominal one if no model given)."""
+
+    name: str
+    plant: Plant
+    is_nominal: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Family:
+    """Continuous plants whose coefficients lie in intervals (lo, hi) (lo == hi: fixed)."""
+
+    name: str
+    samples: int
+    num: tuple[tuple[Fraction, Fraction], ...]
+    den: tuple[tuple[Fraction, Fraction], ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimulationSettings:
+    divergence_bound: Fraction = Fraction(10**9)
+    steady_revs: int = 2
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Spec:
+    """A parsed, validated spec file."""
+
+    title: str
+    plant: Plant
+    design: Design
+    uncertainty: Uncertainty
+    reference: Reference
+    plants: tuple[TruePlant, ...]
+    families: tuple[Family, ...] = ()
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    eta0: Fraction | None = None
+    notes: str = ""
+    sha256: str = ""
+    raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+
+# --- low-level field readers -------------------------------------------------------
+
+def _check_keys(table: Mapping[str, Any], kind: str, path: str) -> None:
+    allowed = _SCHEMA[kind]
+    for key in table:
+        if key not in allowed:
+            close = difflib.get_close_matches(key, sorted(allowed), n=1, cutoff=0.5)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            where = f"{path}.{key}" if path else key
+            raise SpecError(where, f"unknown key {key!r}{hint}; valid keys: {', '.join(sorted(allowed))}")
+    for key in _REQUIRED.get(kind, []):
+        if key not in table:
+            where = f"{path}.{key}" if path else key
+            raise SpecError(where, f"missing required key {key!r}")
+
+
+def _table(value: Any, path: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise SpecError(path, f"expected a table, got {type(value).__name__}")
+    return value
+
+
+def _number(value: Any, path: str) -> Fraction:
+    if isinstance(value, bool) or not isinstance(value, int | Decimal | float):
+        raise SpecError(path, f"expected a number, got {type(value).__name__} {value!r}")
+    if isinstance(value, Decimal) and not value.is_finite():
+        raise SpecError(path, f"{value} is not a finite number")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise SpecError(path, f"{value} is not a finite number")
+    return Fraction(value)
+
+
+def _int(value: Any, path: str, lo: int = 0, hi: int = 10**9) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise SpecError(path, f"expected an integer, got {type(value).__name__} {value!r}")
+    if not lo <= value <= hi:
+        raise SpecError(path, f"{value} outside the allowed range [{lo}, {hi}]")
+    return value
+
+
+def _numbers(value: Any, path: str, *, min_len: int = 1) -> list[Fraction]:
+    if not isinstance(value, list):
+        raise SpecError(path, f"expected a list of numbers, got {type(value).__name__}")
+    if len(value) < min_len:
+        raise SpecError(path, f"expected at least {min_len} number(s), got {len(value)}")
+    if len(value) > MAX_ORDER + 1:
+        raise SpecError(path, f"{len(value)} coefficients: orders above {MAX_ORDER} are refused")
+    return [_number(v, f"{path}[{i}]") for i, v in enumerate(value)]
+
+
+def _string(value: Any, path: str) -> str:
+    if not isinstance(value, str):
+        raise SpecError(path, f"expected a string, got {type(value).__name__}")
+    return value
+
+
+# --- sections -----------------------------------------------------------------------
+
+def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
+                nominal: bool) -> Plant | None:
+    has_cont = "continuous" in t
+    has_disc = any(k in t for k in ("A", "B", "d"))
+    if has_cont and has_disc:
+        raise SpecError(path, "give either 'continuous' or discrete 'A', 'B', 'd', not both")
+    if has_cont:
+        c = _table(t["continuous"], f"{path}.continuous")
+        _check_keys(c, "continuous", f"{path}.continuous")
+        for key in ("num", "den"):
+            if key not in c:
+                raise SpecError(f"{path}.continuous.{key}", f"missing required key {key!r}")
+        num = _numbers(c["num"], f"{path}.continuous.num")
+        den = _numbers(c["den"], f"{path}.continuous.den", min_len=2)
+        if Ts is None:
+            raise SpecError(f"{path}.Ts" if nominal else "plant.Ts",
+                            "a continuous plant needs the sampling period Ts (ZOH)")
+        return plant_from_continuous(num, den, Ts, field_prefix=path)
+    if has_disc:
+        for key in ("A", "B", "d"):
+            if key not in t:
+                raise SpecError(f"{path}.{key}", f"missing required key {key!r} (discrete model (1))")
+        A = _numbers(t["A"], f"{path}.A", min_len=2)
+        B = _numbers(t["B"], f"{path}.B")
+        d = _int(t["d"], f"{path}.d", lo=-10**6, hi=64)
+        if B[0] == 0:
+            raise SpecError(f"{path}.B", "b0 = 0: the paper assumes b0 != 0 (model (1)); "
+                            "fold leading zeros of B into the delay d")
+        return plant_from_discrete(A, B, d, Ts=Ts, field_prefix=path)
+    if nominal:
+        raise SpecError(path, "give the model: 'continuous = {num, den}' with 'Ts', or 'A', 'B', 'd'")
+    return None
+
+
+def _read_plant(t: Mapping[str, Any]) -> Plant:
+    _check_keys(t, "plant", "plant")
+    Ts = _number(t["Ts"], "plant.Ts") if "Ts" in t else None
+    if Ts is not None and Ts <= 0:
+        raise SpecError("plant.Ts", f"Ts={float(Ts):g} must be > 0 (sampling period, (59))")
+    plant = _read_model(t, "plant", Ts, "plant", nominal=True)
+    assert plant is not None
+    check_nominal(plant, "plant")
+    return plant
+
+
+def _read_design(t: Mapping[str, Any], plant: Plant) -> tuple[Design, Fraction | None]:
+    _check_keys(t, "design", "design")
+    if ("D1" in t) == ("D1_roots" in t):
+        raise SpecError("design.D1", "give exactly one of 'D1' (coefficients) or 'D1_roots'")
+    if "D1" in t:
+        D1 = poly(_numbers(t["D1"], "design.D1"))
+    else:
+        D1 = d1_from_roots(_numbers(t["D1_roots"], "design.D1_roots"))
+    if len(D1) - 1 > plant.n + plant.d - 1:
+        raise SpecError("design.D1", f"deg D1={len(D1) - 1} > n+d-1={plant.n + plant.d - 1}: "
+                        "the Diophantine equation (6) has no solution")
+    lam = _number(t["lambda"], "design.lambda") if "lambda" in t else None
+    design = Design(D1=D1, Phi=_number(t["Phi"], "design.Phi"), K=_number(t["K"], "design.K"),
+                    lambda_given=lam)
+    check_design(design, "design")
+    eta0 = _number(t["eta0"], "design.eta0") if "eta0" in t else None
+    if eta0 is not None and eta0 <= 0:
+        raise SpecError("design.eta0", f"eta0={float(eta0):g} must be > 0 ((48))")
+    return design, eta0
+
+
+def _read_uncertainty(t: Mapping[str, Any]) -> Uncertainty:
+    _check_keys(t, "uncertainty", "uncertainty")
+    norm: int | str = 2
+    if "norm" in t:
+        raw = t["norm"]
+        if raw in (1, 2) and not isinstance(raw, bool) and isinstance(raw, int):
+            norm = raw
+        elif raw == "inf":
+            norm = "inf"
+        else:
+            raise SpecError("uncertainty.norm", f"norm={raw!r} must be 1, 2 or \"inf\" (A3, A4)")
+
+    def opt(key: str) -> Fraction | None:
+        return _number(t[key], f"uncertainty.{key}") if key in t else None
+
+    unc = Uncertainty(sigma=_number(t["sigma"], "uncertainty.sigma"), norm=norm, mu=opt("mu"),
+                      rho_1=opt("rho1"), rho_2=opt("rho2"), sigma_p=opt("sigma_p"))
+    check_uncertainty(unc, "uncertainty")
+    return unc
+
+
+def _read_reference(t: Mapping[str, Any]) -> Reference:
+    _check_keys(t, "reference", "reference")
+    kind = _string(t.get("kind", "ellipse"), "reference.kind")
+    if kind != "ellipse":
+        raise SpecError("reference.kind", f"kind={kind!r}: only 'ellipse' (Section 4) is supported")
+    axes = _numbers(t.get("semi_axes", []), "reference.semi_axes")
+    if len(axes) != 2 or min(axes) <= 0:
+        raise SpecError("reference.semi_axes", "expected two positive semi-axes [a, b] in mm")
+    unit = _string(t.get("unit", "um"), "reference.unit")
+    if unit not in UNITS:
+        close = difflib.get_close_matches(unit, list(UNITS), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise SpecError("reference.unit", f"unit={unit!r} unknown{hint}; one of {', '.join(UNITS)}")
+    N = _int(t.get("points_per_rev", 250), "reference.points_per_rev", lo=4, hi=10**6)
+    revs = _int(t.get("revolutions", 10), "reference.revolutions", lo=1, hi=10**4)
+    ramp = _int(t.get("ramp_revs", 1), "reference.ramp_revs", lo=0, hi=10**4)
+    if ramp >= revs:
+        raise SpecError("reference.ramp_revs", f"ramp_revs={ramp} must be < revolutions={revs}")
+    if N * revs > 10**7:
+        raise SpecError("reference.revolutions", f"{N * revs} steps: at most 10^7 are allowed")
+    return Reference(kind=kind, semi_axes=(axes[0], axes[1]), points_per_rev=N,
+                     revolutions=revs, ramp_revs=ramp, unit=unit)
+
+
+def _read_plants(items: Any, nominal: Plant) -> tuple[TruePlant, ...]:
+    if not isinstance(items, list):
+        raise SpecError("plants", "expected an array of tables [[plants]]")
+    out: list[TruePlant] = []
+    names: set[str] = set()
+    for i, raw in enumerate(items):
+        path = f"plants[{i}]"
+        t = _table(raw, path)
+        _check_keys(t, "plants", path)
+        name = _string(t.get("name", f"plant {i}"), f"{path}.name")
+        if name in names:
+            raise SpecError(f"{path}.name", f"duplicate plant name {name!r}")
+        names.add(name)
+        model = _read_model(t, path, nominal.Ts, "plants", nominal=False)
+        out.append(TruePlant(name=name, plant=model or nominal, is_nominal=model is None))
+    return tuple(out)
+
+
+def _interval(value: Any, path: str) -> tuple[Fraction, Fraction]:
+    if isinstance(value, list):
+        if len(value) != 2:
+            raise SpecError(path, "an interval is [lo, hi]")
+        lo, hi = _number(value[0], f"{path}[0]"), _number(value[1], f"{path}[1]")
+        if lo > hi:
+            raise SpecError(path, f"interval [{float(lo):g}, {float(hi):g}] has lo > hi")
+        return lo, hi
+    v = _number(value, path)
+    return v, v
+
+
+def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
+    if not isinstance(items, list):
+        raise SpecError("families", "expected an array of tables [[families]]")
+    out = []
+    for i, raw in enumerate(items):
+        path = f"families[{i}]"
+        t = _table(raw, path)
+        _check_keys(t, "families", path)
+        if "continuous" not in t:
+            raise SpecError(f"{path}.continuous", "missing required key 'continuous'")
+        if nominal.Ts is None:
+            raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
+        c = _table(t["continuous"], f"{path}.continuous")
+        _check_keys(c, "continuous", f"{path}.continuous")
+        lists = {}
+        for key in ("num", "den"):
+            if key not in c or not isinstance(c[key], list) or not c[key]:
+                raise SpecError(f"{path}.continuous.{key}", "expected a list of numbers or [lo, hi]")
+            if len(c[key]) > MAX_ORDER + 1:
+                raise SpecError(f"{path}.continuous.{key}", f"orders above {MAX_ORDER} are refused")
+            lists[key] = tuple(_interval(v, f"{path}.continuous.{key}[{j}]")
+                               for j, v in enumerate(c[key]))
+        if len(lists["num"]) >= len(lists["den"]):
+            raise SpecError(f"{path}.continuous.num", "the family's plants must be strictly proper")
+        out.append(Family(name=_string(t.get("name", f"family {i}"), f"{path}.name"),
+                          samples=_int(t.get("samples", 100), f"{path}.samples", lo=1, hi=10**7),
+                          num=lists["num"], den=lists["den"]))
+    return tuple(out)
+
+
+def _read_simulation(t: Mapping[str, Any]) -> SimulationSettings:
+    _check_keys(t, "simulation", "simulation")
+    bound = (_number(t["divergence_bound"], "simulation.divergence_bound")
+             if "divergence_bound" in t else Fraction(10**9))
+    if bound <= 0:
+        raise SpecError("simulation.divergence_bound", "must be > 0")
+    revs = _int(t.get("steady_revs", 2), "simulation.steady_revs", lo=1, hi=10**4)
+    return SimulationSettings(divergence_bound=bound, steady_revs=revs)
+
+
+def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
+    """Validate a spec already read from TOML (with Decimal floats)."""
+    _check_keys(data, "", "")
+    title = _string(data.get("title", "untitled"), "title")
+    plant = _read_plant(_table(data["plant"], "plant"))
+    design, eta0 = _read_design(_table(data["design"], "design"), plant)
+    uncertainty = _read_uncertainty(_table(data["uncertainty"], "uncertainty"))
+    reference = _read_reference(_table(data["reference"], "reference"))
+    plants = _read_plants(data.get("plants", [{"name": "nominal"}]), plant)
+    families = _read_families(data.get("families", []), plant)
+    simulation = _read_simulation(_table(data.get("simulation", {}), "simulation"))
+    if reference.steps <= simulation.steady_revs * reference.points_per_rev:
+        raise SpecError("simulation.steady_revs", "the run must be longer than the steady window")
+    return Spec(title=title, plant=plant, design=design, uncertainty=uncertainty,
+                reference=reference, plants=plants, families=families, simulation=simulation,
+                eta0=eta0, notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
+                raw=data)
+
+
+def loads(text: str) -> Spec:
+    """Parse a spec from TOML text."""
+    try:
+        data = tomllib.loads(text, parse_float=Decimal)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError("", f"not valid TOML: {exc}") from None
+    return parse(data, sha256=hashlib.sha256(text.encode()).hexdigest())
+
+
+def load(path: str | Path) -> Spec:
+    """Read and validate a spec file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SpecError("", f"cannot read spec file {str(p)!r}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise SpecError("", f"spec file {str(p)!r} is not UTF-8 text") from None
+    return loads(text)
