@@ -142,7 +142,7 @@ def _divmod_z(p: list[Fraction], q: list[Fraction]) -> list[Fraction]:
 
 
 def poly_gcd(p: Poly, q: Poly) -> Poly:
-    """Monic gcd of the polynomials in z associated to p and q (exact Euclid).
+    """Monic gcd (as a z^-1 Poly, g[0] = 1) of the polynomials in z of p and q (exact Euclid).
 
     A(z^-1) of degree n corresponds to z^n A(z^-1), a polynomial in z with the same
     coefficients read in descending powers.  A nonconstant result means a common
@@ -156,7 +156,8 @@ def poly_gcd(p: Poly, q: Poly) -> Poly:
     if not a:
         return ()
     lead = a[0]
-    return tuple(c / lead for c in reversed(a))
+    # a is in descending powers of z, which is the z^-1 Poly layout: no reversal
+    return tuple(c / lead for c in a)
 
 
 def roots_z(p: Poly) -> np.ndarray:
