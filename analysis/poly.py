@@ -80,7 +80,9 @@ def degree(p: Poly) -> int:
 
 def poly_add(p: Poly, q: Poly) -> Poly:
     n = max(len(p), len(q))
-    return trim([(p[i] if i < len(p) else 0) + (q[i] if i < len(q) else 0) for i in range(n)])
+    zero = Fraction(0)
+    return trim([(p[i] if i < len(p) else zero) + (q[i] if i < len(q) else zero)
+                 for i in range(n)])
 
 
 def poly_sub(p: Poly, q: Poly) -> Poly:

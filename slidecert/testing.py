@@ -50,6 +50,7 @@ POLE_GRID = 40
 """Poles of A (and their real parts) are odd multiples of 1/POLE_GRID: never a zero."""
 
 _ONE: Poly = (Fraction(1),)
+_NORMS: tuple[int | str, ...] = (1, 2, "inf")
 
 
 def _real_factor(r: Fraction) -> Poly:
@@ -156,6 +157,6 @@ def designs(draw: st.DrawFn, plant: Plant, *, min_degree: int = 1,
 def uncertainties(draw: st.DrawFn, *, with_mu: bool = False) -> Uncertainty:
     """Uncertainty descriptions: σ in (0, 1) (2), norm in {1, 2, "inf"} (A3, A4)."""
     sigma = Fraction(draw(st.integers(1, 999)), 1000)
-    norm: int | str = draw(st.sampled_from((1, 2, "inf")))
+    norm = draw(st.sampled_from(_NORMS))
     mu = Fraction(draw(st.integers(0, 1000)), 10**6) if with_mu else None
     return Uncertainty(sigma=sigma, norm=norm, mu=mu)
