@@ -115,7 +115,7 @@ def plant_from_continuous(num: Sequence[object], den: Sequence[object], Ts: obje
         raise SpecError(f"{field_prefix}.continuous.num", "num is zero: the plant has no input path")
     if len(denp) < 2:
         raise SpecError(f"{field_prefix}.continuous.den",
-                        f"den={[float(c) for c in den]} has order < 1: the paper needs n >= 1")
+                        f"den={[float(c) for c in denp]} has order < 1: the paper needs n >= 1")
     if len(nump) >= len(denp):
         raise SpecError(f"{field_prefix}.continuous.num",
                         f"deg num={len(nump) - 1} >= deg den={len(denp) - 1}: the plant must be "

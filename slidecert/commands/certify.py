@@ -1,0 +1,110 @@
+"""``slidecert certify SPEC [--method paper] [--nu2-form derived|printed] [--sigma-p X]``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from fractions import Fraction
+
+__all__ = ["add_arguments", "format_certificate", "run"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", help="spec file (TOML)")
+    p.add_argument("--method", choices=["paper"], default="paper",
+                   help="paper: the chain (41)-(58) of the paper")
+    p.add_argument("--nu2-form", choices=["derived", "printed"], default="derived",
+                   help="nu_2 by the first line of (A.15) (derived, default) or by (22) (printed)")
+    p.add_argument("--sigma-p", type=str, default=None,
+                   help="exponent sigma_p of Proposition 3 (default: the spec's, else halfway "
+                        "between the largest pole modulus and 1)")
+
+
+def _fmt(x: object) -> str:
+    from slidecert.jsonout import to_data
+
+    v = to_data(x)
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(e) for e in v) + "]"
+    return str(v)
+
+
+def format_certificate(cert: object) -> str:
+    """The human-readable table of a certificate."""
+    from slidecert.jsonout import to_data
+
+    d = to_data(cert)
+    p = d["plant"]
+    lines = [
+        f"plant (1):   A = {_fmt(p['A'])}   B = {_fmt(p['B'])}   d = {p['d']}",
+        f"             poles = {_fmt_c(p['poles'])}   zeros = {_fmt_c(p['zeros'])}",
+        f"D1 (6):      {_fmt(d['D1'])}",
+        f"Diophantine: S1 = {_fmt(d['diophantine']['S1'])}   R1 = {_fmt(d['diophantine']['R1'])}",
+        f"theta_2 (8): {_fmt(d['theta_2'])}",
+        f"rho_1 = {_fmt(d['rho_1'])}   rho_2 = {_fmt(d['rho_2'])}   (norm {d['norm']})",
+        f"nu_1:        printed (5) = {_fmt(d['nu_1']['printed'])}   "
+        f"derived (A.4) = {_fmt(d['nu_1']['derived'])}",
+        f"nu_2:        printed (22) = {_fmt(d['nu_2']['printed'])}   derived (A.15).1 = "
+        f"{_fmt(d['nu_2']['derived'])}   [used: {d['nu_2']['used']}]",
+        f"Prop. 1:     K_m1 = {_fmt(d['K_m1'])}, bound K_m1 sigma^{d['Km1_exponent']} = "
+        f"{_fmt(d['Prop1']['printed'])} (printed), {_fmt(d['Prop1']['derived'])} ((20) line 1)",
+        f"Prop. 3:     sigma_p = {_fmt(d['sigma_p'])}   K_p(1/D1) = "
+        f"{_fmt(d['exponential']['D1']['K_p'])}   K_p(A/(D1 B)) = "
+        f"{_fmt(d['exponential']['inverse']['K_p'])}",
+        f"mu0 = d0_max/nu_2 = {_fmt(d['mu0'])}   mu = {_fmt(d['mu'])} ({d['mu_source']})",
+        f"m_bar (36) = {_fmt(d['m_bar'])}   F2 (46) = {_fmt(d['F2'])}   "
+        f"steady band (57) = {_fmt(d['steady_band'])}",
+        f"largest mu this design passes with: {_fmt(d['mu_max_design'])}",
+        "",
+        f"{'condition':<20} {'holds':<6} {'margin':>12}  detail",
+    ]
+    for c in d["conditions"]:
+        holds = {True: "yes", False: "NO", None: "?"}[c["holds"]]
+        tag = "" if c["required"] else " (info)"
+        lines.append(f"{c['ref'] + tag:<20} {holds:<6} {c['margin']:>12.4g}  {c['detail']}")
+    if d["rests_on_verdicts"]:
+        weak = [f"{r['ref']} ({r['verdict']})" for r in d["rests_on_verdicts"]
+                if r["verdict"] != "holds"]
+        lines.append("")
+        lines.append("rests on claims of the paper: " + ", ".join(d["rests_on"]))
+        if weak:
+            lines.append("  of which NOT proved as printed: " + ", ".join(weak))
+    else:
+        lines.append("")
+        lines.append("rests on claims of the paper: " + ", ".join(d["rests_on"]))
+    for note in d["notes"]:
+        lines.append(f"note: {note}")
+    lines.append("")
+    lines.append(f"verdict: {d['verdict']}")
+    return "\n".join(lines)
+
+
+def _fmt_c(zs: list[dict[str, float]]) -> str:
+    out = []
+    for z in zs:
+        out.append(f"{z['re']:.6g}" if abs(z["im"]) < 1e-12 else f"{z['re']:.6g}{z['im']:+.6g}j")
+    return "[" + ", ".join(out) + "]"
+
+
+def run(args: argparse.Namespace) -> int:
+    from slidecert import api
+    from slidecert.analysis.certificate import Verdict
+    from slidecert.errors import SpecError
+    from slidecert.jsonout import dumps
+    from slidecert.spec import load
+
+    spec = load(args.spec)
+    sigma_p = None
+    if args.sigma_p is not None:
+        try:
+            sigma_p = Fraction(args.sigma_p)
+        except (ValueError, ZeroDivisionError):
+            raise SpecError("--sigma-p", f"sigma_p={args.sigma_p!r} is not a number") from None
+        if not 0 < sigma_p < 1:
+            raise SpecError("--sigma-p", f"sigma_p={args.sigma_p} must lie in (0, 1) "
+                            "(Proposition 3)")
+    cert = api.certify(spec, method=args.method, nu_2_form=args.nu2_form, sigma_p=sigma_p)
+    sys.stdout.write((dumps(cert) if args.json else format_certificate(cert)) + "\n")
+    return 0 if cert.verdict is Verdict.CERTIFIED else 1
