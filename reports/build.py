@@ -1,0 +1,68 @@
+"""``build_report``: spec -> frozen results -> ``report.tex`` -> ``report.pdf`` (atomically).
+
+References
+----------
+S. H. Cho, "Robust Discrete Time Tracking Control Using Sliding Surfaces" (the report's
+section and equation numbers are the paper's).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .compile import DEFAULT_TIMEOUT, CompiledReport, compile_report, find_tex
+from .context import build_context
+from .environment import make_environment
+from .inputs import ReportInputs, gather
+
+__all__ = ["ReportResult", "build_report", "render"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ReportResult:
+    """What ``slidecert report`` produced."""
+
+    pdf: Path
+    tex: Path
+    figures: Path
+    seconds: float
+    engine: str
+    sections_missing: tuple[str, ...]
+
+    def to_data(self) -> dict[str, Any]:
+        """The JSON document of ``report --json``."""
+        return {"pdf": str(self.pdf), "tex": str(self.tex), "figures": str(self.figures),
+                "seconds": self.seconds, "engine": self.engine,
+                "sections_missing": list(self.sections_missing)}
+
+
+def render(inputs: ReportInputs) -> str:
+    """The LaTeX source of the report (no compilation)."""
+    return make_environment().get_template("report.tex.j2").render(**build_context(inputs))
+
+
+def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIMEOUT,
+                 with_simulation: bool = True, with_search: bool = True) -> ReportResult:
+    """Render and compile the report of ``spec`` into ``outdir``.
+
+    Raises
+    ------
+    LatexMissing
+        pdflatex is not installed (checked first, before any component runs).
+    LatexError
+        TeX failed or timed out: ``outdir/report.tex`` and ``outdir/report.log`` are kept.
+    """
+    find_tex()
+    out = Path(outdir)
+    with tempfile.TemporaryDirectory(prefix="slidecert-fig-") as tmp:
+        inputs = gather(spec, Path(tmp), with_simulation=with_simulation,
+                        with_search=with_search)
+        tex = render(inputs)
+        done: CompiledReport = compile_report(tex, inputs.figures, out, timeout=timeout)
+    missing = tuple(p.name for p in (inputs.certificate, inputs.audit, inputs.simulation,
+                                     inputs.search) if not p.ok)
+    return ReportResult(pdf=done.pdf, tex=done.tex, figures=done.figures, seconds=done.seconds,
+                        engine=done.engine, sections_missing=missing)

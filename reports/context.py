@@ -1,0 +1,209 @@
+"""From frozen results to the template context: rows of LaTeX (numbers) and plain text.
+
+Each ``*_context`` function reads one component's frozen result and nothing else; it
+formats, it does not compute.  Plain strings are escaped by the environment; LaTeX
+(numbers, sympy formulas) is marked :class:`~slidecert.reports.escape.Latex` here.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from collections.abc import Sequence
+from fractions import Fraction
+from typing import Any
+
+from slidecert.analysis import bounds as bd
+from slidecert.analysis import conditions as cd
+
+from .escape import Latex, fmt_num, latex_escape
+from .formulas import poly_latex, substituted, symbolic
+from .inputs import ReportInputs
+from .paper_values import PAPER_PLANT, is_paper_plant
+
+__all__ = ["build_context"]
+
+
+def _verdict_word(v: Any) -> str:
+    return str(getattr(v, "value", v))
+
+
+def _holds_word(h: bool | None) -> str:
+    return "holds" if h is True else ("fails" if h is False else "unresolved")
+
+
+def _poly(p: Sequence[Fraction]) -> Latex:
+    return poly_latex(p)
+
+
+def spec_context(spec: Any) -> dict[str, Any]:
+    """Title, design, uncertainty, reference and true plants as the spec states them."""
+    plant = spec.plant
+    cont = None
+    if plant.continuous_num is not None and plant.continuous_den is not None:
+        cont = Latex("\\frac{" + poly_latex(plant.continuous_num[::-1], "s") + "}{"
+                     + poly_latex(plant.continuous_den[::-1], "s") + "}")
+    unc = spec.uncertainty
+    ref = spec.reference
+    plants = []
+    for tp in spec.plants:
+        p = tp.plant
+        model: Latex | str
+        if tp.is_nominal:
+            model = "the nominal model"
+        elif p.continuous_num is not None and p.continuous_den is not None:
+            model = Latex("$\\frac{" + poly_latex(p.continuous_num[::-1], "s") + "}{"
+                          + poly_latex(p.continuous_den[::-1], "s") + "}$")
+        else:
+            model = Latex(f"$z^{{-{p.d}}}({poly_latex(p.B)})/({poly_latex(p.A)})$")
+        plants.append({"name": tp.name, "model": model})
+    return {
+        "title": spec.title,
+        "notes": spec.notes,
+        "sha256": spec.sha256 or "(spec not read from a file)",
+        "continuous": cont,
+        "Ts": plant.Ts,
+        "n": plant.n, "m": plant.m, "d": plant.d,
+        "D1": _poly(spec.design.D1),
+        "Phi": spec.design.Phi, "K": spec.design.K,
+        "lambda_given": spec.design.lambda_given,
+        "lambda_": spec.design.lambda_,
+        "sigma": unc.sigma, "norm": str(unc.norm),
+        "mu": unc.mu, "rho_1": unc.rho_1, "rho_2": unc.rho_2, "sigma_p": unc.sigma_p,
+        "eta0": spec.eta0,
+        "reference": {"a": ref.semi_axes[0], "b": ref.semi_axes[1], "N": ref.points_per_rev,
+                      "revs": ref.revolutions, "ramp": ref.ramp_revs, "unit": ref.unit},
+        "plants": plants,
+    }
+
+
+def plant_context(cert: Any, spec: Any) -> dict[str, Any]:
+    """Discrete coefficients (with the paper's printed ones), poles and zeros."""
+    plant = cert.plant
+    paper = is_paper_plant(spec.plant)
+    rows = []
+    names = [f"a_{i}" for i in range(1, plant.n + 1)] + [f"b_{i}" for i in range(plant.m + 1)]
+    values = list(plant.A[1:]) + list(plant.B)
+    for name, val in zip(names, values, strict=True):
+        printed = PAPER_PLANT.get(name) if paper else None
+        diff = (float(val) - float(printed)) if printed is not None else None
+        rows.append({"name": Latex(f"${name}$"), "value": val,
+                     "printed": Latex(f"${printed}$") if printed is not None else None,
+                     "diff": diff})
+    zeros = [complex(z) for z in plant.zeros()]
+    poles = [complex(p) for p in plant.poles()]
+    return {"paper": paper, "rows": rows,
+            "zeros": [_cplx(z) for z in zeros], "poles": [_cplx(p) for p in poles],
+            "zero_printed": Latex(f"${PAPER_PLANT['closed loop zero']}$") if paper else None,
+            "A": _poly(plant.A), "B": _poly(plant.B), "d": plant.d,
+            "notes": list(plant.notes)}
+
+
+def _cplx(z: complex) -> Latex:
+    if abs(z.imag) < 1e-12 * max(1.0, abs(z.real)):
+        return Latex(f"${fmt_num(z.real)}$")
+    sign = "+" if z.imag >= 0 else "-"
+    return Latex(f"${fmt_num(z.real)} {sign} {fmt_num(abs(z.imag))}\\,j$")
+
+
+def diophantine_context(cert: Any) -> dict[str, Any]:
+    """S1, R1 of (6) and the vectors θ1 (A3), θ2 (8), θ_d (A4), θ7 (11)."""
+    dio = cert.diophantine
+
+    def vec(v: Sequence[Fraction]) -> Latex:
+        return Latex("(" + ",\\ ".join(fmt_num(c) for c in v) + ")")
+
+    return {"S1": _poly(dio.S1), "R1": _poly(dio.R1), "theta_1": vec(dio.theta_1),
+            "theta_2": vec(dio.theta_2), "theta_d": vec(dio.theta_d),
+            "theta_7": vec(dio.theta_7), "norm": str(cert.norm),
+            "rho_1": cert.rho_1, "rho_2": cert.rho_2}
+
+
+def bounds_context(cert: Any) -> dict[str, Any]:
+    """ν1, ν2 and the Proposition 1 bound, printed and derived, symbolic and substituted."""
+    plant = cert.plant
+    ints = {bd.n: plant.n, bd.m: plant.m, bd.d: plant.d}
+    reals = {bd.sigma: cert.sigma, bd.rho_1: cert.rho_1, bd.rho_2: cert.rho_2}
+    rows = []
+    for key, value_printed, value_derived in (
+            ("nu_1", cert.nu_1_printed, cert.nu_1_derived),
+            ("nu_2", cert.nu_2_printed, cert.nu_2_derived),
+            ("Prop1", cert.Prop1_printed, cert.Prop1_derived)):
+        printed, derived = bd.BOUNDS[key]
+        label = {"nu_1": "\\nu_1", "nu_2": "\\nu_2",
+                 "Prop1": "K_{m1}\\sigma^{1-d-r}"}[key]
+        for form, bound, value in (("printed", printed, value_printed),
+                                   ("derived", derived, value_derived)):
+            rows.append({"label": Latex(f"${label}$"), "form": form, "ref": bound.ref,
+                         "symbolic": symbolic(bound.expr),
+                         "substituted": substituted(bound.expr, ints, reals),
+                         "value": value})
+    return {"rows": rows, "K_m1_symbolic": symbolic(bd.K_m1), "K_m1": cert.K_m1,
+            "K_m1_substituted": substituted(bd.K_m1, ints, reals),
+            "Km1_exponent": cert.Km1_exponent,
+            "nu_2_form": cert.nu_2_form, "nu_2": cert.nu_2,
+            "nu_2_ref": "(A.15).1" if cert.nu_2_form == "derived" else "(22)"}
+
+
+def exponential_context(cert: Any) -> dict[str, Any]:
+    """The two (K_p, σ_p) bounds of Proposition 3."""
+    rows = []
+    for e in (cert.exponential_D1, cert.exponential_inverse):
+        rows.append({"name": Latex("$1/D_1$" if e.name == "1/D1" else "$A/(D_1 B)$"),
+                     "K_p": e.K_p, "sigma_p": e.sigma_p, "pole": e.pole_modulus,
+                     "minimal": "exact sup" if e.minimal else "upper bound",
+                     "attained": e.attained_at, "horizon": e.horizon, "tail": e.tail_bound,
+                     "lyapunov": "yes" if e.lyapunov_checked else "no"})
+    return {"rows": rows, "K_p": cert.K_p, "sigma_p": cert.sigma_p}
+
+
+def chain_context(cert: Any) -> dict[str, Any]:
+    """The numbers of the chain (41)-(57), each beside the expression that defines it."""
+    rows = [
+        ("(42)", Latex("d_0^{\\max}"), cd.d0_max, cert.d0_max),
+        ("Prop. 2", Latex("\\mu_0"), cd.mu0_expr, cert.mu0),
+        ("Prop. 2", Latex("d_0 = \\nu_2\\mu"), cd.nu_2 * cd.mu, cert.d0),
+        ("(41)", Latex("C_l(1)"), cd.C_l1, cert.C_l1),
+        ("(36)--(39)", Latex("\\bar m"), cd.m_bar_expr, cert.m_bar),
+        ("(46)", Latex("F_2"), cd.F2_expr, cert.F2),
+        ("(48)", Latex("\\eta_0"), cd.eta0_expr, cert.eta0),
+        ("(51)", Latex("\\lambda"), cd.lambda_expr, cert.lambda_),
+        ("(57)", Latex("|s(\\infty)|\\leq"), cd.band_expr, cert.steady_band),
+    ]
+    return {"rows": [{"ref": r, "name": n, "expr": symbolic(e), "value": v}
+                     for r, n, e, v in rows],
+            "mu": cert.mu, "mu_source": cert.mu_source, "Y_star": cert.Y_star,
+            "mu_max_design": cert.mu_max_design, "region": cert.s_decrease_region}
+
+
+def conditions_context(cert: Any) -> dict[str, Any]:
+    """The checklist (41)-(58): relation, margin, outcome, detail."""
+    rows = [{"ref": c.ref, "statement": Latex(c.statement), "margin": c.margin,
+             "holds": _holds_word(c.holds), "required": c.required, "detail": c.detail}
+            for c in cert.conditions]
+    audited = dict(cert.rests_on_verdicts)
+    rests = [{"ref": r, "verdict": audited.get(r, "not audited")} for r in cert.rests_on]
+    return {"rows": rows, "verdict": _verdict_word(cert.verdict), "rests_on": rests,
+            "notes": list(cert.notes), "audited": bool(audited)}
+
+
+def build_context(inputs: ReportInputs) -> dict[str, Any]:
+    """The whole template context."""
+    spec = inputs.spec
+    ctx: dict[str, Any] = {
+        "spec": spec_context(spec),
+        "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "versions": [{"name": n, "version": v} for n, v in inputs.versions],
+        "tex": inputs.tex,
+        "missing": {p.name: p.missing for p in (inputs.certificate, inputs.audit,
+                                                inputs.simulation, inputs.search)},
+        "figures": {name: f"figures/{path.name}" for name, path in inputs.figures.items()},
+    }
+    if inputs.certificate.ok:
+        cert = inputs.certificate.result
+        ctx["cert"] = {
+            "plant": plant_context(cert, spec), "dio": diophantine_context(cert),
+            "bounds": bounds_context(cert), "exp": exponential_context(cert),
+            "chain": chain_context(cert), "cond": conditions_context(cert),
+        }
+    ctx["esc"] = latex_escape
+    return ctx

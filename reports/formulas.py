@@ -1,0 +1,53 @@
+"""LaTeX of the analysis' own sympy expressions, symbolic and with the plant's numbers.
+
+The formulas shown in a report are the expressions :mod:`slidecert.analysis.bounds` and
+:mod:`slidecert.analysis.conditions` evaluate, printed with :func:`sympy.latex`; the
+substituted form replaces the integer symbols (n, m, d) first, so exponents and
+``max`` collapse, then the real symbols by rounded numbers without evaluating, so the
+reader sees the arithmetic.  The value itself is always the one the certificate holds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from fractions import Fraction
+
+import sympy as sp
+
+from .escape import Latex, fmt_num
+
+__all__ = ["poly_latex", "substituted", "symbolic"]
+
+
+def symbolic(expr: sp.Expr) -> Latex:
+    """``sympy.latex`` of the expression, as the analysis holds it."""
+    return Latex(sp.latex(expr))
+
+
+def substituted(expr: sp.Expr, integers: Mapping[sp.Symbol, int],
+                reals: Mapping[sp.Symbol, object], digits: int = 6) -> Latex:
+    """The expression with the integers substituted (evaluated) and the reals shown unevaluated."""
+    partial = expr.subs({s: sp.Integer(v) for s, v in integers.items()})
+    shown = {s: sp.Float(float(sp.N(sp.sympify(v), 30)), digits) for s, v in reals.items()}  # type: ignore[arg-type]
+    with sp.evaluate(False):
+        out = partial.xreplace(shown)
+    return Latex(sp.latex(out))
+
+
+def poly_latex(coeffs: Sequence[Fraction], var: str = "z^{-1}", digits: int = 6) -> Latex:
+    """c_0 + c_1 z^{-1} + ... with rounded coefficients (ascending powers)."""
+    terms: list[str] = []
+    for i, c in enumerate(coeffs):
+        if c == 0 and len(coeffs) > 1:
+            continue
+        neg = c < 0
+        mag = fmt_num(abs(c), digits)
+        power = "" if i == 0 else (f" {var}" if i == 1 else
+                                   f" z^{{-{i}}}" if var == "z^{-1}" else f" {var}^{{{i}}}")
+        body = mag if (i == 0 or mag != "1") else ""
+        body = f"{body}{power}".strip()
+        if not terms:
+            terms.append(f"-{body}" if neg else body)
+        else:
+            terms.append(f"- {body}" if neg else f"+ {body}")
+    return Latex(" ".join(terms) if terms else "0")

@@ -1,0 +1,139 @@
+"""The frozen results a report is rendered from, gathered from whichever components exist.
+
+Each component (certificate, audit, simulation, design search) is looked up with
+:func:`importlib.util.find_spec`; when it is not part of this installation the report
+says so ("not available in this version") instead of guessing.  A component that exists
+and fails is an error, not a missing section: its exception propagates.
+
+The report never recomputes what a component computes: it calls the component once and
+renders the frozen object it returns.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import importlib.util
+import platform
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+__all__ = ["DEPENDENCIES", "Part", "ReportInputs", "available", "gather", "versions"]
+
+DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarabel",
+                "z3-solver", "jinja2", "matplotlib", "hypothesis")
+"""Distributions whose versions the report lists."""
+
+NOT_AVAILABLE = "not available in this version"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Part:
+    """One component's frozen result, or why there is none."""
+
+    name: str
+    result: Any = None
+    missing: str = ""  # empty when ``result`` is present
+
+    @property
+    def ok(self) -> bool:
+        return not self.missing
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ReportInputs:
+    """Everything a report shows: the spec and the components' frozen results."""
+
+    spec: Any
+    certificate: Part
+    audit: Part
+    simulation: Part
+    search: Part
+    figures: dict[str, Path] = field(default_factory=dict)
+    versions: tuple[tuple[str, str], ...] = ()
+    tex: str = ""
+
+
+def available(module: str) -> bool:
+    """True if ``module`` is installed (without importing more than its parent packages)."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:  # a parent package is missing
+        return False
+
+
+def versions() -> tuple[tuple[str, str], ...]:
+    """(name, version) of Python, slidecert and its dependencies."""
+    import slidecert
+
+    out = [("Python", platform.python_version()), ("slidecert", slidecert.__version__)]
+    for dist in DEPENDENCIES:
+        try:
+            out.append((dist, importlib.metadata.version(dist)))
+        except importlib.metadata.PackageNotFoundError:
+            out.append((dist, "not installed"))
+    return tuple(out)
+
+
+def _certificate(spec: Any) -> Part:
+    if available("slidecert.api"):
+        api = importlib.import_module("slidecert.api")
+        if hasattr(api, "certify"):
+            return Part(name="certificate", result=api.certify(spec))
+    if available("slidecert.analysis.certificate"):
+        mod = importlib.import_module("slidecert.analysis.certificate")
+        return Part(name="certificate", result=mod.certify(spec, method="paper"))
+    return Part(name="certificate", missing=f"the certificate chain is {NOT_AVAILABLE}")
+
+
+def _audit() -> Part:
+    if available("slidecert.proofs.audit"):
+        mod = importlib.import_module("slidecert.proofs")
+        if hasattr(mod, "audit"):
+            return Part(name="audit", result=mod.audit())
+    return Part(name="audit", missing=f"the audit of the paper's claims is {NOT_AVAILABLE}")
+
+
+def _simulation(spec: Any) -> Part:
+    if available("slidecert.sim"):
+        mod = importlib.import_module("slidecert.sim")
+        if hasattr(mod, "simulate"):
+            return Part(name="simulation", result=mod.simulate(spec))
+    return Part(name="simulation", missing=f"closed-loop simulation is {NOT_AVAILABLE}")
+
+
+def _search(spec: Any) -> Part:
+    if available("slidecert.analysis.search"):
+        mod = importlib.import_module("slidecert.analysis.search")
+        if hasattr(mod, "search"):
+            return Part(name="search", result=mod.search(spec))
+    return Part(name="search", missing=f"the design search is {NOT_AVAILABLE}")
+
+
+def _sim_figures(spec: Any, simulation: Part, outdir: Path) -> dict[str, Path]:
+    if not simulation.ok or not available("slidecert.sim.figures"):
+        return {}
+    mod = importlib.import_module("slidecert.sim.figures")
+    return dict(mod.make_figures(spec, outdir, fmt="pdf", result=simulation.result))
+
+
+def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
+           with_search: bool = True) -> ReportInputs:
+    """Run each available component once on ``spec``; figures are written into ``figdir``."""
+    from .compile import tex_version
+    from .figures import search_figures
+
+    figdir.mkdir(parents=True, exist_ok=True)
+    cert = _certificate(spec)
+    audit = _audit()
+    sim = (_simulation(spec) if with_simulation
+           else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
+    search = (_search(spec) if with_search
+              else Part(name="search", missing="design search skipped (--no-search)"))
+    figures: dict[str, Path] = {}
+    figures.update(_sim_figures(spec, sim, figdir))
+    if search.ok:
+        figures.update(search_figures(search.result, figdir))
+    return ReportInputs(spec=spec, certificate=cert, audit=audit, simulation=sim, search=search,
+                        figures=figures, versions=versions(), tex=tex_version())

@@ -1,0 +1,47 @@
+"""``slidecert report SPEC -o DIR``: the LaTeX/PDF report (DIR/report.pdf, report.tex, figures/).
+
+Exit status 0 when the PDF was written, 1 when TeX failed (the first LaTeX error line is
+printed; DIR/report.tex and DIR/report.log are kept, no PDF is left) or pdflatex is
+missing, 2 for a bad spec.  The report describes the certificate, whatever its verdict:
+a refuted design still gives a report and exit 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", help="spec file (TOML)")
+    p.add_argument("-o", "--output", default="build", metavar="DIR",
+                   help="output directory (default: build); report.pdf appears there only "
+                        "when TeX succeeded")
+    p.add_argument("--timeout", type=float, default=120.0, metavar="SECONDS",
+                   help="wall-clock limit for the TeX run (default: 120)")
+    p.add_argument("--no-simulation", action="store_true",
+                   help="leave out the simulation section (faster)")
+    p.add_argument("--no-search", action="store_true", help="leave out the design search")
+
+
+def run(args: argparse.Namespace) -> int:
+    import slidecert
+    from slidecert.errors import SpecError
+    from slidecert.jsonout import dumps
+    from slidecert.reports import build_report
+
+    if not args.timeout > 0:
+        raise SpecError("--timeout", f"timeout={args.timeout} must be > 0 seconds")
+    spec = slidecert.load(args.spec)
+    result = build_report(spec, args.output, timeout=args.timeout,
+                          with_simulation=not args.no_simulation,
+                          with_search=not args.no_search)
+    if args.json:
+        sys.stdout.write(dumps(result) + "\n")
+    else:
+        missing = ", ".join(result.sections_missing) or "none"
+        sys.stdout.write(f"{result.pdf}\n  tex: {result.tex}\n  compiled with {result.engine} "
+                         f"in {result.seconds:.1f} s; components not available: {missing}\n")
+    return 0
