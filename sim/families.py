@@ -1,0 +1,140 @@
+"""Monte-Carlo members drawn from the spec's ``[[families]]`` (continuous, interval coefficients).
+
+Each coefficient is drawn uniformly and independently from its interval; the member is
+discretised by zero-order hold at the nominal Ts, vectorised over the whole draw
+(one matrix exponential per member of the augmented matrix [[A_c, B_c], [0, 0]] Ts,
+then the discrete transfer function from eigenvalues).  Floating point: these are
+simulation inputs, not certified data.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from slidecert.errors import SpecError
+from slidecert.spec import Family
+
+__all__ = ["Draw", "allocate", "draw_members", "expm_batch", "zoh_batch"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Draw:
+    """N members: ARX coefficients (zero-padded) and where each came from."""
+
+    a: np.ndarray  # (N, na): a_1..a_na of the ZOH model
+    c: np.ndarray  # (N, L): coefficient of u(k-j), j = 1..L
+    family: np.ndarray  # (N,) index into the families
+    num: np.ndarray  # (N, deg num + 1) drawn continuous numerator (descending powers of s)
+    den: np.ndarray  # (N, deg den + 1) drawn continuous denominator
+
+
+def allocate(families: Sequence[Family], total: int) -> list[int]:
+    """Split ``total`` members across families in proportion to their ``samples``."""
+    weights = np.array([f.samples for f in families], dtype=float)
+    raw = total * weights / weights.sum()
+    counts = np.floor(raw).astype(int)
+    for i in np.argsort(-(raw - counts))[: total - counts.sum()]:
+        counts[i] += 1
+    return [int(x) for x in counts]
+
+
+def zoh_batch(num: np.ndarray, den: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """ZOH of num(s)/den(s) for a batch (rows; descending powers of s, strictly proper).
+
+    Returns (a, c): den_d(z) = z^n + a_1 z^{n-1} + ... and num_d(z) = c_1 z^{n-1} + ... + c_n,
+    i.e. y(k) = -Σ a_i y(k-i) + Σ c_j u(k-j).
+    """
+    N, nd = den.shape
+    n = nd - 1
+    lead = den[:, :1]
+    if np.any(lead == 0):
+        raise SpecError("families.continuous.den", "a drawn leading denominator coefficient is 0")
+    den_m = den / lead
+    num_m = np.zeros((N, n))
+    num_m[:, n - num.shape[1]:] = num / lead  # numerator padded to degree n-1
+    # controllable canonical form: x' = A_c x + B_c u, y = C x
+    M = np.zeros((N, n + 1, n + 1))
+    M[:, 0, :n] = -den_m[:, 1:]
+    for i in range(1, n):
+        M[:, i, i - 1] = 1.0
+    M[:, 0, n] = 1.0
+    E = expm_batch(M * Ts)
+    Ad, Bd = E[:, :n, :n], E[:, :n, n]
+    C = num_m  # y = Σ num_m[j] x_j for the canonical form with states s^{n-1}..s^0 of x
+    poles = np.linalg.eigvals(Ad)
+    zeros_mat = Ad - Bd[:, :, None] * C[:, None, :]
+    p_cl = np.linalg.eigvals(zeros_mat)
+    a = _poly_from_roots(poles)[:, 1:]
+    c = (_poly_from_roots(p_cl) - _poly_from_roots(poles))[:, 1:]  # det(zI-A+BC) - det(zI-A)
+    return a, c
+
+
+def expm_batch(M: np.ndarray, terms: int = 20) -> np.ndarray:
+    """exp(M) for a stack of small matrices: scaling and squaring with a Taylor series.
+
+    The scaling makes ||M / 2^j||_1 <= 1/2, where 20 Taylor terms leave a truncation error
+    below 2^-20 / 20! ~ 4e-25 (relative), far under double rounding.
+    """
+    norms = np.max(np.sum(np.abs(M), axis=-2), axis=-1)
+    j = int(max(0, np.ceil(np.log2(max(float(np.max(norms)), 1e-300) / 0.5)))) if M.size else 0
+    X = M / 2.0**j
+    E = np.broadcast_to(np.eye(M.shape[-1]), M.shape).copy()
+    term = E.copy()
+    for i in range(1, terms + 1):
+        term = term @ X / i
+        E += term
+    for _ in range(j):
+        E = E @ E
+    return E
+
+
+def _poly_from_roots(r: np.ndarray) -> np.ndarray:
+    """Monic polynomial coefficients (descending) with the given roots, row-wise, real part."""
+    N, n = r.shape
+    p = np.zeros((N, n + 1), dtype=complex)
+    p[:, 0] = 1.0
+    for j in range(n):
+        p[:, 1:j + 2] = p[:, 1:j + 2] - r[:, j:j + 1] * p[:, 0:j + 1]
+    return p.real
+
+
+def draw_members(families: Sequence[Family], total: int, Ts: float, seed: int) -> Draw:
+    """Draw ``total`` members from the families (uniform, independent coefficients)."""
+    if not families:
+        raise SpecError("families", "--monte-carlo needs at least one [[families]] table in the "
+                        "spec (name, samples, continuous = { num, den } with [lo, hi] intervals); "
+                        "none is given, and slidecert does not invent plant uncertainty")
+    if total < 1:
+        raise SpecError("monte_carlo", f"monte_carlo={total} must be >= 1")
+    rng = np.random.default_rng(seed)
+    counts = allocate(families, total)
+    na = max(len(f.den) - 1 for f in families)
+    a_all = np.zeros((total, na))
+    c_all = np.zeros((total, na))
+    fam = np.zeros(total, dtype=np.int64)
+    nmax = max(len(f.num) for f in families)
+    dmax = max(len(f.den) for f in families)
+    num_all = np.zeros((total, nmax))
+    den_all = np.zeros((total, dmax))
+    start = 0
+    for i, (f, cnt) in enumerate(zip(families, counts, strict=True)):
+        if cnt == 0:
+            continue
+        lo_n = np.array([float(lo) for lo, _ in f.num])
+        hi_n = np.array([float(hi) for _, hi in f.num])
+        lo_d = np.array([float(lo) for lo, _ in f.den])
+        hi_d = np.array([float(hi) for _, hi in f.den])
+        num = lo_n + (hi_n - lo_n) * rng.random((cnt, len(f.num)))
+        den = lo_d + (hi_d - lo_d) * rng.random((cnt, len(f.den)))
+        a, c = zoh_batch(num, den, Ts)
+        sl = slice(start, start + cnt)
+        a_all[sl, :a.shape[1]] = a
+        c_all[sl, :c.shape[1]] = c
+        fam[sl] = i
+        num_all[sl, nmax - num.shape[1]:] = num
+        den_all[sl, dmax - den.shape[1]:] = den
+        start += cnt
+    return Draw(a=a_all, c=c_all, family=fam, num=num_all, den=den_all)

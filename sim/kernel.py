@@ -1,0 +1,163 @@
+"""The closed-loop recurrence, batched across true plants: the one implementation.
+
+Every run of the toolkit (a single trace, the six runs of a spec, a Monte-Carlo sweep)
+goes through :func:`closed_loop`.  It is compiled with numba when numba is installed
+(``parallel=True``: members are split across cores) and runs as plain Python otherwise,
+so there is exactly one copy of the recurrence either way.
+
+Per member p and step k (zero initial conditions; ``H`` leading zeros stand for k < 0):
+
+1. true plant:  y_p(k) = -Σ a_i y_p(k-i) + Σ c_j u(k-j)                          (1)
+2. m(k) = σ m(k-1) + |u(k-1)| + |y(k-1)|, m(0) = m0                             (2)
+3. additive modelling error η(k), |η(k)| <= μ m(k): none, random (μ m(k) w(k),
+   w uniform on [-1, 1]) or adversarial (μ m(k) sgn s(k), pushing s away)     A2
+4. y(k) = y_p(k) + η(k);  s(k) = D1(z^-1)[y(k) - y_m(k)]                       (27)
+5. b0 u(k) = g (s(k) - K sat(s(k)/Φ)) + D1 y_m(k+d) - θ̄2ᵀ φ̄2(k)        (24), (28)
+6. η2(k) = D1 y(k) - θ2ᵀ φ2(k-d)                                                (7)
+
+A member diverges at the first step where y or u is not finite or |y| exceeds
+``y_bound``; it stops there and its recorded samples after that step stay NaN.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ETA_ADVERSARIAL", "ETA_NONE", "ETA_RANDOM", "HAVE_NUMBA", "NSTATS", "closed_loop"]
+
+ETA_NONE, ETA_RANDOM, ETA_ADVERSARIAL = 0, 1, 2
+NSTATS = 4
+"""Columns of ``stats``: Σ e² (steady), max |e| (steady), max |u| (whole run), max |s| (steady)."""
+
+try:  # pragma: no cover - exercised by whichever environment runs the tests
+    import numba
+
+    HAVE_NUMBA = True
+    _jit: Callable[[Any], Any] = numba.njit(cache=True, parallel=True, fastmath=False)
+    _prange: Any = numba.prange
+except ImportError:  # pragma: no cover
+    HAVE_NUMBA = False
+
+    def _jit(f: Any) -> Any:
+        return f
+
+    _prange = range
+
+
+@_jit
+def closed_loop(a, c, D1, theta_u, R1, d, K, Phi, robust, sigma, m0, mu, eta_mode, W,
+                ym_hist, ystar_lead, y_bound, steady_start, rec, stats, diverged_at):  # type: ignore[no-untyped-def]
+    """Run the loop for every member; results go into ``rec``, ``stats``, ``diverged_at``.
+
+    Parameters
+    ----------
+    a, c : (P, na), (P, L) float arrays
+        True plants (ARX form, delay folded into ``c``; zero padding allowed).
+    D1, theta_u, R1 : 1-d float arrays
+        Nominal controller: D1 (6), the u-part of θ2 (B S1, first entry b0) and R1 (8).
+    d : int
+        Nominal delay (for η2 (7) and the preview y_m(k+d)).
+    K, Phi : float
+        Gain and boundary layer of (28)-(29); used only when ``robust``.
+    robust : bool
+        True: law (28); False: perfect tracking (24).
+    sigma, m0 : float
+        σ of (2) and m(0).
+    mu, eta_mode, W : float, int, (P, T) or (0, 0) array
+        Additive η of A2: bound μ m(k); W holds w(k) in [-1, 1] for the random mode.
+    ym_hist : (H + T,) array
+        y_m(k) at index H + k (zeros for k < 0).
+    ystar_lead : (T,) array
+        y*(k+d) = D1(z^-1) y_m(k+d).
+    y_bound : float
+        Divergence bound on |y|.
+    steady_start : int
+        First step of the steady-state window.
+    rec : (6, P, T) or (0, 0, 0) array
+        Recorded y, u, s, m, η2, η (when non-empty); pre-filled with NaN.
+    stats : (P, NSTATS) array, zeros on entry
+    diverged_at : (P,) int array, -1 on entry
+    """
+    P = a.shape[0]
+    T = ystar_lead.shape[0]
+    na = a.shape[1]
+    L = c.shape[1]
+    nD = D1.shape[0]
+    nu = theta_u.shape[0]
+    nr = R1.shape[0]
+    H = ym_hist.shape[0] - T
+    record = rec.shape[0] > 0
+    b0 = theta_u[0]
+    for p in _prange(P):
+        yp = np.zeros(H + T)
+        y = np.zeros(H + T)
+        u = np.zeros(H + T)
+        mk = m0
+        sse = 0.0
+        peak_e = 0.0
+        peak_u = 0.0
+        peak_s = 0.0
+        for k in range(T):
+            i = H + k
+            acc = 0.0
+            for j in range(na):
+                acc -= a[p, j] * yp[i - 1 - j]  # (1): A_t y_p
+            for j in range(L):
+                acc += c[p, j] * u[i - 1 - j]  # (1): z^-d B_t u
+            yp[i] = acc
+            if k > 0:
+                mk = sigma * mk + abs(u[i - 1]) + abs(y[i - 1])  # (2)
+            s0 = D1[0] * (acc - ym_hist[i])
+            for j in range(1, nD):
+                s0 += D1[j] * (y[i - j] - ym_hist[i - j])  # (27) before η(k)
+            eta = 0.0
+            if eta_mode == 1:
+                eta = mu * mk * W[p, k]  # A2, random
+            elif eta_mode == 2:
+                eta = mu * mk if s0 >= 0.0 else -mu * mk  # A2, adversarial: away from s = 0
+            y[i] = acc + eta  # (1)
+            s = s0 + D1[0] * eta  # (27)
+            v = ystar_lead[k]  # D1 y_m(k+d)
+            for j in range(1, nu):
+                v -= theta_u[j] * u[i - j]  # θ̄2ᵀ φ̄2(k), u-part (25)-(26)
+            for j in range(nr):
+                v -= R1[j] * y[i - j]  # θ̄2ᵀ φ̄2(k), y-part
+            if robust:
+                q = s / Phi
+                sat = 1.0 if q >= 1.0 else (-1.0 if q <= -1.0 else q)  # (29)
+                v += s - K * sat  # (28)
+            uk = v / b0  # (24) / (28)
+            u[i] = uk
+            e2 = 0.0
+            for j in range(nD):
+                e2 += D1[j] * y[i - j]
+            for j in range(nu):
+                e2 -= theta_u[j] * u[i - d - j]
+            for j in range(nr):
+                e2 -= R1[j] * y[i - d - j]  # (7): η2 = D1 y - θ2ᵀ φ2(k-d)
+            e = y[i] - ym_hist[i]
+            if not (np.isfinite(y[i]) and np.isfinite(uk)) or abs(y[i]) > y_bound:
+                diverged_at[p] = k
+                break
+            if record:
+                rec[0, p, k] = y[i]
+                rec[1, p, k] = uk
+                rec[2, p, k] = s
+                rec[3, p, k] = mk
+                rec[4, p, k] = e2
+                rec[5, p, k] = eta
+            if abs(uk) > peak_u:
+                peak_u = abs(uk)
+            if k >= steady_start:
+                sse += e * e
+                if abs(e) > peak_e:
+                    peak_e = abs(e)
+                if abs(s) > peak_s:
+                    peak_s = abs(s)
+        stats[p, 0] = sse
+        stats[p, 1] = peak_e
+        stats[p, 2] = peak_u
+        stats[p, 3] = peak_s

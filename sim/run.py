@@ -1,0 +1,156 @@
+"""One closed-loop run: :func:`run` -> :class:`Trace` (read-only arrays, one per signal)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slidecert.analysis.design import Design
+from slidecert.analysis.plant import Plant
+from slidecert.analysis.reference import reference_signal
+from slidecert.errors import SpecError
+from slidecert.spec import Spec, TruePlant
+
+from .batch import pad_plants, run_batch
+from .controller import (
+    Controller,
+    ControllerCoefficients,
+    controller_coefficients,
+    spectral_radius,
+    true_plant_arx,
+)
+from .eta import Eta, EtaMode
+
+__all__ = ["Trace", "modelling_error", "run"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Trace:
+    """Signals of one run, k = 0..T-1, in the reference unit (NaN after a divergence).
+
+    ``eta`` is the additive η(k) injected (A2 testing; zero otherwise); ``eta_2`` the
+    equation error (7) of the nominal model along the run.
+    """
+
+    plant: str
+    controller: Controller
+    eta_mode: EtaMode
+    k: np.ndarray
+    y_m: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    s: np.ndarray
+    e: np.ndarray
+    m: np.ndarray
+    eta_2: np.ndarray
+    eta: np.ndarray
+    diverged: bool
+    diverged_at: int | None
+    steady_start: int
+    spectral_radius: float
+    Phi: float
+    K: float
+    d: int
+
+    COLUMNS = ("k", "y_m", "y", "u", "s", "e", "m", "eta_2")
+
+    def to_csv(self, path: object) -> None:
+        """Write columns k,y_m,y,u,s,e,m,eta_2 (the --trace-dir format)."""
+        cols = np.column_stack([getattr(self, name) for name in self.COLUMNS])
+        np.savetxt(str(path), cols, delimiter=",", header=",".join(self.COLUMNS), comments="",
+                   fmt=["%d"] + ["%.17g"] * (len(self.COLUMNS) - 1))
+
+
+def _ro(x: np.ndarray) -> np.ndarray:
+    x = np.array(x, copy=True)
+    x.setflags(write=False)
+    return x
+
+
+def _resolve_plant(spec: Spec, true_plant: TruePlant | Plant | str | None) -> tuple[str, Plant]:
+    if true_plant is None:
+        return "nominal", spec.plant
+    if isinstance(true_plant, TruePlant):
+        return true_plant.name, true_plant.plant
+    if isinstance(true_plant, Plant):
+        return "custom", true_plant
+    if isinstance(true_plant, str):
+        for tp in spec.plants:
+            if tp.name == true_plant:
+                return tp.name, tp.plant
+        names = ", ".join(repr(tp.name) for tp in spec.plants)
+        raise SpecError("plant", f"no true plant named {true_plant!r}; the spec has {names}")
+    raise SpecError("plant", f"expected a plant name, TruePlant or Plant, got "
+                    f"{type(true_plant).__name__}")
+
+
+def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
+        controller: Controller | str = Controller.ROBUST, *, eta: Eta | None = None,
+        design: Design | None = None, steps: int | None = None, m0: float = 0.0,
+        coefficients: ControllerCoefficients | None = None) -> Trace:
+    """Simulate the nominal controller of ``spec`` on one true plant.
+
+    Parameters
+    ----------
+    spec : Spec
+        Nominal model, design (D1, Φ, K), σ of (2), reference, divergence bound.
+    true_plant : TruePlant, Plant, plant name or None
+        The plant simulated (its own discrete model; default: the nominal model).
+    controller : Controller or "ptc" / "robust"
+        Perfect tracking (24) or the robust law (28)-(29).
+    eta : Eta, optional
+        Additive η(k), |η(k)| <= μ m(k) (A2), random or adversarial.
+    design : Design, optional
+        Overrides ``spec.design`` (e.g. another Φ, as in Fig. 8).
+    steps : int, optional
+        Number of steps (default: the reference's whole run).
+    m0 : float
+        m(0) of (2).
+    coefficients : ControllerCoefficients, optional
+        Precomputed controller coefficients (skips the Diophantine solve).
+
+    Returns
+    -------
+    Trace
+    """
+    ctrl_kind = Controller(controller) if isinstance(controller, str) else controller
+    name, plant = _resolve_plant(spec, true_plant)
+    if plant.Ts is not None and spec.plant.Ts is not None and plant.Ts != spec.plant.Ts:
+        raise SpecError("plants.Ts", f"true plant {name!r} has Ts={float(plant.Ts):g}, the "
+                        f"nominal Ts={float(spec.plant.Ts):g}: both run at the nominal Ts")
+    des = design or spec.design
+    ctrl = coefficients or controller_coefficients(spec.plant, des)
+    T = spec.reference.steps if steps is None else int(steps)
+    y_m = reference_signal(spec.reference, T + ctrl.d)
+    steady_start = max(0, T - spec.simulation.steady_revs * spec.reference.points_per_rev)
+    arx = true_plant_arx(plant)
+    a, c = pad_plants([arx])
+    batch = run_batch(ctrl, a, c, ctrl_kind, y_m, sigma=float(spec.uncertainty.sigma),
+                      y_bound=float(spec.simulation.divergence_bound),
+                      steady_start=steady_start, eta=eta, m0=m0, record=True)
+    y, u, s, m, eta_2, eta_arr = (batch.rec[i, 0] for i in range(6))
+    ym = y_m[:T]
+    div = int(batch.diverged_at[0])
+    return Trace(plant=name, controller=ctrl_kind, eta_mode=(eta or Eta()).mode,
+                 k=_ro(np.arange(T)), y_m=_ro(ym), y=_ro(y), u=_ro(u), s=_ro(s),
+                 e=_ro(y - ym), m=_ro(m), eta_2=_ro(eta_2), eta=_ro(eta_arr),
+                 diverged=div >= 0, diverged_at=div if div >= 0 else None,
+                 steady_start=steady_start,
+                 spectral_radius=spectral_radius(ctrl, arx, ctrl_kind),
+                 Phi=ctrl.Phi, K=ctrl.K, d=ctrl.d)
+
+
+def modelling_error(trace: Trace, nominal: Plant) -> np.ndarray:
+    """η(k) of (1) along a run: y(k) minus the nominal model's response to the same u.
+
+    .. math:: \\eta(k) = y(k) - \\frac{z^{-d} B(z^{-1})}{A(z^{-1})} u(k)   \\tag{1}
+
+    from zero initial conditions (the run's own).  NaN after a divergence.
+    """
+    from scipy.signal import lfilter
+
+    num = np.concatenate((np.zeros(nominal.d), nominal.B_float()))
+    u = np.nan_to_num(trace.u, nan=0.0)
+    eta = trace.y - lfilter(num, nominal.A_float(), u)  # (1)
+    return _ro(eta)

@@ -1,0 +1,230 @@
+"""All runs of a spec: every (true plant, controller) pair, and an optional Monte-Carlo sweep.
+
+:func:`simulate` -> :class:`SimulationResult` (frozen; the ``slidecert simulate --json``
+document is its JSON).  Statistics, in the reference unit:
+
+- ``rms_error``, ``peak_error``: RMS and max |e(k)| = |y(k) - y_m(k)| over the steady
+  window (the last ``simulation.steady_revs`` revolutions);
+- ``peak_u``: max |u(k)| over the whole run;
+- ``max_abs_s_steady``: max |s(k)| over the steady window, and whether it stays below Φ
+  (``inside_boundary_layer``; the claim (58));
+- ``spectral_radius``: of the loop where it is linear (the robust law: inside the
+  boundary layer, (50)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from slidecert.analysis.design import Design
+from slidecert.analysis.reference import reference_signal
+from slidecert.errors import SpecError
+from slidecert.spec import Spec
+
+from .batch import Batch, run_batch
+from .controller import Controller, controller_coefficients
+from .eta import Eta, EtaMode
+from .families import Draw, draw_members
+from .run import Trace, run
+
+__all__ = ["MonteCarloSummary", "RunResult", "SimulationResult", "run_result", "simulate"]
+
+MC_CHUNK = 8192
+"""Monte-Carlo members per kernel call (bounds the memory of one call)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RunResult:
+    """Summary of one (plant, controller) run."""
+
+    plant: str
+    controller: Controller
+    rms_error: float
+    peak_error: float
+    peak_u: float
+    max_abs_s_steady: float
+    inside_boundary_layer: bool
+    diverged: bool
+    diverged_at: int | None
+    spectral_radius: float
+    trace: Trace | None = field(default=None, repr=False, compare=False)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MonteCarloSummary:
+    """Statistics of N family members under one controller."""
+
+    controller: Controller
+    members: int
+    seed: int
+    families: tuple[str, ...]
+    members_per_family: tuple[int, ...]
+    diverged: int
+    inside_boundary_layer: int
+    worst_rms_error: float
+    median_rms_error: float
+    worst_peak_error: float
+    worst_peak_u: float
+    worst_max_abs_s_steady: float
+    worst_member: int | None  # index of the largest RMS error among non-diverged members
+    worst_member_num: tuple[float, ...] | None
+    worst_member_den: tuple[float, ...] | None
+    plant_steps: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimulationResult:
+    """Every run of a spec, and the Monte-Carlo summaries when asked."""
+
+    title: str
+    unit: str
+    steps: int
+    steady_steps: int
+    Phi: float
+    K: float
+    eta_mode: EtaMode
+    mu: float
+    runs: tuple[RunResult, ...]
+    monte_carlo: tuple[MonteCarloSummary, ...] = ()
+
+
+def _controllers(controller: Controller | str) -> tuple[Controller, ...]:
+    if isinstance(controller, Controller):
+        return (controller,)
+    if controller == "both":
+        return (Controller.PTC, Controller.ROBUST)
+    try:
+        return (Controller(controller),)
+    except ValueError:
+        raise SpecError("controller", f"controller={controller!r}: expected 'ptc', 'robust' "
+                        "or 'both'") from None
+
+
+def _stats(stats: np.ndarray, steady_steps: int, diverged: np.ndarray, Phi: float
+           ) -> tuple[np.ndarray, ...]:
+    nan = np.where(diverged, np.nan, 1.0)
+    rms = np.sqrt(stats[:, 0] / max(steady_steps, 1)) * nan
+    peak_e = stats[:, 1] * nan
+    peak_u = np.where(diverged, np.inf, stats[:, 2])
+    peak_s = stats[:, 3] * nan
+    inside = (~diverged) & (stats[:, 3] < Phi)
+    return rms, peak_e, peak_u, peak_s, inside
+
+
+def run_result(trace: Trace) -> RunResult:
+    """Summary statistics of a trace (see the module docstring)."""
+    ss = slice(trace.steady_start, None)
+    if trace.diverged:
+        rms = peak_e = peak_s = math.nan
+        peak_u = math.inf
+    else:
+        rms = float(np.sqrt(np.mean(trace.e[ss] ** 2)))
+        peak_e = float(np.max(np.abs(trace.e[ss])))
+        peak_u = float(np.max(np.abs(trace.u)))
+        peak_s = float(np.max(np.abs(trace.s[ss])))
+    return RunResult(plant=trace.plant, controller=trace.controller, rms_error=rms,
+                     peak_error=peak_e, peak_u=peak_u, max_abs_s_steady=peak_s,
+                     inside_boundary_layer=(not trace.diverged) and peak_s < trace.Phi,
+                     diverged=trace.diverged, diverged_at=trace.diverged_at,
+                     spectral_radius=trace.spectral_radius, trace=trace)
+
+
+def _resolve_eta(spec: Spec, eta_mode: EtaMode | str | None, mu: float | None, seed: int) -> Eta:
+    mode = EtaMode(eta_mode) if isinstance(eta_mode, str) else (eta_mode or EtaMode.NONE)
+    if mode is EtaMode.NONE:
+        return Eta()
+    if mu is None:
+        if spec.uncertainty.mu is None:
+            raise SpecError("uncertainty.mu", f"eta_mode={mode.value!r} needs mu (|eta| <= mu m(k),"
+                            " A2): give uncertainty.mu in the spec or --mu")
+        mu = float(spec.uncertainty.mu)
+    return Eta(mode=mode, mu=float(mu), seed=seed)
+
+
+def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | str = "both",
+             monte_carlo: int = 0, seed: int = 0, eta_mode: EtaMode | str | None = None,
+             mu: float | None = None, design: Design | None = None) -> SimulationResult:
+    """Run every (true plant, controller) pair of ``spec``; optionally a Monte-Carlo sweep.
+
+    Parameters
+    ----------
+    spec : Spec
+    plant : str, optional
+        Only the true plant of this name (default: all ``[[plants]]``).
+    controller : "ptc", "robust", "both" or Controller
+    monte_carlo : int
+        Members drawn in total from ``spec.families`` (0: none); each controller runs on
+        the same members.
+    seed : int
+        Seed of the Monte-Carlo draw and of random η.
+    eta_mode : "none", "random", "adversarial" or EtaMode, optional
+        Additive η(k) with |η(k)| <= μ m(k) (A2) on every run; μ from ``mu`` or the spec.
+    design : Design, optional
+        Overrides ``spec.design``.
+    """
+    ctrls = _controllers(controller)
+    des = design or spec.design
+    eta = _resolve_eta(spec, eta_mode, mu, seed)
+    coeffs = controller_coefficients(spec.plant, des)
+    plants = spec.plants
+    if plant is not None:
+        plants = tuple(tp for tp in spec.plants if tp.name == plant)
+        if not plants:
+            names = ", ".join(repr(tp.name) for tp in spec.plants)
+            raise SpecError("plant", f"no true plant named {plant!r}; the spec has {names}")
+    runs = tuple(run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs))
+                 for tp in plants for c in ctrls)
+    T = spec.reference.steps
+    steady = min(T, spec.simulation.steady_revs * spec.reference.points_per_rev)
+    mc: tuple[MonteCarloSummary, ...] = ()
+    if monte_carlo:
+        if spec.plant.Ts is None:
+            raise SpecError("plant.Ts", "Monte-Carlo families are continuous: the nominal "
+                            "plant needs Ts")
+        draw = draw_members(spec.families, monte_carlo, float(spec.plant.Ts), seed)
+        mc = tuple(_monte_carlo(spec, des, c, draw, seed, eta) for c in ctrls)
+    return SimulationResult(title=spec.title, unit=spec.reference.unit, steps=T,
+                            steady_steps=steady, Phi=float(des.Phi), K=float(des.K),
+                            eta_mode=eta.mode, mu=eta.mu, runs=runs, monte_carlo=mc)
+
+
+def _monte_carlo(spec: Spec, design: Design, controller: Controller, draw: Draw, seed: int,
+                 eta: Eta) -> MonteCarloSummary:
+    total = draw.a.shape[0]
+    coeffs = controller_coefficients(spec.plant, design)
+    T = spec.reference.steps
+    y_m = reference_signal(spec.reference, T + coeffs.d)
+    steady_start = max(0, T - spec.simulation.steady_revs * spec.reference.points_per_rev)
+    parts: list[Batch] = []
+    for lo in range(0, total, MC_CHUNK):
+        sl = slice(lo, min(total, lo + MC_CHUNK))
+        parts.append(run_batch(coeffs, draw.a[sl], draw.c[sl], controller, y_m,
+                               sigma=float(spec.uncertainty.sigma),
+                               y_bound=float(spec.simulation.divergence_bound),
+                               steady_start=steady_start, eta=eta))
+    stats = np.concatenate([b.stats for b in parts])
+    div_at = np.concatenate([b.diverged_at for b in parts])
+    diverged = div_at >= 0
+    rms, peak_e, peak_u, peak_s, inside = _stats(stats, T - steady_start, diverged,
+                                                  float(design.Phi))
+    ok = ~diverged
+    worst = int(np.nanargmax(rms)) if ok.any() else None
+
+    def _max(x: np.ndarray) -> float:
+        return float(np.max(x[ok])) if ok.any() else math.nan
+
+    fam_names = tuple(f.name for f in spec.families)
+    per_fam = tuple(int(np.sum(draw.family == i)) for i in range(len(fam_names)))
+    return MonteCarloSummary(
+        controller=controller, members=total, seed=seed, families=fam_names,
+        members_per_family=per_fam, diverged=int(diverged.sum()),
+        inside_boundary_layer=int(inside.sum()), worst_rms_error=_max(rms),
+        median_rms_error=float(np.median(rms[ok])) if ok.any() else math.nan,
+        worst_peak_error=_max(peak_e), worst_peak_u=_max(peak_u),
+        worst_max_abs_s_steady=_max(peak_s), worst_member=worst,
+        worst_member_num=None if worst is None else tuple(float(x) for x in draw.num[worst]),
+        worst_member_den=None if worst is None else tuple(float(x) for x in draw.den[worst]),
+        plant_steps=total * T)
