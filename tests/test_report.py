@@ -1,0 +1,137 @@
+"""``slidecert report``: the example report compiled for real, checked through pdftotext."""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+import slidecert
+from slidecert.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "cho_noncircular.toml"
+
+needs_tex = pytest.mark.skipif(shutil.which("pdflatex") is None or shutil.which("pdftotext")
+                               is None, reason="TeX Live / poppler not installed")
+
+
+def _text(pdf: Path) -> str:
+    raw = subprocess.run(["pdftotext", str(pdf), "-"], capture_output=True, text=True,
+                         check=True).stdout
+    return raw.replace("\u2212", "-")  # math minus -> ASCII
+
+
+@pytest.fixture(scope="module")
+def example_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    if shutil.which("pdflatex") is None or shutil.which("pdftotext") is None:
+        pytest.skip("TeX Live / poppler not installed")
+    out = tmp_path_factory.mktemp("report")
+    assert main(["report", str(EXAMPLE), "-o", str(out)]) == 0
+    return out, _text(out / "report.pdf")
+
+
+def _g6(x: float) -> str:
+    s = f"{x:.6g}"
+    return s.split("e")[0]  # the mantissa; the exponent is typeset as x 10^k
+
+
+@needs_tex
+def test_example_writes_pdf_tex_and_figures(example_report: tuple[Path, str]) -> None:
+    """report.pdf (several pages, text extractable), report.tex and figures/ exist."""
+    out, text = example_report
+    assert (out / "report.tex").is_file() and (out / "figures").is_dir()
+    info = subprocess.run(["pdfinfo", str(out / "report.pdf")], capture_output=True, text=True,
+                          check=True).stdout
+    pages = int(re.search(r"Pages:\s+(\d+)", info).group(1))  # type: ignore[union-attr]
+    assert pages >= 3
+    assert "Noncircular machining" in text
+
+
+@needs_tex
+def test_example_shows_paper_numbers_beside_recomputed(example_report: tuple[Path, str]) -> None:
+    """The printed (a1, a2, b0, b1) of Section 4 and the ZOH of (60) recomputed independently."""
+    _, text = example_report
+    for printed in ("-1.81873", "0.81873", "0.00599", "0.00554", "0.9325"):
+        assert printed in text
+    # independent oracle: ZOH of 160/(s(1+0.002 s)) at Ts = 0.4 ms, T = Ts/T1 = 0.2
+    e = math.exp(-0.2)
+    a1, a2 = -(1 + e), e
+    b0 = 160 * 0.002 * (0.2 - 1 + e)
+    b1 = 160 * 0.002 * (1 - e - 0.2 * e)
+    for value in (a1, a2, b0, b1):
+        assert _g6(value) in text, value
+
+
+@needs_tex
+def test_example_shows_the_certificate(example_report: tuple[Path, str]) -> None:
+    """Verdict, μ0, K_p, F2 and every condition's equation number match the certificate."""
+    _, text = example_report
+    cert = slidecert.certify(slidecert.load(EXAMPLE))
+    assert f"Verdict: {cert.verdict.value}" in text
+    for value in (cert.mu0, cert.K_p, cert.F2, cert.nu_2, cert.rho_1, cert.steady_band):
+        assert _g6(float(value)) in text, value
+    for cond in cert.conditions:
+        assert cond.ref in text
+    for ref in ("(5)", "(A.4)", "(22)", "(A.15).1", "Proposition 1"):
+        assert ref in text
+
+
+@needs_tex
+def test_example_lists_versions_and_spec_hash(example_report: tuple[Path, str]) -> None:
+    """The provenance table carries the spec's sha256 and the dependencies' versions."""
+    import hashlib
+    import importlib.metadata
+
+    _, text = example_report
+    digest = hashlib.sha256(EXAMPLE.read_bytes()).hexdigest()
+    assert digest in text.replace("\n", "")
+    for dist in ("numpy", "sympy", "jinja2"):
+        assert importlib.metadata.version(dist) in text
+
+
+@needs_tex
+def test_title_injection_is_printed_not_executed(tmp_path: Path) -> None:
+    """A title \\input{/etc/passwd} (and specials in plant names) appears verbatim, reads nothing."""
+    spec_text = EXAMPLE.read_text().replace(
+        'title = "Noncircular machining, electro-hydraulic tool servo (Cho, Section 4)"',
+        'title = \'\\input{/etc/passwd} $x^2$ & #1 ~ 50% _a_ {b}\'\n'
+        'notes = "caf\u00e9 \u03bc=0.1 \\\\write18{touch pwned}"',
+    ).replace('name = "nominal"', 'name = "nom_{1}^\\\\relax"')
+    spec_path = tmp_path / "evil.toml"
+    spec_path.write_text(spec_text, encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["report", str(spec_path), "-o", str(out), "--no-simulation",
+                 "--no-search"]) == 0
+    text = _text(out / "report.pdf")
+    flat = text.replace(" ", "")
+    assert r"\input{/etc/passwd}$x^2$&#1~50%_a_{b}" in flat
+    assert r"nom_{1}^\relax" in flat
+    assert r"\write18{touchpwned}" in flat
+    assert "root:" not in text
+    assert not (tmp_path / "pwned").exists()
+
+
+def test_missing_pdflatex_exit_1_with_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """No pdflatex on PATH: exit 1, one stderr line naming the packages, no traceback, no PDF."""
+    monkeypatch.setenv("PATH", str(tmp_path))
+    status = main(["report", str(EXAMPLE), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert status == 1
+    assert "pdflatex not found" in err and "texlive-latex-base" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "out" / "report.pdf").exists()
+
+
+def test_bad_spec_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A spec error is exit 2 with the field named, before anything is written."""
+    bad = tmp_path / "bad.toml"
+    bad.write_text(EXAMPLE.read_text().replace("Phi = 5.0", "Phi = -5.0"))
+    assert main(["report", str(bad), "-o", str(tmp_path / "out")]) == 2
+    assert "design.Phi" in capsys.readouterr().err
+    assert not (tmp_path / "out" / "report.pdf").exists()
