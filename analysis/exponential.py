@@ -26,6 +26,7 @@ System and Control Theory*, SIAM 1994, Sec. 5.1 (Lyapunov decay rate).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -42,10 +43,10 @@ from .exact_linalg import (
     solve,
     transpose,
 )
-from .poly import Poly, poly_mul, roots_z, trim
+from .poly import Poly, poly_mul, roots_z, schur_stable, trim
 
 __all__ = ["ExponentialBound", "exponential_bound", "impulse_response", "max_pole_modulus",
-           "prop3_bounds"]
+           "poles_inside", "prop3_bounds"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -66,6 +67,19 @@ class ExponentialBound:
 def max_pole_modulus(den: Poly) -> float:
     r = roots_z(den)
     return float(np.max(np.abs(r))) if r.size else 0.0
+
+
+def poles_inside(den: Poly, sigma_p: Fraction) -> bool:
+    """Exactly decide that every pole of 1/den lies in |z| < σ_p.
+
+    z0 is a root of z^q den(z^-1) iff w = z0/σ_p is a root of the polynomial with
+    coefficients den_i σ_p^-i, so the exact Jury test of that polynomial decides it
+    (a float pole modulus cannot: a double pole at exactly σ_p comes out 1e-17 below).
+    """
+    den = trim(den)
+    if len(den) <= 1:
+        return True
+    return schur_stable(tuple(c / sigma_p**i for i, c in enumerate(den)))
 
 
 def _integerize(num: Poly, den: Poly) -> tuple[list[int], list[int]]:
@@ -129,7 +143,9 @@ def _lyapunov(den: Poly, sigma_p: Fraction, r_max: float) -> Matrix | None:
             s_inner = float(sigma_p)
         Gf = Fe / s_inner
         try:
-            Pf = scipy.linalg.solve_discrete_lyapunov(Gf.T, np.eye(q))
+            with warnings.catch_warnings():  # ill-conditioning is fine: P is checked exactly
+                warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+                Pf = scipy.linalg.solve_discrete_lyapunov(Gf.T, np.eye(q))
         except (np.linalg.LinAlgError, ValueError):
             continue
         if not np.all(np.isfinite(Pf)):
@@ -154,8 +170,10 @@ def exponential_bound(num: Poly, den: Poly, sigma_p: Fraction, *, name: str = "h
     num, den = trim(num), trim(den)
     if not den or den[0] == 0:
         raise ValueError("den must have a nonzero constant term (a proper, causal filter)")
+    if den[0] < 0:  # h = num/den is unchanged; the ratios below need D0 > 0 (b0 < 0 plants)
+        num, den = tuple(-c for c in num), tuple(-c for c in den)
     r_max = max_pole_modulus(den)
-    if r_max >= float(sigma_p):
+    if sigma_p <= 0 or not poles_inside(den, sigma_p):  # decided exactly
         raise ValueError(f"sigma_p={float(sigma_p):g} does not exceed the largest pole modulus "
                          f"{r_max:.6g} of {name}")
     if len(den) == 1:  # FIR: h vanishes after deg num
