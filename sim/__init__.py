@@ -1,16 +1,20 @@
 """Closed-loop simulation of Cho's laws (24) and (28): one batched kernel, cross-checks.
 
 Public API: :func:`run` (one trace), :func:`simulate` (every run of a spec, Monte-Carlo),
-:func:`modelling_error` (η(k) of (1) along a run), and the types they return.
+:func:`modelling_error` (η(k) of (1) along a run), :func:`observed_mu` (the smallest μ
+with which a run satisfies A2), :func:`crosscheck` (a run against a certificate), and
+the types they return.
 """
 
 from __future__ import annotations
 
 from .controller import Controller, ControllerCoefficients, controller_coefficients
+from .crosscheck import BoundCheck, CheckStatus, crosscheck, observed_mu
 from .eta import Eta, EtaMode
 from .run import Trace, modelling_error, run
-from .simulate import MonteCarloSummary, RunResult, SimulationResult, run_result, simulate
+from .simulate import MonteCarloResult, MonteCarloSummary, RunResult, SimulationResult, run_result, simulate
 
-__all__ = ["Controller", "ControllerCoefficients", "Eta", "EtaMode", "MonteCarloSummary",
-           "RunResult", "SimulationResult", "Trace", "controller_coefficients",
-           "modelling_error", "run", "run_result", "simulate"]
+__all__ = ["BoundCheck", "CheckStatus", "Controller", "ControllerCoefficients", "Eta", "EtaMode",
+           "MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "Trace",
+           "controller_coefficients", "crosscheck", "modelling_error", "observed_mu", "run",
+           "run_result", "simulate"]

@@ -14,8 +14,10 @@ document is its JSON).  Statistics, in the reference unit:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -26,11 +28,13 @@ from slidecert.spec import Spec
 
 from .batch import Batch, run_batch
 from .controller import Controller, controller_coefficients
+from .crosscheck import BoundCheck, CheckStatus
+from .crosscheck import crosscheck as check_bounds
 from .eta import Eta, EtaMode
 from .families import Draw, draw_members
 from .run import Trace, run
 
-__all__ = ["MonteCarloSummary", "RunResult", "SimulationResult", "run_result", "simulate"]
+__all__ = ["MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "run_result", "simulate"]
 
 MC_CHUNK = 8192
 """Monte-Carlo members per kernel call (bounds the memory of one call)."""
@@ -59,9 +63,6 @@ class MonteCarloSummary:
 
     controller: Controller
     members: int
-    seed: int
-    families: tuple[str, ...]
-    members_per_family: tuple[int, ...]
     diverged: int
     inside_boundary_layer: int
     worst_rms_error: float
@@ -72,7 +73,18 @@ class MonteCarloSummary:
     worst_member: int | None  # index of the largest RMS error among non-diverged members
     worst_member_num: tuple[float, ...] | None
     worst_member_den: tuple[float, ...] | None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MonteCarloResult:
+    """A Monte-Carlo sweep: N members drawn from the families, run under each controller."""
+
+    members: int
+    seed: int
+    families: tuple[str, ...]
+    members_per_family: tuple[int, ...]
     plant_steps: int
+    by_controller: tuple[MonteCarloSummary, ...]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -88,7 +100,14 @@ class SimulationResult:
     eta_mode: EtaMode
     mu: float
     runs: tuple[RunResult, ...]
-    monte_carlo: tuple[MonteCarloSummary, ...] = ()
+    monte_carlo: MonteCarloResult | None = None
+    certificate_verdict: str | None = None  # None: no cross-check was asked for
+    checks: tuple[BoundCheck, ...] = ()
+
+    @property
+    def violated_claims(self) -> tuple[BoundCheck, ...]:
+        """Bounds the certificate claims that a run violates (a contradiction)."""
+        return tuple(c for c in self.checks if c.claimed and c.status is CheckStatus.VIOLATED)
 
 
 def _controllers(controller: Controller | str) -> tuple[Controller, ...]:
@@ -146,7 +165,8 @@ def _resolve_eta(spec: Spec, eta_mode: EtaMode | str | None, mu: float | None, s
 
 def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | str = "both",
              monte_carlo: int = 0, seed: int = 0, eta_mode: EtaMode | str | None = None,
-             mu: float | None = None, design: Design | None = None) -> SimulationResult:
+             mu: float | None = None, design: Design | None = None,
+             crosscheck: bool = True, certificate: Any = None) -> SimulationResult:
     """Run every (true plant, controller) pair of ``spec``; optionally a Monte-Carlo sweep.
 
     Parameters
@@ -164,6 +184,11 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | s
         Additive η(k) with |η(k)| <= μ m(k) (A2) on every run; μ from ``mu`` or the spec.
     design : Design, optional
         Overrides ``spec.design``.
+    crosscheck : bool
+        Compare every run with the certificate's bounds (:mod:`.crosscheck`).
+    certificate : Certificate, optional
+        The certificate to compare with (default: ``certify(spec)``, the paper's chain;
+        with ``design`` given, the certificate of the spec with that design).
     """
     ctrls = _controllers(controller)
     des = design or spec.design
@@ -177,18 +202,34 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | s
             raise SpecError("plant", f"no true plant named {plant!r}; the spec has {names}")
     runs = tuple(run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs))
                  for tp in plants for c in ctrls)
+    checks: tuple[BoundCheck, ...] = ()
+    verdict = None
+    if crosscheck:
+        if certificate is None:
+            from slidecert.analysis.certificate import certify
+
+            certificate = certify(dataclasses.replace(spec, design=des))
+        verdict = str(getattr(certificate.verdict, "value", certificate.verdict))
+        checks = tuple(ch for r in runs if r.trace is not None
+                       for ch in check_bounds(r.trace, certificate, spec.plant))
     T = spec.reference.steps
     steady = min(T, spec.simulation.steady_revs * spec.reference.points_per_rev)
-    mc: tuple[MonteCarloSummary, ...] = ()
+    mc = None
     if monte_carlo:
         if spec.plant.Ts is None:
             raise SpecError("plant.Ts", "Monte-Carlo families are continuous: the nominal "
                             "plant needs Ts")
         draw = draw_members(spec.families, monte_carlo, float(spec.plant.Ts), seed)
-        mc = tuple(_monte_carlo(spec, des, c, draw, seed, eta) for c in ctrls)
+        mc = MonteCarloResult(
+            members=monte_carlo, seed=seed, families=tuple(f.name for f in spec.families),
+            members_per_family=tuple(int(np.sum(draw.family == i))
+                                     for i in range(len(spec.families))),
+            plant_steps=monte_carlo * T * len(ctrls),
+            by_controller=tuple(_monte_carlo(spec, des, c, draw, seed, eta) for c in ctrls))
     return SimulationResult(title=spec.title, unit=spec.reference.unit, steps=T,
                             steady_steps=steady, Phi=float(des.Phi), K=float(des.K),
-                            eta_mode=eta.mode, mu=eta.mu, runs=runs, monte_carlo=mc)
+                            eta_mode=eta.mode, mu=eta.mu, runs=runs, monte_carlo=mc,
+                            certificate_verdict=verdict, checks=checks)
 
 
 def _monte_carlo(spec: Spec, design: Design, controller: Controller, draw: Draw, seed: int,
@@ -216,15 +257,11 @@ def _monte_carlo(spec: Spec, design: Design, controller: Controller, draw: Draw,
     def _max(x: np.ndarray) -> float:
         return float(np.max(x[ok])) if ok.any() else math.nan
 
-    fam_names = tuple(f.name for f in spec.families)
-    per_fam = tuple(int(np.sum(draw.family == i)) for i in range(len(fam_names)))
     return MonteCarloSummary(
-        controller=controller, members=total, seed=seed, families=fam_names,
-        members_per_family=per_fam, diverged=int(diverged.sum()),
+        controller=controller, members=total, diverged=int(diverged.sum()),
         inside_boundary_layer=int(inside.sum()), worst_rms_error=_max(rms),
         median_rms_error=float(np.median(rms[ok])) if ok.any() else math.nan,
         worst_peak_error=_max(peak_e), worst_peak_u=_max(peak_u),
         worst_max_abs_s_steady=_max(peak_s), worst_member=worst,
         worst_member_num=None if worst is None else tuple(float(x) for x in draw.num[worst]),
-        worst_member_den=None if worst is None else tuple(float(x) for x in draw.den[worst]),
-        plant_steps=total * T)
+        worst_member_den=None if worst is None else tuple(float(x) for x in draw.den[worst]))

@@ -1,0 +1,146 @@
+"""``slidecert simulate SPEC [--plant NAME] [--controller ptc|robust|both] [--trace-dir DIR]
+[--monte-carlo N --seed S] [--eta none|random|adversarial --mu X] [--figures DIR]``.
+
+Exit 0 when no bound the certificate claims is violated by a run; 1 when one is (said
+loudly on stderr); 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+__all__ = ["add_arguments", "format_result", "run"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", help="spec file (TOML)")
+    p.add_argument("--plant", default=None, help="only the true plant of this name")
+    p.add_argument("--controller", choices=["ptc", "robust", "both"], default="both",
+                   help="perfect tracking (24), the robust law (28), or both (default)")
+    p.add_argument("--trace-dir", default=None, metavar="DIR",
+                   help="write one CSV per run: k,y_m,y,u,s,e,m,eta_2")
+    p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
+                   help="draw N members in total from the spec's [[families]]")
+    p.add_argument("--seed", type=int, default=0, help="seed of the draw and of random eta")
+    p.add_argument("--eta", choices=["none", "random", "adversarial"], default="none",
+                   help="additive modelling error |eta(k)| <= mu m(k) (A2) on every run")
+    p.add_argument("--mu", type=float, default=None,
+                   help="mu of the additive eta (default: uncertainty.mu of the spec)")
+    p.add_argument("--no-crosscheck", action="store_true",
+                   help="skip the comparison with the certificate's bounds")
+    p.add_argument("--figures", default=None, metavar="DIR",
+                   help="draw Figs. 5-8 of the paper into DIR (PDF)")
+
+
+def _f(x: float, spec: str = ".4g") -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return format(x, spec)
+
+
+def format_result(res: object) -> str:
+    """Human-readable tables of a SimulationResult."""
+    from slidecert.sim import SimulationResult
+
+    assert isinstance(res, SimulationResult)
+    u = res.unit
+    lines = [f"{res.title}",
+             f"{res.steps} steps, steady window = last {res.steady_steps}; Phi = {res.Phi:g}, "
+             f"K = {res.K:g}; eta: {res.eta_mode.value}"
+             + (f" (mu = {res.mu:g})" if res.mu else ""), "",
+             f"{'plant':<18} {'law':<7} {'rms e':>10} {'peak e':>10} {'peak |u|':>10} "
+             f"{'max|s| st':>10} {'|s|<Phi':>7} {'diverged':>9} {'rho':>8}",
+             f"{'':<18} {'':<7} {'[' + u + ']':>10} {'[' + u + ']':>10} {'':>10} "
+             f"{'[' + u + ']':>10}"]
+    for r in res.runs:
+        div = f"at {r.diverged_at}" if r.diverged else "no"
+        lines.append(f"{r.plant:<18} {r.controller.value:<7} {_f(r.rms_error):>10} "
+                     f"{_f(r.peak_error):>10} {_f(r.peak_u):>10} {_f(r.max_abs_s_steady):>10} "
+                     f"{'yes' if r.inside_boundary_layer else 'no':>7} {div:>9} "
+                     f"{_f(r.spectral_radius, '.4f'):>8}")
+    if res.monte_carlo is not None:
+        mc = res.monte_carlo
+        fams = ", ".join(f"{n} ({c})" for n, c in zip(mc.families, mc.members_per_family,
+                                                       strict=True))
+        lines += ["", f"Monte-Carlo: {mc.members} members (seed {mc.seed}) from {fams}"]
+        for s in mc.by_controller:
+            lines.append(f"  {s.controller.value:<7} diverged {s.diverged}, |s|<Phi in steady "
+                         f"state {s.inside_boundary_layer}; rms e worst {_f(s.worst_rms_error)}"
+                         f" median {_f(s.median_rms_error)} {u}; peak e worst "
+                         f"{_f(s.worst_peak_error)} {u}; peak |u| worst {_f(s.worst_peak_u)}")
+    if res.certificate_verdict is not None:
+        lines += _format_checks(res)
+    return "\n".join(lines)
+
+
+def _format_checks(res: object) -> list[str]:
+    """Bounds (rows) x runs (columns): the worst observed ratio; '!' violated, '*' claimed."""
+    from slidecert.sim import CheckStatus, SimulationResult
+
+    assert isinstance(res, SimulationResult)
+    runs = [(r.plant, r.controller) for r in res.runs]
+    refs: list[str] = []
+    table: dict[tuple[str, str, object], str] = {}
+    for c in res.checks:
+        if c.ref not in refs:
+            refs.append(c.ref)
+        mark = ("!" if c.status is CheckStatus.VIOLATED else " ") + ("*" if c.claimed else " ")
+        table[(c.ref, c.plant, c.controller)] = f"{_f(c.worst_ratio, '.3g')}{mark}"
+    w = 16
+    lines = ["", f"cross-check: worst observed / bound (certificate verdict: "
+             f"{res.certificate_verdict}; '!' violated, '*' claimed = certified and A2 holds "
+             "on the run)",
+             f"  {'bound':<14}" + "".join(f"{p[:w - 1]:>{w}}" for p, _ in runs),
+             f"  {'':<14}" + "".join(f"{c.value:>{w}}" for _, c in runs)]
+    for ref in refs:
+        lines.append(f"  {ref:<14}" + "".join(f"{table.get((ref, p, c), '-'):>{w}}"
+                                             for p, c in runs))
+    bad = res.violated_claims
+    lines.append("")
+    if bad:
+        lines.append(f"CLAIMED BOUNDS VIOLATED: {len(bad)}")
+    elif res.certificate_verdict == "certified":
+        lines.append("no claimed bound is violated")
+    else:
+        lines.append("no bound is claimed (the design is not certified): the ratios are "
+                     "information")
+    return lines
+
+
+def run(args: argparse.Namespace) -> int:
+    from slidecert.errors import SpecError
+    from slidecert.jsonout import dumps
+    from slidecert.sim import simulate
+    from slidecert.spec import load
+
+    spec = load(args.spec)
+    if args.monte_carlo < 0:
+        raise SpecError("--monte-carlo", f"N={args.monte_carlo} must be >= 0")
+    if args.mu is not None and not (math.isfinite(args.mu) and args.mu >= 0):
+        raise SpecError("--mu", f"mu={args.mu} must be a finite number >= 0 (A2)")
+    res = simulate(spec, plant=args.plant, controller=args.controller,
+                   monte_carlo=args.monte_carlo, seed=args.seed, eta_mode=args.eta, mu=args.mu,
+                   crosscheck=not args.no_crosscheck)
+    if args.trace_dir:
+        out = Path(args.trace_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        for r in res.runs:
+            if r.trace is not None:
+                safe = "".join(ch if ch.isalnum() else "_" for ch in r.plant).strip("_")
+                r.trace.to_csv(out / f"{safe}_{r.controller.value}.csv")
+    if args.figures:
+        from slidecert.sim.figures import make_figures
+
+        make_figures(spec, args.figures)
+    print(dumps(res) if args.json else format_result(res))
+    bad = res.violated_claims
+    if bad:
+        for c in bad:
+            sys.stderr.write(f"slidecert: VIOLATED: {c.ref} ({c.statement}) on plant {c.plant!r}"
+                             f" under {c.controller.value}: worst ratio {c.worst_ratio:.6g} at "
+                             f"k={c.worst_step}, although the certificate claims it\n")
+        return 1
+    return 0
