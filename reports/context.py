@@ -8,6 +8,8 @@ formats, it does not compute.  Plain strings are escaped by the environment; LaT
 from __future__ import annotations
 
 import datetime as _dt
+import math
+import re
 from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
@@ -17,10 +19,23 @@ from slidecert.analysis import conditions as cd
 
 from .escape import Latex, fmt_num, latex_escape
 from .formulas import poly_latex, substituted, symbolic
-from .inputs import ReportInputs
+from .inputs import NOT_AVAILABLE, ReportInputs
 from .paper_values import PAPER_PLANT, is_paper_plant
 
-__all__ = ["build_context"]
+__all__ = ["FIGURE_CAPTIONS", "build_context"]
+
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_.-]+\.pdf")
+
+FIGURE_CAPTIONS: tuple[tuple[str, str], ...] = (
+    ("fig5", "Desired noncircular shape (the paper's Fig. 5)."),
+    ("fig6", "Extended desired trajectory $y_m(k)$ (the paper's Fig. 6)."),
+    ("fig7", "Control input and output error under order uncertainty (64), "
+             "PTC (24) and robust law (28) (the paper's Fig. 7)."),
+    ("fig8", "Output error for several boundary layers $\\Phi$ under parameter "
+             "uncertainty (63) (the paper's Fig. 8)."),
+    ("mu0_frontier", "Design search: the admissible $\\mu_0$ frontier."),
+)
+"""Figure key -> caption (LaTeX written here, not user text), in the paper's numbering."""
 
 
 def _verdict_word(v: Any) -> str:
@@ -186,6 +201,46 @@ def conditions_context(cert: Any) -> dict[str, Any]:
             "notes": list(cert.notes), "audited": bool(audited)}
 
 
+def _f(x: Any) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.inf
+
+
+def simulation_context(sim: Any) -> dict[str, Any]:
+    """The table of runs and the cross-check of every certified bound against each run."""
+    runs = [{"plant": r.plant, "controller": _verdict_word(r.controller),
+             "rms": r.rms_error, "peak_e": r.peak_error, "peak_u": r.peak_u,
+             "max_s": r.max_abs_s_steady,
+             "inside": "yes" if r.inside_boundary_layer else "no",
+             "diverged": f"at k={r.diverged_at}" if r.diverged else "no",
+             "rho": r.spectral_radius} for r in sim.runs]
+    checks = list(getattr(sim, "checks", ()))
+    columns = []  # one column per run, in the order of the runs
+    for c in checks:
+        key = (c.plant, _verdict_word(c.controller))
+        if key not in columns:
+            columns.append(key)
+    table: dict[str, dict[str, Any]] = {}
+    for c in checks:
+        row = table.setdefault(c.ref, {"ref": c.ref, "statement": c.statement,
+                                       "bound": _f(c.bound), "cells": {}})
+        row["cells"][(c.plant, _verdict_word(c.controller))] = {
+            "ratio": _f(c.worst_ratio), "violated": _verdict_word(c.status) == "violated",
+            "claimed": bool(c.claimed)}
+    rows = [{**row, "cells": [row["cells"].get(col) for col in columns]}
+            for row in table.values()]
+    violated = [c for c in checks if c.claimed and _verdict_word(c.status) == "violated"]
+    return {"runs": runs, "checks": rows, "columns": [{"plant": p, "law": law}
+                                                     for p, law in columns],
+            "violated": [{"ref": c.ref, "plant": c.plant,
+                          "controller": _verdict_word(c.controller)} for c in violated], "unit": sim.unit,
+            "steps": sim.steps, "steady_steps": sim.steady_steps, "Phi": sim.Phi, "K": sim.K,
+            "eta_mode": _verdict_word(sim.eta_mode), "mu": sim.mu,
+            "verdict": getattr(sim, "certificate_verdict", None)}
+
+
 def build_context(inputs: ReportInputs) -> dict[str, Any]:
     """The whole template context."""
     spec = inputs.spec
@@ -196,8 +251,12 @@ def build_context(inputs: ReportInputs) -> dict[str, Any]:
         "tex": inputs.tex,
         "missing": {p.name: p.missing for p in (inputs.certificate, inputs.audit,
                                                 inputs.simulation, inputs.search)},
-        "figures": {name: f"figures/{path.name}" for name, path in inputs.figures.items()},
+        "figures": {name: Latex(f"figures/{path.name}") for name, path in inputs.figures.items()
+                    if _SAFE_NAME.fullmatch(path.name)},
+        "figure_captions": [(key, Latex(cap)) for key, cap in FIGURE_CAPTIONS],
     }
+    ctx["missing"]["figures"] = NOT_AVAILABLE
+    ctx["missing"]["crosscheck"] = NOT_AVAILABLE
     if inputs.certificate.ok:
         cert = inputs.certificate.result
         ctx["cert"] = {
@@ -205,5 +264,7 @@ def build_context(inputs: ReportInputs) -> dict[str, Any]:
             "bounds": bounds_context(cert), "exp": exponential_context(cert),
             "chain": chain_context(cert), "cond": conditions_context(cert),
         }
+    if inputs.simulation.ok:
+        ctx["sim"] = simulation_context(inputs.simulation.result)
     ctx["esc"] = latex_escape
     return ctx

@@ -14,12 +14,13 @@ from __future__ import annotations
 import importlib
 import importlib.metadata
 import importlib.util
+import inspect
 import platform
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DEPENDENCIES", "Part", "ReportInputs", "available", "gather", "versions"]
+__all__ = ["DEPENDENCIES", "NOT_AVAILABLE", "Part", "ReportInputs", "available", "gather", "versions"]
 
 DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarabel",
                 "z3-solver", "jinja2", "matplotlib", "hypothesis")
@@ -95,11 +96,15 @@ def _audit() -> Part:
     return Part(name="audit", missing=f"the audit of the paper's claims is {NOT_AVAILABLE}")
 
 
-def _simulation(spec: Any) -> Part:
+def _simulation(spec: Any, certificate: Part) -> Part:
     if available("slidecert.sim"):
         mod = importlib.import_module("slidecert.sim")
         if hasattr(mod, "simulate"):
-            return Part(name="simulation", result=mod.simulate(spec))
+            params = inspect.signature(mod.simulate).parameters
+            kwargs: dict[str, Any] = {}
+            if certificate.ok and "certificate" in params:  # cross-check against this one
+                kwargs["certificate"] = certificate.result
+            return Part(name="simulation", result=mod.simulate(spec, **kwargs))
     return Part(name="simulation", missing=f"closed-loop simulation is {NOT_AVAILABLE}")
 
 
@@ -127,7 +132,7 @@ def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
     figdir.mkdir(parents=True, exist_ok=True)
     cert = _certificate(spec)
     audit = _audit()
-    sim = (_simulation(spec) if with_simulation
+    sim = (_simulation(spec, cert) if with_simulation
            else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
     search = (_search(spec) if with_search
               else Part(name="search", missing="design search skipped (--no-search)"))

@@ -44,7 +44,8 @@ def _g6(x: float) -> str:
 def test_example_writes_pdf_tex_and_figures(example_report: tuple[Path, str]) -> None:
     """report.pdf (several pages, text extractable), report.tex and figures/ exist."""
     out, text = example_report
-    assert (out / "report.tex").is_file() and (out / "figures").is_dir()
+    assert (out / "report.tex").is_file()
+    assert (out / "figures").is_dir()
     info = subprocess.run(["pdfinfo", str(out / "report.pdf")], capture_output=True, text=True,
                           check=True).stdout
     pages = int(re.search(r"Pages:\s+(\d+)", info).group(1))  # type: ignore[union-attr]
@@ -123,7 +124,8 @@ def test_missing_pdflatex_exit_1_with_message(tmp_path: Path, monkeypatch: pytes
     status = main(["report", str(EXAMPLE), "-o", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert status == 1
-    assert "pdflatex not found" in err and "texlive-latex-base" in err
+    assert "pdflatex not found" in err
+    assert "texlive-latex-base" in err
     assert "Traceback" not in err
     assert not (tmp_path / "out" / "report.pdf").exists()
 
