@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
 
+import slidecert
 from slidecert.analysis import bounds as bd
 from slidecert.analysis import conditions as cd
 
@@ -241,6 +242,54 @@ def simulation_context(sim: Any) -> dict[str, Any]:
             "verdict": getattr(sim, "certificate_verdict", None)}
 
 
+_REFUTED = ("invalid", "typo")
+
+
+def _value_text(v: Any) -> str:
+    if isinstance(v, float | Fraction):
+        return f"{float(v):.6g}"
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_value_text(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}={_value_text(x)}" for k, x in v.items()) + "}"
+    return str(getattr(v, "value", v))
+
+
+def audit_context(audit: Any, cert: Any | None) -> dict[str, Any]:
+    """Every claim with its verdict and counterexample; the certificate steps they touch."""
+    rows = []
+    for c in audit.claims:
+        cx = c.counterexample
+        rows.append({"ref": c.ref, "statement": c.statement, "kind": _verdict_word(c.kind),
+                     "verdict": _verdict_word(c.verdict), "method": c.method,
+                     "counterexample": (", ".join(f"{k}={_value_text(v)}" for k, v in cx.items())
+                                        if cx else ""),
+                     "correction": c.correction or "",
+                     "correction_verdict": (_verdict_word(c.correction_verdict)
+                                            if c.correction_verdict is not None else ""),
+                     "reason": c.reason})
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+    steps = []
+    not_audited: list[str] = []
+    if cert is not None:
+        by_ref = {c.ref: c for c in audit.claims}
+        for ref in cert.rests_on:
+            claim = by_ref.get(ref)
+            verdict = _verdict_word(claim.verdict) if claim is not None else "not audited"
+            upstream = ([u for u in claim.rests_on if u in by_ref
+                         and _verdict_word(by_ref[u].verdict) in _REFUTED]
+                        if claim is not None else [])
+            if claim is None:
+                not_audited.append(ref)
+            elif verdict in _REFUTED or upstream or verdict == "undecided":
+                steps.append({"ref": ref, "verdict": verdict, "upstream": ", ".join(upstream)})
+    return {"rows": rows, "counts": sorted(counts.items()), "steps": steps,
+            "not_audited": ", ".join(not_audited),
+            "seconds": getattr(audit, "seconds", None), "has_cert": cert is not None}
+
+
 def build_context(inputs: ReportInputs) -> dict[str, Any]:
     """The whole template context."""
     spec = inputs.spec
@@ -248,6 +297,7 @@ def build_context(inputs: ReportInputs) -> dict[str, Any]:
         "spec": spec_context(spec),
         "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "versions": [{"name": n, "version": v} for n, v in inputs.versions],
+        "toolkit_version": slidecert.__version__,
         "tex": inputs.tex,
         "missing": {p.name: p.missing for p in (inputs.certificate, inputs.audit,
                                                 inputs.simulation, inputs.search)},
@@ -266,5 +316,8 @@ def build_context(inputs: ReportInputs) -> dict[str, Any]:
         }
     if inputs.simulation.ok:
         ctx["sim"] = simulation_context(inputs.simulation.result)
+    if inputs.audit.ok:
+        ctx["audit"] = audit_context(inputs.audit.result,
+                                     inputs.certificate.result if inputs.certificate.ok else None)
     ctx["esc"] = latex_escape
     return ctx

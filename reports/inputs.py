@@ -91,7 +91,7 @@ def _certificate(spec: Any) -> Part:
 def _audit() -> Part:
     if available("slidecert.proofs.audit"):
         mod = importlib.import_module("slidecert.proofs")
-        if hasattr(mod, "audit"):
+        if callable(getattr(mod, "audit", None)):  # the function, not the module proofs.audit
             return Part(name="audit", result=mod.audit())
     return Part(name="audit", missing=f"the audit of the paper's claims is {NOT_AVAILABLE}")
 

@@ -137,3 +137,55 @@ def test_bad_spec_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert main(["report", str(bad), "-o", str(tmp_path / "out")]) == 2
     assert "design.Phi" in capsys.readouterr().err
     assert not (tmp_path / "out" / "report.pdf").exists()
+
+
+@needs_tex
+def test_audit_section_renders_claims_and_refuted_steps(tmp_path: Path) -> None:
+    """An audit result (duck-typed) is tabulated; a refuted claim the certificate uses is named."""
+    import dataclasses
+
+    from slidecert.reports import compile_report, render
+    from slidecert.reports.inputs import Part, ReportInputs
+
+    @dataclasses.dataclass(frozen=True)
+    class Claim:
+        ref: str
+        statement: str
+        kind: str
+        verdict: str
+        method: str
+        counterexample: dict[str, object] | None
+        correction: str | None
+        correction_verdict: str | None
+        rests_on: tuple[str, ...]
+        reason: str
+
+    @dataclasses.dataclass(frozen=True)
+    class Audit:
+        claims: tuple[Claim, ...]
+        seconds: float
+
+    spec = slidecert.load(EXAMPLE)
+    cert = slidecert.certify(spec)
+    audit = Audit(seconds=1.0, claims=(
+        Claim(ref="(22)", statement="nu_2 = 1 + 3 rho_1 rho_2 n (d-1) sigma^(-n-(d-1))",
+              kind="inequality", verdict="invalid", method="sympy",
+              counterexample={"n": 2, "d": 1, "sigma": 0.9, "eta": [1.5, -2.25]},
+              correction="(A.15) line 1", correction_verdict="holds", rests_on=("(A.15).1",),
+              reason="the 3-term collapse drops rho_2 (d-1) sigma^-(d-1) & 50% of #cases"),
+        Claim(ref="(41)", statement="C_l(1) > 0 bounds m", kind="implication", verdict="holds",
+              method="z3", counterexample=None, correction=None, correction_verdict=None,
+              rests_on=("(22)",), reason="proved"),
+    ))
+    inputs = ReportInputs(spec=spec, certificate=Part(name="certificate", result=cert),
+                          audit=Part(name="audit", result=audit),
+                          simulation=Part(name="simulation", missing="skipped"),
+                          search=Part(name="search", missing="skipped"))
+    done = compile_report(render(inputs), None, tmp_path, timeout=60)
+    text = _text(done.pdf)
+    flat = text.replace(" ", "").replace("\n", "")
+    assert "sigma=0.9" in flat
+    assert "eta=[1.5,-2.25]" in flat
+    assert "&50%of#cases" in flat
+    assert "invalid" in text
+    assert "(41)" in text  # the step (41) rests on the refuted (22)
