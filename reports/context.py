@@ -185,15 +185,39 @@ def chain_context(cert: Any) -> dict[str, Any]:
         ("(51)", Latex("\\lambda"), cd.lambda_expr, cert.lambda_),
         ("(57)", Latex("|s(\\infty)|\\leq"), cd.band_expr, cert.steady_band),
     ]
-    return {"rows": [{"ref": r, "name": n, "expr": symbolic(e), "value": v}
+    reals = _chain_values(cert)
+    return {"rows": [{"ref": r, "name": n, "expr": symbolic(e),
+                      "substituted": substituted(e, {}, {k: reals[k] for k in e.free_symbols
+                                                         if k in reals}),
+                      "value": v}
                      for r, n, e, v in rows],
             "mu": cert.mu, "mu_source": cert.mu_source, "Y_star": cert.Y_star,
             "mu_max_design": cert.mu_max_design, "region": cert.s_decrease_region}
 
 
+def _chain_values(cert: Any) -> dict[Any, object]:
+    """The certificate's value of each symbol of the chain (for the substituted display)."""
+    return {cd.K_p: cert.K_p, cd.sigma_p: cert.sigma_p, bd.sigma: cert.sigma,
+            cd.nu_2: cert.nu_2, cd.d0: cert.d0, cd.mu: cert.mu, cd.Y_star: cert.Y_star,
+            cd.K: cert.K, cd.Phi: cert.Phi, cd.F2: cert.F2, cd.lambda_: cert.lambda_}
+
+
+def _relation_substituted(ref: str, cert: Any) -> Latex | None:
+    if ref not in cd.RELATIONS:
+        return None
+    lhs, op, rhs = cd.RELATIONS[ref]
+    reals = _chain_values(cert)
+
+    def side(e: Any) -> Latex:
+        return substituted(e, {}, {k: reals[k] for k in e.free_symbols if k in reals}, 4)
+
+    return Latex(f"{side(lhs)} {op} {side(rhs)}")
+
+
 def conditions_context(cert: Any) -> dict[str, Any]:
     """The checklist (41)-(58): relation, margin, outcome, detail."""
-    rows = [{"ref": c.ref, "statement": Latex(c.statement), "margin": c.margin,
+    rows = [{"ref": c.ref, "statement": Latex(c.statement),
+             "substituted": _relation_substituted(c.ref, cert), "margin": c.margin,
              "holds": _holds_word(c.holds), "required": c.required, "detail": c.detail}
             for c in cert.conditions]
     audited = dict(cert.rests_on_verdicts)

@@ -26,12 +26,21 @@ def symbolic(expr: sp.Expr) -> Latex:
 
 def substituted(expr: sp.Expr, integers: Mapping[sp.Symbol, int],
                 reals: Mapping[sp.Symbol, object], digits: int = 6) -> Latex:
-    """The expression with the integers substituted (evaluated) and the reals shown unevaluated."""
+    """The expression with the integers substituted (evaluated) and the reals shown as numbers.
+
+    Each real symbol is replaced by a placeholder symbol that sorts like the original, so
+    the printed structure is the symbolic one; the placeholder's LaTeX is then swapped
+    for the rounded number (in parentheses when negative), with explicit ``\\cdot``.
+    """
     partial = expr.subs({s: sp.Integer(v) for s, v in integers.items()})
-    shown = {s: sp.Float(float(sp.N(sp.sympify(v), 30)), digits) for s, v in reals.items()}  # type: ignore[arg-type]
-    with sp.evaluate(False):
-        out = partial.xreplace(shown)
-    return Latex(sp.latex(out))
+    present = sorted((s for s in reals if s in partial.free_symbols), key=lambda s: s.name)
+    holders = {s: sp.Symbol(f"PH{i:03d}x", positive=True) for i, s in enumerate(present)}
+    text = sp.latex(partial.xreplace(holders), mul_symbol="dot")
+    for s, h in holders.items():
+        value = float(sp.N(sp.sympify(reals[s]), 30))  # type: ignore[arg-type]
+        shown = fmt_num(value, digits)
+        text = text.replace(h.name, f"\\left({shown}\\right)" if value < 0 else f"{{{shown}}}")
+    return Latex(text)
 
 
 def poly_latex(coeffs: Sequence[Fraction], var: str = "z^{-1}", digits: int = 6) -> Latex:
