@@ -37,6 +37,9 @@ __all__ = ["BoundCheck", "CheckStatus", "crosscheck", "observed_mu"]
 RATIO_SLACK = 1e-9
 """Relative slack on a ratio before it counts as a violation (float rounding of the run)."""
 
+ETA_RTOL = 1e-12
+"""Rounding allowance on the recomputed η(k), relative to max |y| + max |u| of the run."""
+
 ZERO = 1e-12
 """An observed value below this over a zero bound counts as ratio 0 (rounding, not a signal)."""
 
@@ -74,13 +77,17 @@ def observed_mu(trace: Trace, nominal: Plant) -> tuple[float, int | None]:
     """The smallest μ with which this run satisfies A2: max_k |η(k)| / m(k), and its step.
 
     η(k) is the nominal model's modelling error (1) along the run; steps with m(k) = 0
-    count only if η(k) is not (numerically) zero there, which makes μ infinite.
+    count only if η(k) is not (numerically) zero there, which makes μ infinite.  η is
+    recomputed from u by the nominal model, so an allowance ``ETA_RTOL`` (max|y| + max|u|)
+    for its rounding is subtracted first.
     """
     eta = modelling_error(trace, nominal)
     n = trace.diverged_at if trace.diverged_at is not None else len(eta)
     if n == 0:
         return 0.0, None
-    r = _ratio(eta[:n], trace.m[:n])
+    # η is recomputed by filtering u through the nominal model: allow its rounding
+    atol = ETA_RTOL * float(np.max(np.abs(trace.y[:n])) + np.max(np.abs(trace.u[:n])))
+    r = _ratio(np.maximum(np.abs(eta[:n]) - atol, 0.0), trace.m[:n])
     k = int(np.argmax(r))
     return float(r[k]), k
 
