@@ -54,7 +54,7 @@ def _closed_loop_tfs(nominal: Plant, D1: tuple[Fraction, ...], true: Plant, g: f
     A_t = _poly(true.A)
     C_t = np.concatenate((np.zeros(true.d), _poly(true.B)))
     fb = np.polysub((g * D1f)[::-1], R1[::-1])[::-1]  # g D1 - R1 (ascending)
-    P = np.polysub(np.convolve(A_t, BS1)[::-1], np.convolve(C_t, fb)[::-1])[::-1]
+    P: np.ndarray = np.polysub(np.convolve(A_t, BS1)[::-1], np.convolve(C_t, fb)[::-1])[::-1]
 
     def tf(num: np.ndarray, den: np.ndarray) -> control.TransferFunction:
         N = max(len(num), len(den))  # z^-1 polynomials -> descending powers of z
