@@ -1,0 +1,142 @@
+"""The design search (``slidecert search``): best μ0, a boundary layer, coverage.
+
+1. :func:`~.mu0_search.maximise_mu0`: the certified frontier σ_p -> K_p(σ_p)
+   (:mod:`.lmi_exponential`, LMI and exact modal bound, the tighter kept, exactly
+   re-checked) and the maximum of μ0 = d0_max/ν2 (42) over σ and σ_p, per ν2 form.
+2. :func:`~.boundary_layer.best_boundary_layer` at the best certificate: K, Φ, λ, η0
+   satisfying (47)-(53) with the smallest steady band (56)-(57); and the spec's own
+   Φ, K checked at the same certificate.
+3. :func:`~.coverage.coverage_of_run` for every true plant of the spec along its own
+   closed-loop run of the robust law (28) with the spec's design (simulated by
+   ``slidecert.sim.run``), at the best σ, against the best μ0.
+
+``status`` is ``certified`` when the best (K_p, σ_p) is exactly re-checked and the
+chosen boundary layer satisfies every required condition by a resolved margin;
+``refuted`` when no boundary layer is admissible (the failing condition and its
+margin are in ``boundary_layer.failure``); ``inconclusive`` otherwise (a solver
+status other than optimal, a failed exact re-check, an unresolved margin).
+
+The ν2 form of ``best`` is (A.15) line 1 (``derived``) unless asked otherwise: the
+printed (22) drops terms of its own derivation (for d = 1 it reads ν2 = 1); both
+optima are reported in ``optima``, and the audit decides which is right.
+
+References
+----------
+S. H. Cho, (2), (21)-(22), Propositions 2-3, (36)-(58), (63)-(64), (A.15).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import bounds as bd
+from .boundary_layer import BoundaryLayer, best_boundary_layer, check_boundary_layer
+from .certificate import Verdict
+from .coverage import Coverage, coverage_of_run
+from .mu0_search import Mu0Optimum, SigmaPoint, maximise_mu0
+from .poly import poly_apply
+from .reference import reference_signal
+
+__all__ = ["Run", "SearchResult", "search"]
+
+Run = tuple[str, np.ndarray, np.ndarray, np.ndarray, bool]
+"""One closed-loop run: (plant name, u, y, η0 zero-initial-state residual, diverged)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SearchResult:
+    """Everything ``slidecert search`` reports (see the module docstring)."""
+
+    best: Mu0Optimum
+    optima: tuple[Mu0Optimum, ...]
+    frontier: tuple[SigmaPoint, ...]
+    kp_frontier: tuple[Any, ...]
+    pole_modulus: float
+    boundary_layer: BoundaryLayer
+    spec_design: BoundaryLayer
+    coverage: tuple[Coverage, ...]
+    Y_star: float
+    status: Verdict
+    notes: tuple[str, ...]
+
+    @property
+    def all_covered(self) -> bool:
+        return all(c.covered is True for c in self.coverage)
+
+    def to_data(self) -> dict[str, Any]:
+        """The JSON document of ``search --json``."""
+        from slidecert.jsonout import to_data
+
+        return {"best": self.best.to_data(),
+                "optima": [o.to_data() for o in self.optima],
+                "frontier": to_data(list(self.frontier)),
+                "kp_frontier": [p.to_data() for p in self.kp_frontier],
+                "pole_modulus": self.pole_modulus,
+                "boundary_layer": self.boundary_layer.to_data(),
+                "spec_design": self.spec_design.to_data(),
+                "coverage": [c.to_data() for c in self.coverage],
+                "Y_star": self.Y_star, "status": self.status.value,
+                "notes": list(self.notes)}
+
+
+def _sim_runs(spec: Any) -> list[Run]:
+    """Closed-loop runs of the robust law (28) on every true plant (``slidecert.sim``)."""
+    from slidecert import sim  # runtime import: the simulator sits above analysis
+
+    runs: list[Run] = []
+    for tp in spec.plants:
+        tr = sim.run(spec, tp, sim.Controller.ROBUST)
+        eta_0 = sim.modelling_error(tr, spec.plant)
+        runs.append((tp.name, np.asarray(tr.u), np.asarray(tr.y), np.asarray(eta_0),
+                     bool(tr.diverged)))
+    return runs
+
+
+def search(spec: Any, *, nu_2_form: str = "derived",
+           forms: Sequence[str] = ("derived", "printed"),
+           methods: tuple[str, ...] = ("lmi", "exponential"),
+           runs: Callable[[Any], list[Run]] | None = None) -> SearchResult:
+    """Run the design search on a spec (see the module docstring)."""
+    from slidecert.errors import SpecError
+
+    from .certificate import NU2_FORMS
+
+    if nu_2_form not in NU2_FORMS:
+        raise SpecError("nu_2_form", f"nu_2_form={nu_2_form!r}: one of {', '.join(NU2_FORMS)}")
+    forms = tuple(dict.fromkeys((nu_2_form, *forms)))
+    D1 = spec.design.D1
+    unc = spec.uncertainty
+    res = maximise_mu0(spec.plant, D1, unc, forms=forms, methods=methods)
+    best = next(o for o in res.optima if o.nu_2_form == nu_2_form)
+    notes: list[str] = [f"best uses nu_2 {best.nu_2_ref} ({nu_2_form})"]
+    notes += [f"{o.nu_2_form}: {b}" for o in res.optima for b in o.at_bound]
+
+    Y_star = float(np.max(np.abs(poly_apply(D1, reference_signal(spec.reference)))))  # Y*
+    if unc.mu is not None:
+        mu = bd.to_sympy(unc.mu)
+        mu_source = "spec"
+    else:
+        mu = best.mu0 / 2
+        mu_source = "half of the best mu0 (uncertainty.mu not given)"
+    bl = best_boundary_layer(best.sigma, best.sigma_p, best.K_p, best.nu_2, mu, Y_star,
+                             mu_source=mu_source, eta0=spec.eta0)
+    mine = check_boundary_layer(best.sigma, best.sigma_p, best.K_p, best.nu_2, mu, Y_star,
+                                spec.design.K, spec.design.Phi, mu_source=mu_source)
+    mu0_f = float(best.mu0)
+    cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
+                                  diverged=div)
+                  for name, u, y, eta_0, div in (runs or _sim_runs)(spec))
+    if best.status is not Verdict.CERTIFIED:
+        status = Verdict.INCONCLUSIVE
+        notes.append("the best (K_p, sigma_p) is not certified: "
+                     f"{best.point.inverse.lmi.detail if best.point.inverse.lmi else 'no LMI'}")
+    else:
+        status = bl.status
+    return SearchResult(best=best, optima=res.optima, frontier=res.mu0_frontier,
+                        kp_frontier=res.kp_frontier, pole_modulus=res.pole_modulus,
+                        boundary_layer=bl, spec_design=mine, coverage=cover, Y_star=Y_star,
+                        status=status, notes=tuple(notes))

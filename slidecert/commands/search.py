@@ -1,0 +1,68 @@
+"""``slidecert search SPEC``: best μ0, an admissible boundary layer, "is my plant covered?".
+
+Exit status 0 when the search is ``certified`` and every true plant of the spec is
+covered (its μ_needed <= μ0); 1 otherwise (computed, but negative); 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("spec", help="spec file (TOML)")
+    parser.add_argument("--nu2", choices=("derived", "printed"), default="derived",
+                        help="nu_2 form of 'best': (A.15) line 1 (derived, default) or (22)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from slidecert.analysis.search import search
+    from slidecert.jsonout import dumps
+    from slidecert.spec import load
+
+    spec = load(args.spec)
+    result = search(spec, nu_2_form=args.nu2)
+    if args.json:
+        print(dumps(result))
+    else:
+        print(render(result))
+    return 0 if result.status.value == "certified" and result.all_covered else 1
+
+
+def render(result: object) -> str:
+    """Plain-text summary of a :class:`~slidecert.analysis.search.SearchResult`."""
+    r = result  # typed loosely: heavy imports stay inside run()
+    b = r.best  # type: ignore[attr-defined]
+    lines = [f"status: {r.status.value}",  # type: ignore[attr-defined]
+             f"best mu0 = {float(b.mu0):.6g}  (nu_2 {b.nu_2_ref}, sigma = {float(b.sigma):.6g}, "
+             f"sigma_p = {float(b.sigma_p):.9g}, K_p = {float(b.K_p):.6g}; "
+             f"pole modulus of A/(D1 B) = {r.pole_modulus:.9g})"]  # type: ignore[attr-defined]
+    for o in r.optima:  # type: ignore[attr-defined]
+        if o is not b:
+            lines.append(f"  with nu_2 {o.nu_2_ref}: mu0 = {float(o.mu0):.6g} at sigma = "
+                         f"{float(o.sigma):.6g}, sigma_p = {float(o.sigma_p):.9g}")
+    for name, bl in (("boundary layer (search)", r.boundary_layer),  # type: ignore[attr-defined]
+                     ("spec design", r.spec_design)):  # type: ignore[attr-defined]
+        d = bl.to_data()
+        if d["K"] is None:
+            lines.append(f"{name}: none admissible at mu = {d['mu']:.6g}: {d['failure']}")
+            continue
+        lines.append(f"{name}: K = {d['K']:.6g}, Phi = {d['Phi']:.6g}, lambda = "
+                     f"{d['lambda']:.6g}, eta0 = {d['eta0']:.6g}, F2 = {d['F2']:.6g}, "
+                     f"steady band = {d['steady_band']:.6g}  [{d['status']}] at mu = "
+                     f"{d['mu']:.6g} ({d['mu_source']})")
+        if d["failure"]:
+            lines.append(f"  {d['failure']}")
+    lines.append(f"coverage at sigma = {float(b.sigma):.6g} (A2 along each plant's own run):")
+    for c in r.coverage:  # type: ignore[attr-defined]
+        if c.mu_needed is None:
+            lines.append(f"  {c.plant}: {c.reason}")
+            continue
+        lines.append(f"  {c.plant}: mu_needed in [{c.mu_needed_lower:.6g}, {c.mu_needed:.6g}], "
+                     f"mu0 = {c.mu0:.6g}, factor {c.factor:.4g}: "
+                     f"{'covered' if c.covered else 'NOT covered' if c.covered is False else '?'}"
+                     f" ({c.reason}); sup|A eta|/m = {c.equation_error:.6g}")
+    lines += [f"note: {n}" for n in r.notes]  # type: ignore[attr-defined]
+    return "\n".join(lines)
