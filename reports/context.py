@@ -314,6 +314,35 @@ def audit_context(audit: Any, cert: Any | None) -> dict[str, Any]:
             "seconds": getattr(audit, "seconds", None), "has_cert": cert is not None}
 
 
+def _bl_context(bl: Any) -> dict[str, Any]:
+    return {"origin": bl.origin, "K": bl.K, "Phi": bl.Phi, "lambda_": bl.lambda_,
+            "eta0": bl.eta0, "F2": bl.F2, "band": bl.steady_band, "band_inf": bl.band_infimum,
+            "mu": bl.mu, "mu_source": bl.mu_source, "status": _verdict_word(bl.status),
+            "failure": bl.failure,
+            "conditions": [{"ref": c.ref, "statement": Latex(c.statement), "margin": c.margin,
+                            "holds": _holds_word(c.holds), "required": c.required}
+                           for c in bl.conditions]}
+
+
+def search_context(res: Any) -> dict[str, Any]:
+    """Best μ0 per ν2 form, the chosen and the spec's boundary layer, the coverage table."""
+    optima = [{"form": o.nu_2_form, "ref": o.nu_2_ref, "mu0": o.mu0, "sigma": o.sigma,
+               "sigma_p": o.sigma_p, "K_p": o.K_p, "nu_2": o.nu_2, "d0_max": o.d0_max,
+               "status": _verdict_word(o.status), "at_bound": "; ".join(o.at_bound),
+               "best": o is res.best or o.nu_2_form == res.best.nu_2_form}
+              for o in res.optima]
+    coverage = [{"plant": c.plant, "lower": c.mu_needed_lower, "upper": c.mu_needed,
+                 "mu0": c.mu0, "factor": c.factor, "eq_error": c.equation_error,
+                 "covered": ("yes" if c.covered else "no") if c.covered is not None
+                 else "undecided",
+                 "status": _verdict_word(c.status), "reason": c.reason} for c in res.coverage]
+    return {"status": _verdict_word(res.status), "optima": optima,
+            "best_form": res.best.nu_2_form, "best_mu0": res.best.mu0,
+            "chosen": _bl_context(res.boundary_layer), "mine": _bl_context(res.spec_design),
+            "coverage": coverage, "Y_star": res.Y_star, "notes": list(res.notes),
+            "pole": res.pole_modulus}
+
+
 def build_context(inputs: ReportInputs) -> dict[str, Any]:
     """The whole template context."""
     spec = inputs.spec
@@ -340,6 +369,8 @@ def build_context(inputs: ReportInputs) -> dict[str, Any]:
         }
     if inputs.simulation.ok:
         ctx["sim"] = simulation_context(inputs.simulation.result)
+    if inputs.search.ok:
+        ctx["search"] = search_context(inputs.search.result)
     if inputs.audit.ok:
         ctx["audit"] = audit_context(inputs.audit.result,
                                      inputs.certificate.result if inputs.certificate.ok else None)

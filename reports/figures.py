@@ -12,7 +12,7 @@ from typing import Any
 
 __all__ = ["mu0_frontier_figure", "search_figures"]
 
-_RC = {"pdf.fonttype": 42, "font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
+_RC: Any = {"pdf.fonttype": 42, "font.size": 9, "axes.grid": True, "grid.alpha": 0.3,
        "axes.spines.top": False, "axes.spines.right": False}
 
 _FORM_LABEL = {"derived": "$\\nu_2$ derived, (A.15) line 1", "printed": "$\\nu_2$ printed, (22)"}
@@ -62,12 +62,11 @@ def mu0_frontier_figure(points: Iterable[Any], optima: Sequence[Any], path: Path
 
 def search_figures(result: Any, outdir: Path, *, operating: tuple[float, float] | None = None
                    ) -> dict[str, Path]:
-    """The μ0 frontier of a design-search result (``frontier``: a μ0 search with
-    ``mu0_frontier`` and ``optima``)."""
-    frontier = getattr(result, "frontier", result)
-    points = getattr(frontier, "mu0_frontier", None)
-    optima = getattr(frontier, "optima", ())
+    """The μ0 frontier of a design-search result (``frontier``: the σ -> μ0 points,
+    ``optima``: the best point per ν2 form)."""
+    points = tuple(getattr(result, "frontier", ()))
     if not points:
         return {}
-    return {"mu0_frontier": mu0_frontier_figure(points, optima, outdir / "mu0_frontier.pdf",
+    return {"mu0_frontier": mu0_frontier_figure(points, tuple(getattr(result, "optima", ())),
+                                                outdir / "mu0_frontier.pdf",
                                                 operating=operating)}

@@ -78,10 +78,8 @@ def versions() -> tuple[tuple[str, str], ...]:
 
 
 def _certificate(spec: Any) -> Part:
-    if available("slidecert.api"):
-        api = importlib.import_module("slidecert.api")
-        if hasattr(api, "certify"):
-            return Part(name="certificate", result=api.certify(spec))
+    # the chain itself; the verdicts of what it rests on come from the report's own audit
+    # run (one audit for both sections), not from slidecert.api.certify
     if available("slidecert.analysis.certificate"):
         mod = importlib.import_module("slidecert.analysis.certificate")
         return Part(name="certificate", result=mod.certify(spec, method="paper"))
@@ -139,6 +137,7 @@ def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
     figures: dict[str, Path] = {}
     figures.update(_sim_figures(spec, sim, figdir))
     if search.ok:
-        figures.update(search_figures(search.result, figdir))
+        operating = ((float(cert.result.sigma), float(cert.result.mu0)) if cert.ok else None)
+        figures.update(search_figures(search.result, figdir, operating=operating))
     return ReportInputs(spec=spec, certificate=cert, audit=audit, simulation=sim, search=search,
                         figures=figures, versions=versions(), tex=tex_version())

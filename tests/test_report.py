@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 import slidecert
+from slidecert.analysis.certificate import certify
 from slidecert.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,7 +73,7 @@ def test_example_shows_paper_numbers_beside_recomputed(example_report: tuple[Pat
 def test_example_shows_the_certificate(example_report: tuple[Path, str]) -> None:
     """Verdict, μ0, K_p, F2 and every condition's equation number match the certificate."""
     _, text = example_report
-    cert = slidecert.certify(slidecert.load(EXAMPLE))
+    cert = certify(slidecert.load(EXAMPLE))
     assert f"Verdict: {cert.verdict.value}" in text
     for value in (cert.mu0, cert.K_p, cert.F2, cert.nu_2, cert.rho_1, cert.steady_band):
         assert _g6(float(value)) in text, value
@@ -166,7 +167,7 @@ def test_audit_section_renders_claims_and_refuted_steps(tmp_path: Path) -> None:
         seconds: float
 
     spec = slidecert.load(EXAMPLE)
-    cert = slidecert.certify(spec)
+    cert = certify(spec)
     audit = Audit(seconds=1.0, claims=(
         Claim(ref="(22)", statement="nu_2 = 1 + 3 rho_1 rho_2 n (d-1) sigma^(-n-(d-1))",
               kind="inequality", verdict="invalid", method="sympy",
@@ -189,3 +190,18 @@ def test_audit_section_renders_claims_and_refuted_steps(tmp_path: Path) -> None:
     assert "&50%of#cases" in flat
     assert "invalid" in text
     assert "(41)" in text  # the step (41) rests on the refuted (22)
+
+
+@needs_tex
+def test_example_fonts_are_vector_and_figures_are_vector(example_report: tuple[Path, str]
+                                                         ) -> None:
+    """No bitmap (Type 3) fonts in the report; every figure is a PDF without raster images."""
+    out, _ = example_report
+    fonts = subprocess.run(["pdffonts", str(out / "report.pdf")], capture_output=True,
+                           text=True, check=True).stdout
+    assert "Type 3" not in fonts
+    figures = sorted((out / "figures").glob("*.pdf"))
+    for fig in figures:
+        images = subprocess.run(["pdfimages", "-list", str(fig)], capture_output=True,
+                                text=True, check=True).stdout.splitlines()
+        assert len(images) <= 2, fig  # the header lines only
