@@ -11,8 +11,11 @@ __all__ = ["add_arguments", "format_certificate", "run"]
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="spec file (TOML)")
-    p.add_argument("--method", choices=["paper"], default="paper",
-                   help="paper: the chain (41)-(58) of the paper")
+    p.add_argument("--method", choices=["paper", "lmi"], default="paper",
+                   help="paper: the chain (41)-(58) of the paper; lmi: the sound certificate "
+                        "for the spec's true plants and families (vertex LMIs, exact re-check)")
+    p.add_argument("--controller", choices=["ptc", "robust"], default="robust",
+                   help="for --method lmi: the law (24) (ptc) or (28) (robust, default)")
     p.add_argument("--nu2-form", choices=["derived", "printed"], default="derived",
                    help="nu_2 by the first line of (A.15) (derived, default) or by (22) (printed)")
     p.add_argument("--sigma-p", type=str, default=None,
@@ -105,6 +108,12 @@ def run(args: argparse.Namespace) -> int:
         if not 0 < sigma_p < 1:
             raise SpecError("--sigma-p", f"sigma_p={args.sigma_p} must lie in (0, 1) "
                             "(Proposition 3)")
+    if args.method == "lmi":
+        from slidecert.analysis.lmi_certificate import format_lmi
+
+        lmi = api.certify(spec, method="lmi", controller=args.controller)
+        sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
+        return 0 if lmi.verdict is Verdict.CERTIFIED else 1
     cert = api.certify(spec, method=args.method, nu_2_form=args.nu2_form, sigma_p=sigma_p)
     sys.stdout.write((dumps(cert) if args.json else format_certificate(cert)) + "\n")
     return 0 if cert.verdict is Verdict.CERTIFIED else 1

@@ -1,0 +1,236 @@
+"""Vertex LMIs for one box of true plants: an invariant ellipsoid, solved and re-checked exactly.
+
+For the deviation loop of :mod:`slidecert.analysis.lure`,
+x+ = A(θ) x + B_v v + B_ψ ψ(s), s = C_s(θ) x + D_sv v, |v| <= V̄, the ellipsoid
+E = {x : x^T Q^{-1} x <= 1} is invariant and the origin exponentially stable (rate α
+for v = 0) if, at every vertex θ of the box (Boyd et al. 1994, Sec. 6.1.3, invariant
+ellipsoids with the S-procedure; Tarbouriech et al. 2011, Lemma 1.6, the generalized
+sector condition ψ(s)(ψ(s) - G x - D_sv v) <= 0 on {|(C_s - G) x| <= Φ}),
+
+.. math::
+
+    \\begin{bmatrix} -αQ & 0 & Y^T & Q A^T \\\\ 0 & -(1-α) & V̄ D_{sv} & V̄ B_v^T \\\\
+    Y & V̄ D_{sv} & -2S & S B_ψ^T \\\\ A Q & V̄ B_v & B_ψ S & -Q \\end{bmatrix} \\preceq 0,
+    \\qquad
+    \\begin{bmatrix} Q & (C_s Q - Y)^T \\\\ C_s Q - Y & Φ^2 \\end{bmatrix} \\succeq 0,
+
+with Y = G Q and S = 1/τ > 0 (the congruence diag(Q, 1, S) of the S-procedure form; the
+second LMI puts E inside the region where the sector condition holds).  Both are
+affine in θ, so the vertices suffice (convexity).  The law (24) has no ψ: its rows and
+the region LMI are dropped.  From x(0) = 0 (the run starts at rest, y_m(0) = 0) the
+state stays in E, so |y - y_m| <= sqrt(Q_11) and |s| <= sqrt(c Q c^T) at every step.
+
+Only an OPTIMAL solver status is used; the solution is rationalized and every LMI is
+re-checked in exact rational arithmetic (LDL^T).  Anything else is not a certificate.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from .exact_linalg import Matrix, is_positive_definite, is_positive_semidefinite
+from .lure import Law, LureLoop
+
+__all__ = ["MARGIN", "BoxLmi", "solve_box", "vertices"]
+
+MARGIN = 1e-7
+"""Strictness asked of the float LMIs (relative), so that rounding keeps them feasible."""
+_ALPHA_STEPS = 7
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BoxLmi:
+    """Outcome of the vertex LMIs of one box."""
+
+    solved: bool  # an OPTIMAL solution was found
+    rechecked: bool  # ... and it passed the exact rational re-check
+    status: str
+    alpha: Fraction | None = None
+    V_bar: Fraction | None = None
+    tracking_error: Fraction | None = None  # rational upper bound of sqrt(Q_11)
+    s_bound: Fraction | None = None  # rational upper bound of sqrt(c Q c^T)
+    Q: Matrix | None = None
+
+
+def vertices(box: Sequence[tuple[Fraction, Fraction]]) -> list[list[Fraction]]:
+    """The vertices of a box (degenerate intervals give one coordinate)."""
+    choices = [(lo,) if lo == hi else (lo, hi) for lo, hi in box]
+    return [list(v) for v in itertools.product(*choices)]
+
+
+def _float(M: Sequence[Sequence[Fraction]]) -> np.ndarray:
+    return np.array([[float(x) for x in row] for row in M])
+
+
+def _sqrt_upper(x: Fraction) -> Fraction:
+    """A rational r >= sqrt(x), checked exactly."""
+    r = Fraction(math.sqrt(float(x)) * (1 + 1e-12) + 1e-300)
+    while r * r < x:
+        r *= Fraction(1000001, 1000000)
+    return r
+
+
+def _blocks(loop: LureLoop, theta: Sequence[Fraction], V_bar: Fraction):  # type: ignore[no-untyped-def]
+    A, B_v, B_psi, C_s, D_sv = loop.matrices(theta)
+    return A, [V_bar * b for b in B_v], B_psi, C_s, V_bar * D_sv
+
+
+def _solve(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction, alpha: float,
+           scale: np.ndarray):  # type: ignore[no-untyped-def]
+    """The float SDP (in coordinates x = T z, T = diag(scale)) for one α; minimize Q_11."""
+    import cvxpy as cp
+
+    nx = loop.nx
+    robust = loop.law is Law.ROBUST
+    T = np.diag(scale)
+    Ti = np.diag(1 / scale)
+    Qz = cp.Variable((nx, nx), symmetric=True)
+    cons = [Qz >> MARGIN * np.eye(nx)]
+    Y = cp.Variable((1, nx)) if robust else None
+    S = cp.Variable() if robust else None
+    eps = MARGIN
+    for theta in thetas:
+        A, B_v, B_psi, C_s, D_sv = _blocks(loop, theta, V_bar)
+        Az = Ti @ _float(A) @ T
+        bv = (Ti @ np.array([float(b) for b in B_v])).reshape(nx, 1)
+        AQ = Az @ Qz
+        if robust:
+            assert Y is not None
+            assert S is not None
+            bp = (Ti @ np.array([float(b) for b in B_psi])).reshape(nx, 1)
+            csz = np.array([float(c) for c in C_s]).reshape(1, nx) @ T
+            dsv = float(D_sv)
+            M = cp.bmat([
+                [-alpha * Qz, np.zeros((nx, 1)), Y.T, AQ.T],
+                [np.zeros((1, nx)), np.array([[-(1 - alpha)]]), np.array([[dsv]]), bv.T],
+                [Y, np.array([[dsv]]), cp.reshape(-2 * S, (1, 1), order="F"), S * bp.T],
+                [AQ, bv, S * bp, -Qz],
+            ])
+            cons.append((M + M.T) / 2 << -eps * np.eye(2 * nx + 2))
+            R = cp.bmat([[Qz, (csz @ Qz - Y).T],
+                         [csz @ Qz - Y, np.array([[float(loop.Phi) ** 2]])]])
+            cons.append((R + R.T) / 2 >> eps * np.eye(nx + 1))
+        else:
+            M = cp.bmat([
+                [-alpha * Qz, np.zeros((nx, 1)), AQ.T],
+                [np.zeros((1, nx)), np.array([[-(1 - alpha)]]), bv.T],
+                [AQ, bv, -Qz],
+            ])
+            cons.append((M + M.T) / 2 << -eps * np.eye(2 * nx + 1))
+    if robust:
+        assert S is not None
+        cons.append(S >= eps)
+    prob = cp.Problem(cp.Minimize(Qz[0, 0] * float(scale[0]) ** 2), cons)
+    try:
+        with warnings.catch_warnings():  # "inaccurate" is a status, judged below
+            warnings.simplefilter("ignore")
+            prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError:
+        return "solver_error", None, None, None
+    if prob.status != cp.OPTIMAL:
+        return str(prob.status), None, None, None
+    Qx = T @ Qz.value @ T
+    Yx = (Y.value @ T) if robust and Y is not None else None
+    Sv = float(S.value) if robust and S is not None and S.value is not None else None  # type: ignore[arg-type]
+    return "optimal", Qx, Yx, Sv
+
+
+def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
+                 alpha: Fraction, Q: Matrix, Y: list[Fraction] | None,
+                 S: Fraction | None) -> bool:
+    """Every vertex LMI, exactly: Q ≻ 0, S > 0, -L(θ) ⪰ 0, R(θ) ⪰ 0."""
+    nx = loop.nx
+    if not is_positive_definite(Q):
+        return False
+    robust = loop.law is Law.ROBUST
+    if robust and (S is None or Y is None or S <= 0):
+        return False
+    zero = Fraction(0)
+    for theta in thetas:
+        A, B_v, B_psi, C_s, D_sv = _blocks(loop, theta, V_bar)
+        AQ = [[sum((A[i][t] * Q[t][j] for t in range(nx)), zero) for j in range(nx)]
+              for i in range(nx)]
+        size = 2 * nx + (2 if robust else 1)
+        N = [[zero] * size for _ in range(size)]  # N = -L
+        o = nx + (2 if robust else 1)  # offset of the last block
+        for i in range(nx):
+            for j in range(nx):
+                N[i][j] = alpha * Q[i][j]
+                N[o + i][o + j] = Q[i][j]
+                N[o + i][j] = -AQ[i][j]
+                N[j][o + i] = -AQ[i][j]
+        N[nx][nx] = 1 - alpha
+        for i in range(nx):
+            N[o + i][nx] = N[nx][o + i] = -B_v[i]
+        if robust:
+            assert Y is not None
+            assert S is not None
+            w = nx + 1
+            for i in range(nx):
+                N[w][i] = N[i][w] = -Y[i]
+                N[o + i][w] = N[w][o + i] = -S * B_psi[i]
+            N[w][nx] = N[nx][w] = -D_sv
+            N[w][w] = 2 * S
+            if not is_positive_semidefinite(N):
+                return False
+            row = [sum((C_s[t] * Q[t][j] for t in range(nx)), zero) - Y[j] for j in range(nx)]
+            R = [list(Q[i]) + [row[i]] for i in range(nx)] + [row + [loop.Phi ** 2]]
+            if not is_positive_semidefinite(R):
+                return False
+        elif not is_positive_semidefinite(N):
+            return False
+    return True
+
+
+def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: Fraction,
+              rho_max: float) -> BoxLmi:
+    """Search α in (ρ_max², 1), solve the vertex SDP, rationalize and re-check exactly.
+
+    ``rho_max`` is the largest spectral radius of A(θ) over the vertices (floats); the
+    S-procedure needs α > ρ(A(θ))² at every vertex.
+    """
+    exact_vertices = vertices(box)
+    width = max((float(hi - lo) for lo, hi in box), default=0.0)
+    float_vertices = exact_vertices if width > 1e-20 else [[(lo + hi) / 2 for lo, hi in box]]
+    if rho_max >= 1:
+        return BoxLmi(solved=False, rechecked=False, status="unstable vertex")
+    scale = np.ones(loop.nx)
+    b0 = float(loop.beta[0])
+    scale[loop.p:] = 2.0 ** round(math.log2(1 / abs(b0)))  # ũ ~ ỹ / b0: balance the state
+    lo = rho_max ** 2
+    best: tuple[float, float, np.ndarray, np.ndarray | None, float | None] | None = None
+    status = "infeasible"
+    for t in np.geomspace(0.6, 0.01, _ALPHA_STEPS):
+        alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
+        st, Qx, Yx, Sv = _solve(loop, float_vertices, V_bar, alpha, scale)
+        if st != "optimal" or Qx is None:
+            status = st if best is None else status
+            continue
+        status = "optimal"
+        if best is None or Qx[0, 0] < best[1]:
+            best = (alpha, float(Qx[0, 0]), Qx, Yx, Sv)
+    if best is None:
+        return BoxLmi(solved=False, rechecked=False, status=status)
+    alpha_f, _, Qx, Yx, Sv = best
+    alpha_r = Fraction(alpha_f)
+    Q = [[Fraction(float(x)) for x in row] for row in (Qx + Qx.T) / 2]
+    Y = [Fraction(float(x)) for x in np.ravel(Yx)] if Yx is not None else None
+    S = Fraction(Sv) if Sv is not None else None
+    ok = _exact_check(loop, exact_vertices, V_bar, alpha_r, Q, Y, S)
+    if not ok:
+        return BoxLmi(solved=True, rechecked=False, status="exact re-check failed",
+                      alpha=alpha_r, V_bar=V_bar)
+    e = loop.c_error()
+    c = loop.c_s_past()
+    n = loop.nx
+    q_e = sum((e[i] * Q[i][j] * e[j] for i in range(n) for j in range(n)), Fraction(0))
+    q_s = sum((c[i] * Q[i][j] * c[j] for i in range(n) for j in range(n)), Fraction(0))
+    return BoxLmi(solved=True, rechecked=True, status="optimal", alpha=alpha_r, V_bar=V_bar,
+                  tracking_error=_sqrt_upper(q_e), s_bound=_sqrt_upper(q_s), Q=Q)

@@ -1,0 +1,398 @@
+"""The sound certificate for sets of true plants (``certify --method lmi``).
+
+For each explicit true plant (``[[plants]]``) and each family (``[[families]]``, a box of
+continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``):
+
+1. the continuous box is mapped to a box of discrete ARX coefficients containing every
+   member's ZOH (:func:`slidecert.analysis.interval_zoh.zoh_box`);
+2. the reference enters the deviation loop (:mod:`slidecert.analysis.lure`) through
+   v = A_t y_m - C_t u°, whose sup over the run and the box is V̄ (floating point from
+   the float reference, inflated by a relative 1e-6);
+3. the vertex LMIs of :mod:`slidecert.analysis.lmi_box` give an invariant ellipsoid,
+   re-checked exactly: the box is ``certified``, with rational bounds on |y - y_m| and |s|
+   valid at every step of the run from rest;
+4. members of the box (the corners and the centre of the continuous box) whose loop
+   around the ideal trajectory (inside the boundary layer, (50), for (28)) has spectral
+   radius > 1, shown exactly by a Jury test on the scaled characteristic polynomial,
+   refute the set; such a member is the counterexample;
+5. otherwise the box is split along its widest (relative) coefficient, up to a budget of
+   boxes; boxes left are ``inconclusive``.
+
+A set is certified when all its boxes are, refuted when one member is a counterexample,
+inconclusive otherwise; the spec's verdict is refuted if one set is, certified if all are.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from slidecert.errors import SpecError
+
+from .certificate import Verdict
+from .interval_zoh import Box, zoh_box
+from .lmi_box import solve_box, vertices
+from .lure import (
+    Law,
+    characteristic_polynomial,
+    ideal_input,
+    lure_loop,
+    rho_lower_bound,
+    v_signal,
+)
+from .plant import Plant
+from .poly import roots_z
+from .reference import reference_signal
+from .zoh import zoh
+
+__all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi", "format_lmi"]
+
+V_INFLATE = 1e-6
+"""Relative inflation of the float sup |v| (the reference is a float signal)."""
+V_FLOOR = 1e-4
+"""Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
+MAX_BOXES = 64
+"""Default budget of boxes per family in the branch and bound."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Counterexample:
+    """A member whose loop around the ideal trajectory is unstable."""
+
+    plant_set: str
+    num: tuple[Fraction, ...] | None  # continuous member, descending powers of s
+    den: tuple[Fraction, ...] | None
+    theta: tuple[Fraction, ...]  # (a_1..a_n, c_1..c_L) of its discrete loop
+    spectral_radius: float
+    rho_lower_bound: Fraction  # proved exactly: spectral radius >= this > 1
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SetResult:
+    """The certificate of one plant set (an explicit plant or a family)."""
+
+    name: str
+    kind: str  # "plant" or "family"
+    verdict: Verdict
+    certified: int
+    refuted: int
+    inconclusive: int
+    s_ultimate: Fraction | None
+    tracking_error: Fraction | None
+    V_bar: Fraction | None
+    counterexample: Counterexample | None
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LmiCertificate:
+    """Result of ``certify --method lmi`` for one spec and one law."""
+
+    method: str
+    controller: str
+    verdict: Verdict
+    unit: str
+    sets: tuple[SetResult, ...]
+    exact_rechecked: int  # certified boxes, each re-checked exactly
+    exact_failed: int  # boxes whose float solution did not survive the exact re-check
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def boxes(self) -> dict[str, int]:
+        return {"certified": sum(s.certified for s in self.sets),
+                "refuted": sum(s.refuted for s in self.sets),
+                "inconclusive": sum(s.inconclusive for s in self.sets)}
+
+    @property
+    def bounds(self) -> dict[str, Fraction | None]:
+        """Bounds over every set, when every set is certified (else None)."""
+        if self.verdict is not Verdict.CERTIFIED or not self.sets:
+            return {"s_ultimate": None, "tracking_error": None}
+        return {"s_ultimate": max(s.s_ultimate for s in self.sets if s.s_ultimate is not None),
+                "tracking_error": max(s.tracking_error for s in self.sets
+                                      if s.tracking_error is not None)}
+
+    @property
+    def counterexample(self) -> Counterexample | None:
+        return next((s.counterexample for s in self.sets if s.counterexample), None)
+
+    def to_data(self) -> dict[str, Any]:
+        """The JSON document of ``certify --method lmi --json``."""
+        from slidecert.jsonout import to_data
+
+        ce = self.counterexample
+        return {
+            "method": self.method,
+            "controller": self.controller,
+            "verdict": self.verdict.value,
+            "unit": self.unit,
+            "boxes": self.boxes,
+            "bounds": to_data(self.bounds),
+            "counterexample": None if ce is None else _ce_data(ce),
+            "exact_recheck": {"passed": self.exact_rechecked, "failed": self.exact_failed,
+                              "all_certified_rechecked": True},
+            "sets": [{"name": s.name, "kind": s.kind, "verdict": s.verdict.value,
+                      "boxes": {"certified": s.certified, "refuted": s.refuted,
+                                "inconclusive": s.inconclusive},
+                      "s_ultimate": to_data(s.s_ultimate),
+                      "tracking_error": to_data(s.tracking_error),
+                      "V_bar": to_data(s.V_bar),
+                      "counterexample": None if s.counterexample is None
+                      else _ce_data(s.counterexample),
+                      "notes": list(s.notes)} for s in self.sets],
+            "notes": list(self.notes),
+        }
+
+
+def _ce_data(ce: Counterexample) -> dict[str, Any]:
+    from slidecert.jsonout import to_data
+
+    return {"plant_set": ce.plant_set, "num": to_data(ce.num), "den": to_data(ce.den),
+            "theta": to_data(ce.theta), "spectral_radius": ce.spectral_radius,
+            "rho_lower_bound": to_data(ce.rho_lower_bound)}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Context:
+    nominal: Plant
+    design: Any
+    law: Law
+    Ts: Fraction
+    y_m: np.ndarray
+    u0: np.ndarray
+    y_max: float
+
+
+def _theta_of(A: Sequence[Fraction], B: Sequence[Fraction], d: int, L: int) -> list[Fraction]:
+    c = [Fraction(0)] * (d - 1) + list(B)
+    c += [Fraction(0)] * (L - len(c))
+    return list(A[1:]) + c[:L]
+
+
+def _member_check(ctx: _Context, name: str, theta: list[Fraction], na: int, L: int,
+                  num: tuple[Fraction, ...] | None,
+                  den: tuple[Fraction, ...] | None) -> Counterexample | None:
+    """An exact proof that this member's loop has spectral radius > 1, or None."""
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    p = characteristic_polynomial(loop, theta)
+    roots = roots_z(p)
+    rho = float(np.max(np.abs(roots))) if roots.size else 0.0
+    if rho <= 1 + 1e-9:
+        return None
+    r = Fraction(1 + (rho - 1) / 2).limit_denominator(10**9)
+    if r <= 1 or not rho_lower_bound(p, r):
+        return None
+    return Counterexample(plant_set=name, num=num, den=den, theta=tuple(theta),
+                          spectral_radius=rho, rho_lower_bound=r)
+
+
+def _v_bar(ctx: _Context, box: Box, na: int) -> Fraction:
+    center = [float((lo + hi) / 2) for lo, hi in box]
+    radius = [float((hi - lo) / 2) for lo, hi in box]
+    v = v_signal(center, radius, na, ctx.y_m, ctx.u0)
+    return Fraction(max(v * (1 + V_INFLATE) + 1e-12 * ctx.y_max, V_FLOOR * ctx.y_max))
+
+
+def _rho_max(ctx: _Context, box: Box, na: int, L: int) -> float:
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    best = 0.0
+    for v in vertices(box):
+        A = np.array([[float(x) for x in row] for row in loop.matrices(v)[0]])
+        best = max(best, float(np.max(np.abs(np.linalg.eigvals(A)))))
+    return best
+
+
+def _split(num: list[tuple[Fraction, Fraction]], den: list[tuple[Fraction, Fraction]]):  # type: ignore[no-untyped-def]
+    """Bisect the coefficient with the largest relative width."""
+    coeffs = num + den
+    widths = [(hi - lo) / max(abs(lo), abs(hi)) if hi != lo else Fraction(0) for lo, hi in coeffs]
+    i = max(range(len(coeffs)), key=lambda j: widths[j])
+    lo, hi = coeffs[i]
+    mid = (lo + hi) / 2
+    halves = []
+    for part in ((lo, mid), (mid, hi)):
+        c = list(coeffs)
+        c[i] = part
+        halves.append((c[:len(num)], c[len(num):]))
+    return halves
+
+
+def _corners(num: list[tuple[Fraction, Fraction]],
+             den: list[tuple[Fraction, Fraction]]) -> list[tuple[tuple[Fraction, ...], ...]]:
+    coeffs = num + den
+    pts = [tuple(v) for v in vertices(coeffs)]
+    pts.append(tuple((lo + hi) / 2 for lo, hi in coeffs))
+    return [(p[:len(num)], p[len(num):]) for p in pts]
+
+
+def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
+            den: list[tuple[Fraction, Fraction]], kind: str, max_boxes: int,
+            counters: list[int]) -> SetResult:
+    n = len(den) - 1
+    na, L = n, n
+    queue = [(num, den)]
+    certified, inconclusive = 0, 0
+    e_max: Fraction | None = None
+    s_max: Fraction | None = None
+    v_max: Fraction | None = None
+    processed = 0
+    notes: list[str] = []
+    while queue:
+        bnum, bden = queue.pop(0)
+        processed += 1
+        for pnum, pden in _corners(bnum, bden):
+            if pden[0] == 0:
+                continue
+            tf = zoh(list(pnum), list(pden), ctx.Ts)
+            theta = _theta_of(tf.A, tf.B, tf.d, L)
+            ce = _member_check(ctx, name, theta, na, L, tuple(pnum), tuple(pden))
+            if ce is not None:
+                notes.append("the counterexample's coefficients are its 60-digit ZOH values "
+                             "(relative error <= 1e-45, far below its margin rho - 1)")
+                return SetResult(name=name, kind=kind, verdict=Verdict.REFUTED,
+                                 certified=certified, refuted=1,
+                                 inconclusive=inconclusive + len(queue), s_ultimate=None,
+                                 tracking_error=None, V_bar=v_max, counterexample=ce,
+                                 notes=tuple(notes))
+        dbox = zoh_box(bnum, bden, ctx.Ts, field=name)
+        box = dbox.theta
+        loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+        V = _v_bar(ctx, box, na)
+        res = solve_box(loop, box, V, _rho_max(ctx, box, na, L))
+        if res.rechecked:
+            counters[0] += 1
+            certified += 1
+            assert res.tracking_error is not None
+            assert res.s_bound is not None
+            e_max = res.tracking_error if e_max is None else max(e_max, res.tracking_error)
+            s_max = res.s_bound if s_max is None else max(s_max, res.s_bound)
+            v_max = V if v_max is None else max(v_max, V)
+            continue
+        if res.solved:
+            counters[1] += 1
+        splittable = any(lo != hi for lo, hi in bnum + bden)
+        if splittable and processed + len(queue) + 2 <= max_boxes:
+            queue.extend(_split(bnum, bden))
+        else:
+            inconclusive += 1
+            notes.append(f"a box was left undecided: {res.status}")
+    verdict = Verdict.CERTIFIED if inconclusive == 0 else Verdict.INCONCLUSIVE
+    return SetResult(name=name, kind=kind, verdict=verdict, certified=certified, refuted=0,
+                     inconclusive=inconclusive, s_ultimate=s_max if verdict is Verdict.CERTIFIED
+                     else None, tracking_error=e_max if verdict is Verdict.CERTIFIED else None,
+                     V_bar=v_max, counterexample=None, notes=tuple(dict.fromkeys(notes)))
+
+
+def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int]) -> SetResult:
+    """An explicit plant given by exact discrete coefficients: a one-point box."""
+    na, L = plant.n, plant.n + plant.d - 1 + 0
+    L = max(L, plant.d + plant.m)
+    theta = _theta_of(plant.A, plant.B, plant.d, L)
+    ce = _member_check(ctx, name, theta, na, L, None, None)
+    if ce is not None:
+        return SetResult(name=name, kind="plant", verdict=Verdict.REFUTED, certified=0,
+                         refuted=1, inconclusive=0, s_ultimate=None, tracking_error=None,
+                         V_bar=None, counterexample=ce)
+    box = tuple((t, t) for t in theta)
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    V = _v_bar(ctx, box, na)
+    res = solve_box(loop, box, V, _rho_max(ctx, box, na, L))
+    if res.rechecked:
+        counters[0] += 1
+        return SetResult(name=name, kind="plant", verdict=Verdict.CERTIFIED, certified=1,
+                         refuted=0, inconclusive=0, s_ultimate=res.s_bound,
+                         tracking_error=res.tracking_error, V_bar=V, counterexample=None)
+    if res.solved:
+        counters[1] += 1
+    return SetResult(name=name, kind="plant", verdict=Verdict.INCONCLUSIVE, certified=0,
+                     refuted=0, inconclusive=1, s_ultimate=None, tracking_error=None, V_bar=V,
+                     counterexample=None, notes=(f"LMIs: {res.status}",))
+
+
+def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_BOXES,
+                include_plants: bool = True, include_families: bool = True) -> LmiCertificate:
+    """The LMI certificate of every true plant and family of ``spec`` for one law."""
+    try:
+        law = Law(controller)
+    except ValueError:
+        raise SpecError("controller", f"controller={controller!r}: one of ptc, robust "
+                        "(the laws (24), (28))") from None
+    nominal: Plant = spec.plant
+    if nominal.Ts is None and include_families and spec.families:
+        raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
+    y_m = reference_signal(spec.reference)
+    u0 = ideal_input(nominal, y_m)
+    ctx = _Context(nominal=nominal, design=spec.design, law=law,
+                   Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m, u0=u0,
+                   y_max=float(np.max(np.abs(y_m))))
+    counters = [0, 0]
+    sets: list[SetResult] = []
+    if include_plants:
+        for tp in spec.plants:
+            pl = tp.plant
+            if pl.continuous_num is not None and pl.continuous_den is not None:
+                sets.append(_family(ctx, tp.name, [(c, c) for c in pl.continuous_num],
+                                    [(c, c) for c in pl.continuous_den], "plant", 1, counters))
+            else:
+                sets.append(_discrete_plant(ctx, tp.name, pl, counters))
+    if include_families:
+        for fam in spec.families:
+            sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), "family",
+                                max_boxes, counters))
+    if any(s.verdict is Verdict.REFUTED for s in sets):
+        verdict = Verdict.REFUTED
+    elif sets and all(s.verdict is Verdict.CERTIFIED for s in sets):
+        verdict = Verdict.CERTIFIED
+    else:
+        verdict = Verdict.INCONCLUSIVE
+    notes = ["bounds hold at every step of the spec's run from rest (x(0) = 0), in "
+             f"{spec.reference.unit}; V̄ = sup |A_t y_m - C_t u°| is computed from the float "
+             "reference"]
+    if law is Law.ROBUST:
+        notes.append("(28) outside the boundary layer has an eigenvalue 1 (s(k+d) = s(k) - K "
+                     "sgn s, (43)): the global sector fails; the region |s - G x| <= Phi is used")
+    return LmiCertificate(method="lmi", controller=law.value, verdict=verdict,
+                          unit=spec.reference.unit, sets=tuple(sets),
+                          exact_rechecked=counters[0], exact_failed=counters[1],
+                          notes=tuple(notes))
+
+
+def format_lmi(cert: LmiCertificate) -> str:
+    """The human-readable table of an LMI certificate."""
+    u = cert.unit
+
+    def num(x: Fraction | None) -> str:
+        return "-" if x is None else f"{float(x):.4g}"
+
+    lines = [f"LMI certificate, law {'(24) ptc' if cert.controller == 'ptc' else '(28) robust'}"
+             f" (bounds in {u}, every step of the run from rest)", "",
+             f"{'plant set':<22} {'kind':<7} {'verdict':<13} {'boxes c/r/i':<12} "
+             f"{'|y-y_m| <=':>11} {'|s| <=':>9} {'sup|v|':>9}"]
+    for s in cert.sets:
+        boxes = f"{s.certified}/{s.refuted}/{s.inconclusive}"
+        lines.append(f"{s.name:<22} {s.kind:<7} {s.verdict.value:<13} {boxes:<12} "
+                     f"{num(s.tracking_error):>11} {num(s.s_ultimate):>9} {num(s.V_bar):>9}")
+    for s in cert.sets:
+        ce = s.counterexample
+        if ce is not None:
+            what = (f"num={[float(c) for c in ce.num]} den={[float(c) for c in ce.den]}"
+                    if ce.num is not None and ce.den is not None else
+                    f"theta={[float(c) for c in ce.theta]}")
+            lines.append(f"counterexample ({s.name}): {what}: spectral radius "
+                         f"{ce.spectral_radius:.6g} >= {float(ce.rho_lower_bound):.6g} (exact Jury)")
+        for note in s.notes:
+            lines.append(f"note ({s.name}): {note}")
+    b = cert.boxes
+    lines.append("")
+    lines.append(f"boxes: {b['certified']} certified, {b['refuted']} refuted, "
+                 f"{b['inconclusive']} inconclusive; exact re-check: {cert.exact_rechecked} "
+                 f"passed, {cert.exact_failed} float solutions rejected")
+    for note in cert.notes:
+        lines.append(f"note: {note}")
+    lines.append("")
+    lines.append(f"verdict: {cert.verdict.value}")
+    return "\n".join(lines)
