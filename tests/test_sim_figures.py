@@ -1,0 +1,69 @@
+"""Figs. 5-8 are drawn, and the paper's qualitative claims about Figs. 7 and 8 are checked."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slidecert.analysis.design import Design
+from slidecert.sim import Controller, run, run_result
+from slidecert.sim.figures import fig8_plants, make_figures
+from slidecert.spec import Spec, load
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
+
+
+@pytest.fixture(scope="module")
+def spec() -> Spec:
+    return load(EXAMPLE)
+
+
+def test_make_figures_writes_four_pdfs(spec: Spec, tmp_path: Path) -> None:
+    """make_figures returns fig5..fig8, each a PDF file in the output directory."""
+    paths = make_figures(spec, tmp_path)
+    assert sorted(paths) == ["fig5", "fig6", "fig7", "fig8"]
+    for p in paths.values():
+        assert p.parent == tmp_path
+        assert p.read_bytes()[:5] == b"%PDF-"
+
+
+def test_fig7_claim_robust_beats_ptc_under_order_uncertainty(spec: Spec) -> None:
+    """Sec. 4, Fig. 7: under the order uncertainty (64) the robust law is superior to PTC."""
+    ptc = run_result(run(spec, "order (64)", Controller.PTC))
+    rob = run_result(run(spec, "order (64)", Controller.ROBUST))
+    assert not rob.diverged
+    assert ptc.diverged or ptc.rms_error > rob.rms_error
+
+
+def test_fig8a_claim_robust_not_better_in_steady_state(spec: Spec) -> None:
+    """Sec. 4, Fig. 8(a): under small parameter uncertainty (63) the robust law's steady error
+    is not smaller than PTC's (Φ = 5, K = 0.5)."""
+    (_, small), _ = fig8_plants(spec)
+    ptc = run_result(run(spec, small, Controller.PTC))
+    rob = run_result(run(spec, small, Controller.ROBUST))
+    assert rob.rms_error >= ptc.rms_error
+
+
+def test_phi_equal_k_makes_the_robust_law_perfect_tracking(spec: Spec) -> None:
+    """Φ = K gives λ = 0 (51): inside the layer (28) is (24), so the traces coincide."""
+    (_, small), _ = fig8_plants(spec)
+    design = Design(D1=spec.design.D1, Phi=spec.design.K, K=spec.design.K)
+    rob = run(spec, small, Controller.ROBUST, design=design)
+    ptc = run(spec, small, Controller.PTC)
+    assert float(np.max(np.abs(rob.s))) < float(design.Phi)
+    np.testing.assert_allclose(rob.y, ptc.y, rtol=0, atol=1e-9)
+
+
+def test_smaller_layer_smaller_steady_error_inside_it(spec: Spec) -> None:
+    """Fig. 8: while s stays in the layer, the steady error grows with Φ (λ = 1 - K/Φ -> 1)."""
+    (_, small), _ = fig8_plants(spec)
+    rms = []
+    for Phi in (Fraction(1), Fraction(2), Fraction(5), Fraction(10)):
+        r = run_result(run(spec, small, Controller.ROBUST,
+                           design=Design(D1=spec.design.D1, Phi=Phi, K=spec.design.K)))
+        assert r.inside_boundary_layer
+        rms.append(r.rms_error)
+    assert rms == sorted(rms)
