@@ -32,7 +32,7 @@ from . import bounds as bd
 from . import conditions as cd
 from .certificate import Verdict, _condition, _num
 
-__all__ = ["BoundaryLayer", "best_boundary_layer", "check_boundary_layer"]
+__all__ = ["BoundaryLayer", "best_boundary_layer", "check_boundary_layer", "unavailable"]
 
 ETA0_FRACTION = sp.Rational(1, 10)
 """Default η0 as a fraction of the band's infimum α/(1-β) (when the spec gives none)."""
@@ -70,6 +70,13 @@ class BoundaryLayer:
                                 "margin": c.margin, "detail": c.detail,
                                 "required": c.required} for c in self.conditions],
                 "status": self.status.value, "failure": self.failure}
+
+
+def unavailable(origin: str, mu_source: str, reason: str) -> BoundaryLayer:
+    """No boundary layer evaluated (e.g. no certified (K_p, σ_p)): inconclusive, with why."""
+    return BoundaryLayer(origin=origin, K=None, Phi=None, lambda_=None, eta0=None, F2=None,
+                         steady_band=None, band_infimum=None, mu=sp.nan, mu_source=mu_source,
+                         conditions=(), status=Verdict.INCONCLUSIVE, failure=reason)
 
 
 def _rat(x: Fraction | float | sp.Expr) -> sp.Expr:

@@ -180,15 +180,16 @@ def coverage_of_run(name: str, nominal: Plant, u: np.ndarray, y: np.ndarray, eta
 
 
 def _dual_bound(res: Any, eta_0: np.ndarray, Psi: np.ndarray, m: np.ndarray, N: int) -> float:
-    """η0ᵀv / Σ m|v| for the solver's dual v, made to satisfy Ψᵀv = 0 on its support."""
+    """η0ᵀv / Σ m|v| for the solver's dual v, corrected so that Ψᵀv = 0.
+
+    Ψ(i) = e_i for i < n, so subtracting r = Ψᵀv from v(0..n-1) makes Ψᵀv = 0 (up to the
+    rounding of r itself) at the price of m(i)|r_i| in the normalisation.
+    """
     y = -np.asarray(res.ineqlin.marginals)  # >= 0, scipy's sign convention
     v = y[:N] - y[N:]
-    S = np.flatnonzero(np.abs(v) > 1e-12 * (np.max(np.abs(v)) or 1.0))
-    if S.size == 0:
-        return 0.0
-    PsiS = Psi[S]
-    vS = v[S] - PsiS @ np.linalg.lstsq(PsiS, v[S], rcond=None)[0]  # project on null(Ψ_Sᵀ)
-    weight = float(np.sum(m[S] * np.abs(vS)))
+    n = Psi.shape[1]
+    v[:n] -= Psi.T @ v  # exact cancellation on the identity block of Ψ
+    weight = float(np.sum(m * np.abs(v)))
     if weight <= 0:
         return 0.0
-    return max(0.0, float(eta_0[S] @ vS) / weight)
+    return max(0.0, float(eta_0 @ v) / weight)

@@ -34,7 +34,12 @@ from typing import Any
 import numpy as np
 
 from . import bounds as bd
-from .boundary_layer import BoundaryLayer, best_boundary_layer, check_boundary_layer
+from .boundary_layer import (
+    BoundaryLayer,
+    best_boundary_layer,
+    check_boundary_layer,
+    unavailable,
+)
 from .certificate import Verdict
 from .coverage import Coverage, coverage_of_run
 from .mu0_search import Mu0Optimum, SigmaPoint, maximise_mu0
@@ -122,10 +127,14 @@ def search(spec: Any, *, nu_2_form: str = "derived",
     else:
         mu = best.mu0 / 2
         mu_source = "half of the best mu0 (uncertainty.mu not given)"
-    bl = best_boundary_layer(best.sigma, best.sigma_p, best.K_p, best.nu_2, mu, Y_star,
-                             mu_source=mu_source, eta0=spec.eta0)
-    mine = check_boundary_layer(best.sigma, best.sigma_p, best.K_p, best.nu_2, mu, Y_star,
-                                spec.design.K, spec.design.Phi, mu_source=mu_source)
+    if best.status is Verdict.CERTIFIED:
+        bl = best_boundary_layer(best.sigma, best.sigma_p, best.K_p, best.nu_2, mu, Y_star,
+                                 mu_source=mu_source, eta0=spec.eta0)
+        mine = check_boundary_layer(best.sigma, best.sigma_p, best.K_p, best.nu_2, mu, Y_star,
+                                    spec.design.K, spec.design.Phi, mu_source=mu_source)
+    else:
+        why = "no certified (K_p, sigma_p): the chain cannot be evaluated"
+        bl, mine = unavailable("search", mu_source, why), unavailable("spec", mu_source, why)
     mu0_f = float(best.mu0)
     cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
                                   diverged=div)
