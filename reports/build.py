@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .compile import DEFAULT_TIMEOUT, CompiledReport, compile_report, find_tex
+from .compile import DEFAULT_TIMEOUT, CompiledReport, LatexError, compile_report, find_tex
 from .context import build_context
 from .environment import make_environment
 from .inputs import ReportInputs, gather
@@ -39,13 +39,15 @@ class ReportResult:
                 "sections_missing": list(self.sections_missing)}
 
 
-def render(inputs: ReportInputs) -> str:
+def render(inputs: ReportInputs, *, math_statements: bool = True) -> str:
     """The LaTeX source of the report (no compilation)."""
-    return make_environment().get_template("report.tex.j2").render(**build_context(inputs))
+    ctx = build_context(inputs, math_statements=math_statements)
+    return make_environment().get_template("report.tex.j2").render(**ctx)
 
 
 def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIMEOUT,
-                 with_simulation: bool = True, with_search: bool = True) -> ReportResult:
+                 with_simulation: bool = True, with_search: bool = True,
+                 with_audit: bool = True) -> ReportResult:
     """Render and compile the report of ``spec`` into ``outdir``.
 
     Raises
@@ -59,9 +61,17 @@ def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIME
     out = Path(outdir)
     with tempfile.TemporaryDirectory(prefix="slidecert-fig-") as tmp:
         inputs = gather(spec, Path(tmp), with_simulation=with_simulation,
-                        with_search=with_search)
-        tex = render(inputs)
-        done: CompiledReport = compile_report(tex, inputs.figures, out, timeout=timeout)
+                        with_search=with_search, with_audit=with_audit)
+        try:
+            done: CompiledReport = compile_report(render(inputs), inputs.figures, out,
+                                                  timeout=timeout)
+        except LatexError:
+            if not inputs.audit.ok:
+                raise
+            # the audit's statements are LaTeX from the toolkit; if one does not compile,
+            # show them all as escaped source rather than give no report
+            done = compile_report(render(inputs, math_statements=False), inputs.figures, out,
+                                  timeout=timeout)
     missing = tuple(p.name for p in (inputs.certificate, inputs.audit, inputs.simulation,
                                      inputs.search) if not p.ok)
     return ReportResult(pdf=done.pdf, tex=done.tex, figures=done.figures, seconds=done.seconds,

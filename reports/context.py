@@ -279,12 +279,24 @@ def _value_text(v: Any) -> str:
     return str(getattr(v, "value", v))
 
 
-def audit_context(audit: Any, cert: Any | None) -> dict[str, Any]:
+_MATHY = re.compile(r"[\\=<>^_|]")
+
+
+def _statement(text: str, as_math: bool) -> Latex | str:
+    """The audit's statement (LaTeX written by the toolkit, not by the user) typeset as math,
+    or as escaped source when ``as_math`` is off (the fallback if it does not compile)."""
+    if as_math and _MATHY.search(text):
+        return Latex(f"\\fitmath{{{text}}}")
+    return text
+
+
+def audit_context(audit: Any, cert: Any | None, *, as_math: bool = True) -> dict[str, Any]:
     """Every claim with its verdict and counterexample; the certificate steps they touch."""
     rows = []
     for c in audit.claims:
         cx = c.counterexample
-        rows.append({"ref": c.ref, "statement": c.statement, "kind": _verdict_word(c.kind),
+        rows.append({"ref": c.ref, "statement": _statement(c.statement, as_math),
+                     "kind": _verdict_word(c.kind),
                      "verdict": _verdict_word(c.verdict), "method": c.method,
                      "counterexample": (", ".join(f"{k}={_value_text(v)}" for k, v in cx.items())
                                         if cx else ""),
@@ -309,7 +321,7 @@ def audit_context(audit: Any, cert: Any | None) -> dict[str, Any]:
                 not_audited.append(ref)
             elif verdict in _REFUTED or upstream or verdict == "undecided":
                 steps.append({"ref": ref, "verdict": verdict, "upstream": ", ".join(upstream)})
-    return {"rows": rows, "counts": sorted(counts.items()), "steps": steps,
+    return {"rows": rows, "counts": sorted(counts.items()), "steps": steps, "as_math": as_math,
             "not_audited": ", ".join(not_audited),
             "seconds": getattr(audit, "seconds", None), "has_cert": cert is not None}
 
@@ -343,8 +355,8 @@ def search_context(res: Any) -> dict[str, Any]:
             "pole": res.pole_modulus}
 
 
-def build_context(inputs: ReportInputs) -> dict[str, Any]:
-    """The whole template context."""
+def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict[str, Any]:
+    """The whole template context (``math_statements``: typeset the audit's statements)."""
     spec = inputs.spec
     ctx: dict[str, Any] = {
         "spec": spec_context(spec),
@@ -373,6 +385,7 @@ def build_context(inputs: ReportInputs) -> dict[str, Any]:
         ctx["search"] = search_context(inputs.search.result)
     if inputs.audit.ok:
         ctx["audit"] = audit_context(inputs.audit.result,
-                                     inputs.certificate.result if inputs.certificate.ok else None)
+                                     inputs.certificate.result if inputs.certificate.ok else None,
+                                     as_math=math_statements)
     ctx["esc"] = latex_escape
     return ctx

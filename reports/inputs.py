@@ -86,11 +86,14 @@ def _certificate(spec: Any) -> Part:
     return Part(name="certificate", missing=f"the certificate chain is {NOT_AVAILABLE}")
 
 
-def _audit() -> Part:
+def _audit(spec: Any) -> Part:
     if available("slidecert.proofs.audit"):
-        mod = importlib.import_module("slidecert.proofs")
-        if callable(getattr(mod, "audit", None)):  # the function, not the module proofs.audit
-            return Part(name="audit", result=mod.audit())
+        run = getattr(importlib.import_module("slidecert.proofs.audit"), "audit", None)
+        if callable(run):
+            kwargs: dict[str, Any] = {}
+            if "norm" in inspect.signature(run).parameters:  # (5) depends on the norm of A3
+                kwargs["norm"] = spec.uncertainty.norm
+            return Part(name="audit", result=run(**kwargs))
     return Part(name="audit", missing=f"the audit of the paper's claims is {NOT_AVAILABLE}")
 
 
@@ -117,19 +120,23 @@ def _search(spec: Any) -> Part:
 def _sim_figures(spec: Any, simulation: Part, outdir: Path) -> dict[str, Path]:
     if not simulation.ok or not available("slidecert.sim.figures"):
         return {}
-    mod = importlib.import_module("slidecert.sim.figures")
-    return dict(mod.make_figures(spec, outdir, fmt="pdf", result=simulation.result))
+    make = importlib.import_module("slidecert.sim.figures").make_figures
+    kwargs: dict[str, Any] = {"fmt": "pdf"}
+    if "result" in inspect.signature(make).parameters:  # reuse the runs already made
+        kwargs["result"] = simulation.result
+    return {str(k): Path(v) for k, v in make(spec, outdir, **kwargs).items()}
 
 
 def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
-           with_search: bool = True) -> ReportInputs:
+           with_search: bool = True, with_audit: bool = True) -> ReportInputs:
     """Run each available component once on ``spec``; figures are written into ``figdir``."""
     from .compile import tex_version
     from .figures import search_figures
 
     figdir.mkdir(parents=True, exist_ok=True)
     cert = _certificate(spec)
-    audit = _audit()
+    audit = (_audit(spec) if with_audit
+             else Part(name="audit", missing="audit skipped (--no-audit)"))
     sim = (_simulation(spec, cert) if with_simulation
            else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
     search = (_search(spec) if with_search

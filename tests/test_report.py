@@ -41,6 +41,7 @@ def _g6(x: float) -> str:
     return s.split("e")[0]  # the mantissa; the exponent is typeset as x 10^k
 
 
+@pytest.mark.slow  # the fixture runs every component (~15-25 s)
 @needs_tex
 def test_example_writes_pdf_tex_and_figures(example_report: tuple[Path, str]) -> None:
     """report.pdf (several pages, text extractable), report.tex and figures/ exist."""
@@ -54,6 +55,7 @@ def test_example_writes_pdf_tex_and_figures(example_report: tuple[Path, str]) ->
     assert "Noncircular machining" in text
 
 
+@pytest.mark.slow  # the fixture runs every component (~15-25 s)
 @needs_tex
 def test_example_shows_paper_numbers_beside_recomputed(example_report: tuple[Path, str]) -> None:
     """The printed (a1, a2, b0, b1) of Section 4 and the ZOH of (60) recomputed independently."""
@@ -69,6 +71,7 @@ def test_example_shows_paper_numbers_beside_recomputed(example_report: tuple[Pat
         assert _g6(value) in text, value
 
 
+@pytest.mark.slow  # the fixture runs every component (~15-25 s)
 @needs_tex
 def test_example_shows_the_certificate(example_report: tuple[Path, str]) -> None:
     """Verdict, μ0, K_p, F2 and every condition's equation number match the certificate."""
@@ -83,6 +86,7 @@ def test_example_shows_the_certificate(example_report: tuple[Path, str]) -> None
         assert ref in text
 
 
+@pytest.mark.slow  # the fixture runs every component (~15-25 s)
 @needs_tex
 def test_example_lists_versions_and_spec_hash(example_report: tuple[Path, str]) -> None:
     """The provenance table carries the spec's sha256 and the dependencies' versions."""
@@ -108,7 +112,7 @@ def test_title_injection_is_printed_not_executed(tmp_path: Path) -> None:
     spec_path.write_text(spec_text, encoding="utf-8")
     out = tmp_path / "out"
     assert main(["report", str(spec_path), "-o", str(out), "--no-simulation",
-                 "--no-search"]) == 0
+                 "--no-search", "--no-audit"]) == 0
     text = _text(out / "report.pdf")
     flat = text.replace(" ", "")
     assert r"\input{/etc/passwd}$x^2$&#1~50%_a_{b}" in flat
@@ -192,14 +196,16 @@ def test_audit_section_renders_claims_and_refuted_steps(tmp_path: Path) -> None:
     assert "(41)" in text  # the step (41) rests on the refuted (22)
 
 
+@pytest.mark.slow  # the fixture runs every component (~15-25 s)
 @needs_tex
 def test_example_fonts_are_vector_and_figures_are_vector(example_report: tuple[Path, str]
                                                          ) -> None:
-    """No bitmap (Type 3) fonts in the report; every figure is a PDF without raster images."""
+    """No bitmap fonts in the report; every figure is a PDF without raster images."""
     out, _ = example_report
     fonts = subprocess.run(["pdffonts", str(out / "report.pdf")], capture_output=True,
                            text=True, check=True).stdout
-    assert "Type 3" not in fonts
+    bitmap = [ln for ln in fonts.splitlines() if ln.startswith("[none]") and "Type 3" in ln]
+    assert not bitmap  # TeX's pk bitmap fonts (matplotlib's vector Type 3 glyphs are fine)
     figures = sorted((out / "figures").glob("*.pdf"))
     for fig in figures:
         images = subprocess.run(["pdfimages", "-list", str(fig)], capture_output=True,

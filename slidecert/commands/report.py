@@ -24,6 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-simulation", action="store_true",
                    help="leave out the simulation section (faster)")
     p.add_argument("--no-search", action="store_true", help="leave out the design search")
+    p.add_argument("--no-audit", action="store_true", help="leave out the audit of the claims")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -37,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     spec = slidecert.load(args.spec)
     result = build_report(spec, args.output, timeout=args.timeout,
                           with_simulation=not args.no_simulation,
-                          with_search=not args.no_search)
+                          with_search=not args.no_search, with_audit=not args.no_audit)
     if args.json:
         sys.stdout.write(dumps(result) + "\n")
     else:
