@@ -62,6 +62,7 @@ def _greek(ch: str) -> str | None:
     for prefix, upper in (("GREEK SMALL LETTER ", False), ("GREEK CAPITAL LETTER ", True)):
         if name.startswith(prefix):
             word = name[len(prefix):].lower()
+            word = {"lamda": "lambda"}.get(word, word)  # Unicode spells it LAMDA
             if word not in _GREEK or word in ("omicron", "final sigma"):
                 return {"omicron": "o", "final sigma": "$\\varsigma$"}.get(word)
             if upper:

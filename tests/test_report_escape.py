@@ -110,3 +110,8 @@ def test_non_ascii_is_typeset_not_passed(tmp_path: Path) -> None:
     assert "[U+4E2D][U+6587]" in out.replace(" ", "")
     assert "[U+1F600]" in out
     assert "\u03bc" in out or "\u00b5" in out
+
+
+def test_greek_letters_become_math() -> None:
+    """Greek letters (Unicode spells lambda LAMDA) become their TeX math symbols."""
+    assert latex_escape("\u03bb\u039b\u03bc\u03a3") == r"$\lambda$$\Lambda$$\mu$$\Sigma$"
