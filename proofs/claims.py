@@ -1,0 +1,126 @@
+"""Claims of the paper as data: a :class:`Claim` is a formal statement with its checker.
+
+A checker returns an :class:`Outcome` (does the printed form hold, a counterexample,
+the correction and whether it holds); the verdict is *derived* from the outcome by
+:func:`verdict_of` with the rule of DESIGN.md ("Exactness and verdicts"), never typed:
+
+- ``holds``: the printed statement was proved (for the stated scope);
+- ``typo``: the printed statement is refuted by a re-checked counterexample, a nearby
+  correction is proved, and the paper later uses the corrected form;
+- ``invalid``: the printed statement is refuted and the paper relies on the printed
+  form (or no correction was proved);
+- ``undecided``: the checker could not decide; the reason says what would.
+
+References
+----------
+S. H. Cho, "Robust Discrete Time Tracking Control Using Sliding Surfaces".
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["AuditResult", "Claim", "ClaimResult", "Kind", "LaterUse", "Outcome", "Verdict",
+           "verdict_of"]
+
+
+class Kind(enum.Enum):
+    """What sort of statement a claim is."""
+
+    DEFINITION = "definition"
+    IDENTITY = "identity"
+    INEQUALITY = "inequality"
+    IMPLICATION = "implication"
+    NUMERICAL_VALUE = "numerical value"
+
+
+class Verdict(enum.Enum):
+    """Verdict on a claim of the paper (DESIGN.md)."""
+
+    HOLDS = "holds"
+    TYPO = "typo"
+    INVALID = "invalid"
+    UNDECIDED = "undecided"
+
+
+class LaterUse(enum.Enum):
+    """Which form of a claim the paper's later text uses (a transcription fact)."""
+
+    PRINTED = "printed"  # a later step uses the claim as printed
+    CORRECTED = "corrected"  # later steps use the corrected form (or nothing uses it)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Outcome:
+    """What a checker found about the printed statement and its correction."""
+
+    holds: bool | None  # None: not decided
+    method: str
+    reason: str
+    counterexample: Mapping[str, Any] | None = None
+    correction: str | None = None
+    correction_holds: bool | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Claim:
+    """One numbered claim: its printed statement, its kind, what it uses, its checker."""
+
+    ref: str
+    statement: str
+    kind: Kind
+    check: Callable[[], Outcome] = field(repr=False, compare=False)
+    uses: tuple[str, ...] = ()
+    later_use: LaterUse = LaterUse.CORRECTED
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ClaimResult:
+    """The decided claim, as `slidecert audit` reports it."""
+
+    ref: str
+    statement: str
+    kind: Kind
+    verdict: Verdict
+    method: str
+    counterexample: Mapping[str, Any] | None
+    correction: str | None
+    correction_verdict: Verdict | None
+    rests_on: tuple[str, ...]
+    reason: str
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AuditResult:
+    """All decided claims, in the paper's order."""
+
+    claims: tuple[ClaimResult, ...]
+    seconds: float
+
+    def to_data(self) -> list[dict[str, Any]]:
+        """JSON form: one object per claim with the keys of the issue (and the reason)."""
+        from slidecert.jsonout import to_data
+
+        keys = ("ref", "statement", "kind", "verdict", "method", "counterexample",
+                "correction", "correction_verdict", "rests_on", "reason")
+        return [{k: to_data(getattr(c, k)) for k in keys} for c in self.claims]
+
+    def by_ref(self) -> dict[str, ClaimResult]:
+        """The results keyed by reference."""
+        return {c.ref: c for c in self.claims}
+
+
+def verdict_of(outcome: Outcome, later_use: LaterUse) -> Verdict:
+    """Derive the verdict from a checker's outcome (the rule of DESIGN.md)."""
+    if outcome.holds is None:
+        return Verdict.UNDECIDED
+    if outcome.holds:
+        return Verdict.HOLDS
+    if outcome.counterexample is None:  # a refutation must carry its witness
+        return Verdict.UNDECIDED
+    if outcome.correction_holds and later_use is LaterUse.CORRECTED:
+        return Verdict.TYPO
+    return Verdict.INVALID
