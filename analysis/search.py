@@ -64,6 +64,7 @@ class SearchResult:
     boundary_layer: BoundaryLayer
     spec_design: BoundaryLayer
     coverage: tuple[Coverage, ...]
+    coverage_best_sigma: tuple[Coverage, ...]
     Y_star: float
     status: Verdict
     notes: tuple[str, ...]
@@ -84,8 +85,30 @@ class SearchResult:
                 "boundary_layer": self.boundary_layer.to_data(),
                 "spec_design": self.spec_design.to_data(),
                 "coverage": [c.to_data() for c in self.coverage],
+                "coverage_best_sigma": [c.to_data() for c in self.coverage_best_sigma],
                 "Y_star": self.Y_star, "status": self.status.value,
                 "notes": list(self.notes)}
+
+
+SWEEP_FROM, SWEEP_STRIDE = 0.5, 5
+"""Every 5th point σ >= 0.5 of the μ0(σ) frontier is tried for the most favourable σ
+(m(k) grows with σ, so μ_needed falls; small σ is never the favourable end)."""
+
+
+def _best_sigma_coverage(spec: Any, run: Run, sweep: Sequence[SigmaPoint],
+                         at_best: Coverage) -> Coverage:
+    """Coverage at the σ of the frontier that minimises μ_needed(σ)/μ0(σ) for this run.
+
+    m(k) and hence μ_needed depend on σ, and so does μ0; the verdict at the best σ is
+    the most favourable the chain can give this plant (on the sampled σ).
+    """
+    name, u, y, eta_0, div = run
+    rows = [coverage_of_run(name, spec.plant, u, y, eta_0, p.sigma, p.mu0, diverged=div)
+            for p in sweep if p.mu0 > 0]
+    finite = [c for c in (*rows, at_best) if c.factor is not None]
+    if not finite:
+        return at_best
+    return min(finite, key=lambda c: c.factor or 0.0)
 
 
 def _sim_runs(spec: Any) -> list[Run]:
@@ -136,9 +159,14 @@ def search(spec: Any, *, nu_2_form: str = "derived",
         why = "no certified (K_p, sigma_p): the chain cannot be evaluated"
         bl, mine = unavailable("search", mu_source, why), unavailable("spec", mu_source, why)
     mu0_f = float(best.mu0)
+    run_list = (runs or _sim_runs)(spec)
     cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
                                   diverged=div)
-                  for name, u, y, eta_0, div in (runs or _sim_runs)(spec))
+                  for name, u, y, eta_0, div in run_list)
+    sweep = [p for p in res.mu0_frontier
+             if p.nu_2_form == nu_2_form and p.sigma >= SWEEP_FROM][::SWEEP_STRIDE]
+    cover_best = tuple(c if c.covered is not False else _best_sigma_coverage(spec, r, sweep, c)
+                       for c, r in zip(cover, run_list, strict=True))
     if best.status is not Verdict.CERTIFIED:
         status = Verdict.INCONCLUSIVE
         notes.append("the best (K_p, sigma_p) is not certified: "
@@ -147,5 +175,6 @@ def search(spec: Any, *, nu_2_form: str = "derived",
         status = bl.status
     return SearchResult(best=best, optima=res.optima, frontier=res.mu0_frontier,
                         kp_frontier=res.kp_frontier, pole_modulus=res.pole_modulus,
-                        boundary_layer=bl, spec_design=mine, coverage=cover, Y_star=Y_star,
+                        boundary_layer=bl, spec_design=mine, coverage=cover,
+                        coverage_best_sigma=cover_best, Y_star=Y_star,
                         status=status, notes=tuple(notes))

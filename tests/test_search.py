@@ -135,6 +135,16 @@ def test_example_coverage_brackets_and_verdicts(example_result):
         assert c.factor > 1
 
 
+def test_most_favourable_sigma_is_no_worse(example_result):
+    """The per-plant best-σ coverage never has a larger factor than coverage at the μ0 optimum."""
+    for at_opt, best in zip(example_result.coverage, example_result.coverage_best_sigma,
+                            strict=True):
+        assert best.plant == at_opt.plant
+        if at_opt.factor is not None:
+            assert best.factor <= at_opt.factor
+            assert best.mu_needed_lower <= best.mu_needed * (1 + 1e-12)
+
+
 def _hand_F2(bl, sigma, sigma_p, K_p, nu_2, Y_star):
     """(36)-(41), (46) hand-typed: F2 = ν2 μ K_p (2Y* + K)/((1-σ)(1-σ_p) - 2 K_p ν2 μ)."""
     mu, K = float(bl.mu), float(bl.K)

@@ -64,5 +64,11 @@ def render(result: object) -> str:
                      f"mu0 = {c.mu0:.6g}, factor {c.factor:.4g}: "
                      f"{'covered' if c.covered else 'NOT covered' if c.covered is False else '?'}"
                      f" ({c.reason}); sup|A eta|/m = {c.equation_error:.6g}")
+    lines.append("coverage at each plant's most favourable sigma (mu0(sigma) from the frontier):")
+    for c in r.coverage_best_sigma:  # type: ignore[attr-defined]
+        if c.mu_needed is None or c.factor is None:
+            continue
+        lines.append(f"  {c.plant}: sigma = {c.sigma:.4g}, mu_needed = {c.mu_needed:.6g}, "
+                     f"mu0 = {c.mu0:.6g}, factor {c.factor:.4g}")
     lines += [f"note: {n}" for n in r.notes]  # type: ignore[attr-defined]
     return "\n".join(lines)
