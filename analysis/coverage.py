@@ -28,7 +28,9 @@ gives the certified lower bound: any v with Ψᵀv = 0 (projected on its support
 max_k |η*(k)|/m(k) = μ_needed.  Along one finite run both ends are floating-point
 numbers from the simulated (float) trajectory, and the statement is about that run
 only: A2 must hold along every trajectory, so μ_needed is a lower bound of what the
-certificate needs.
+certificate needs.  The verdict (covered: ``certified``; short: ``refuted``) is given
+only when μ0 lies outside the bracket by more than ``RUN_PRECISION`` (relative), the
+precision of a float run; otherwise it is ``inconclusive``.
 
 No finite μ exists when the LP is infeasible: some m(k) = 0 (nothing has moved yet)
 while every representation has η(k) != 0.  Because m(k) >= |y(k-1)|, a slow mode of the
@@ -52,6 +54,9 @@ from .certificate import Verdict
 from .plant import Plant
 
 __all__ = ["Coverage", "coverage_of_run", "homogeneous_basis", "m_signal"]
+
+RUN_PRECISION = 1e-6
+"""Relative margin below which a float run cannot decide covered / not covered."""
 
 LP_TOL = 1e-9
 """Relative gap above which the primal and dual ends are reported as not closing."""
@@ -161,16 +166,17 @@ def coverage_of_run(name: str, nominal: Plant, u: np.ndarray, y: np.ndarray, eta
     mu_up = float(np.max(ratio))
     lower = _dual_bound(res, eta_0, Psi, m, N)
     attained = tuple(int(k) for k in np.flatnonzero(ratio >= mu_up * (1 - 1e-9)))
-    if lower > mu0:
+    if lower > mu0 * (1 + RUN_PRECISION):
         covered: bool | None = False
         status = Verdict.REFUTED
         reason = f"short of mu0 by a factor {mu_up / mu0:.4g}" if mu0 > 0 else "mu0 = 0"
-    elif mu_up <= mu0:
+    elif mu_up * (1 + RUN_PRECISION) < mu0:
         covered, status = True, Verdict.CERTIFIED
         reason = f"covered with headroom {mu0 / mu_up:.4g}" if mu_up > 0 else "eta = 0"
     else:
         covered, status = None, Verdict.INCONCLUSIVE
-        reason = "the bracket straddles mu0"
+        reason = ("the bracket straddles mu0, or is within the run's float precision "
+                  f"({RUN_PRECISION:g} relative) of it")
     if mu_up > 0 and (mu_up - lower) > LP_TOL * mu_up + 1e-300:
         reason += f"; the bracket does not close (relative gap {(mu_up - lower) / mu_up:.2e})"
     return Coverage(plant=name, sigma=sigma, steps=N, mu_needed=mu_up, mu_needed_lower=lower,

@@ -74,13 +74,15 @@ def test_no_representation_beats_the_lp(seed):
     A = NOMINAL.A_float()
     m = _m_loop(u, y, sigma)
     for _ in range(20):
-        xi = np.array(c.witness_xi) + rng.normal(scale=10.0 ** rng.integers(-6, 0), size=2)
+        xi = np.array(c.witness_xi)  # xi_0 fixes eta(0) = 0 (m(0) = 0); vary the free xi_1
+        xi[1] += rng.normal(scale=10.0 ** rng.integers(-6, 0))
         eta_h = np.zeros(len(u))
         eta_h[:2] = xi
         for k in range(2, len(u)):
             eta_h[k] = -A[1] * eta_h[k - 1] - A[2] * eta_h[k - 2]
         eta = eta_0 + eta_h
-        need = np.max(np.abs(eta[1:]) / m[1:]) if abs(eta[0]) < 1e-300 else np.inf
+        assert abs(eta[0]) <= 1e-12
+        need = np.max(np.abs(eta[1:]) / m[1:])
         assert need >= c.mu_needed * (1 - 1e-9)
 
 
@@ -110,6 +112,9 @@ def test_verdict_against_mu0():
     assert short.factor == pytest.approx(c.mu_needed / (c.mu_needed_lower / 10))
     ok = coverage_of_run("p", NOMINAL, u, y, eta_0, 0.9, c.mu_needed * 2)
     assert ok.covered is True
+    edge = coverage_of_run("p", NOMINAL, u, y, eta_0, 0.9, c.mu_needed)
+    assert edge.covered is None  # mu0 inside the float precision of the bracket
+    assert edge.status is Verdict.INCONCLUSIVE
 
 
 def test_diverged_run_has_no_finite_answer():
