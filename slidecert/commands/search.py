@@ -13,7 +13,7 @@ __all__ = ["add_arguments", "run"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", help="spec file (TOML)")
-    parser.add_argument("--nu2", choices=("derived", "printed"), default="derived",
+    parser.add_argument("--nu2-form", choices=("derived", "printed"), default="derived",
                         help="nu_2 form of 'best': (A.15) line 1 (derived, default) or (22)")
 
 
@@ -23,7 +23,7 @@ def run(args: argparse.Namespace) -> int:
     from slidecert.spec import load
 
     spec = load(args.spec)
-    result = search(spec, nu_2_form=args.nu2)
+    result = search(spec, nu_2_form=args.nu2_form)
     if args.json:
         print(dumps(result))
     else:
