@@ -117,7 +117,9 @@ def characteristic_polynomial(ctrl: ControllerCoefficients, true: TruePlantARX,
 def spectral_radius(ctrl: ControllerCoefficients, true: TruePlantARX,
                     controller: Controller) -> float:
     """Largest |root| in z of the linear loop's characteristic polynomial."""
-    p = np.trim_zeros(characteristic_polynomial(ctrl, true, controller), "b")
+    p = characteristic_polynomial(ctrl, true, controller)
+    nz = np.nonzero(p)[0]
+    p = p[:nz[-1] + 1] if nz.size else p[:0]  # trailing zeros: roots at z = 0
     if len(p) < 2:
         return 0.0
     return float(np.max(np.abs(np.roots(p))))

@@ -1,9 +1,11 @@
 """The closed-loop recurrence, batched across true plants: the one implementation.
 
 Every run of the toolkit (a single trace, the six runs of a spec, a Monte-Carlo sweep)
-goes through :func:`closed_loop`.  It is compiled with numba when numba is installed
-(``parallel=True``: members are split across cores) and runs as plain Python otherwise,
-so there is exactly one copy of the recurrence either way.
+goes through :func:`closed_loop`.  Its one Python source is compiled twice by numba when
+numba is installed: serially for small batches (a parallel launch costs more than a
+single 2,500-step run) and with ``parallel=True`` (members split across cores) for
+large ones; without numba the same source runs as plain Python.  There is exactly one
+copy of the recurrence either way.
 
 Per member p and step k (zero initial conditions; ``H`` leading zeros stand for k < 0):
 
@@ -26,29 +28,31 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ETA_ADVERSARIAL", "ETA_NONE", "ETA_RANDOM", "HAVE_NUMBA", "NSTATS", "closed_loop"]
+__all__ = ["ETA_ADVERSARIAL", "ETA_NONE", "ETA_RANDOM", "HAVE_NUMBA", "NSTATS", "PARALLEL_MIN",
+           "closed_loop", "closed_loop_source"]
 
 ETA_NONE, ETA_RANDOM, ETA_ADVERSARIAL = 0, 1, 2
 NSTATS = 4
 """Columns of ``stats``: Σ e² (steady), max |e| (steady), max |u| (whole run), max |s| (steady)."""
 
+PARALLEL_MIN = 64
+"""Batches of at least this many members use the parallel compilation."""
+
+BLOCK = 16
+"""Members advanced together, step by step, in one thread: their independent recurrences
+interleave in the CPU's pipelines (one member alone is bound by its own latency chain)."""
+
 try:  # pragma: no cover - exercised by whichever environment runs the tests
     import numba
 
     HAVE_NUMBA = True
-    _jit: Callable[[Any], Any] = numba.njit(cache=True, parallel=True, fastmath=False)
     _prange: Any = numba.prange
 except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
-
-    def _jit(f: Any) -> Any:
-        return f
-
     _prange = range
 
 
-@_jit
-def closed_loop(a, c, D1, theta_u, R1, d, K, Phi, robust, sigma, m0, mu, eta_mode, W,
+def closed_loop_source(a, c, D1, theta_u, R1, d, K, Phi, robust, sigma, m0, mu, eta_mode, W,
                 ym_hist, ystar_lead, y_bound, steady_start, rec, stats, diverged_at):  # type: ignore[no-untyped-def]
     """Run the loop for every member; results go into ``rec``, ``stats``, ``diverged_at``.
 
@@ -91,73 +95,100 @@ def closed_loop(a, c, D1, theta_u, R1, d, K, Phi, robust, sigma, m0, mu, eta_mod
     H = ym_hist.shape[0] - T
     record = rec.shape[0] > 0
     b0 = theta_u[0]
-    for p in _prange(P):
-        yp = np.zeros(H + T)
-        y = np.zeros(H + T)
-        u = np.zeros(H + T)
-        mk = m0
-        sse = 0.0
-        peak_e = 0.0
-        peak_u = 0.0
-        peak_s = 0.0
+    B = BLOCK
+    for blk in _prange((P + B - 1) // B):
+        p0 = blk * B
+        nb = min(B, P - p0)
+        yp = np.zeros((H + T, B))  # histories of the block's members, side by side
+        y = np.zeros((H + T, B))
+        u = np.zeros((H + T, B))
+        mk = np.full(B, m0)
+        sse = np.zeros(B)
+        peak_e = np.zeros(B)
+        peak_u = np.zeros(B)
+        peak_s = np.zeros(B)
+        alive = np.ones(B, dtype=np.bool_)
+        n_alive = nb
         for k in range(T):
-            i = H + k
-            acc = 0.0
-            for j in range(na):
-                acc -= a[p, j] * yp[i - 1 - j]  # (1): A_t y_p
-            for j in range(L):
-                acc += c[p, j] * u[i - 1 - j]  # (1): z^-d B_t u
-            yp[i] = acc
-            if k > 0:
-                mk = sigma * mk + abs(u[i - 1]) + abs(y[i - 1])  # (2)
-            s0 = D1[0] * (acc - ym_hist[i])
-            for j in range(1, nD):
-                s0 += D1[j] * (y[i - j] - ym_hist[i - j])  # (27) before η(k)
-            eta = 0.0
-            if eta_mode == 1:
-                eta = mu * mk * W[p, k]  # A2, random
-            elif eta_mode == 2:
-                eta = mu * mk if s0 >= 0.0 else -mu * mk  # A2, adversarial: away from s = 0
-            y[i] = acc + eta  # (1)
-            s = s0 + D1[0] * eta  # (27)
-            v = ystar_lead[k]  # D1 y_m(k+d)
-            for j in range(1, nu):
-                v -= theta_u[j] * u[i - j]  # θ̄2ᵀ φ̄2(k), u-part (25)-(26)
-            for j in range(nr):
-                v -= R1[j] * y[i - j]  # θ̄2ᵀ φ̄2(k), y-part
-            if robust:
-                q = s / Phi
-                sat = 1.0 if q >= 1.0 else (-1.0 if q <= -1.0 else q)  # (29)
-                v += s - K * sat  # (28)
-            uk = v / b0  # (24) / (28)
-            u[i] = uk
-            e2 = 0.0
-            for j in range(nD):
-                e2 += D1[j] * y[i - j]
-            for j in range(nu):
-                e2 -= theta_u[j] * u[i - d - j]
-            for j in range(nr):
-                e2 -= R1[j] * y[i - d - j]  # (7): η2 = D1 y - θ2ᵀ φ2(k-d)
-            e = y[i] - ym_hist[i]
-            if not (np.isfinite(y[i]) and np.isfinite(uk)) or abs(y[i]) > y_bound:
-                diverged_at[p] = k
+            if n_alive == 0:
                 break
-            if record:
-                rec[0, p, k] = y[i]
-                rec[1, p, k] = uk
-                rec[2, p, k] = s
-                rec[3, p, k] = mk
-                rec[4, p, k] = e2
-                rec[5, p, k] = eta
-            if abs(uk) > peak_u:
-                peak_u = abs(uk)
-            if k >= steady_start:
-                sse += e * e
-                if abs(e) > peak_e:
-                    peak_e = abs(e)
-                if abs(s) > peak_s:
-                    peak_s = abs(s)
-        stats[p, 0] = sse
-        stats[p, 1] = peak_e
-        stats[p, 2] = peak_u
-        stats[p, 3] = peak_s
+            i = H + k
+            for q in range(nb):  # independent members: their recurrences interleave
+                if not alive[q]:
+                    continue
+                p = p0 + q
+                acc = 0.0
+                for j in range(na):
+                    acc -= a[p, j] * yp[i - 1 - j, q]  # (1): A_t y_p
+                for j in range(L):
+                    acc += c[p, j] * u[i - 1 - j, q]  # (1): z^-d B_t u
+                yp[i, q] = acc
+                if k > 0:
+                    mk[q] = sigma * mk[q] + abs(u[i - 1, q]) + abs(y[i - 1, q])  # (2)
+                s0 = D1[0] * (acc - ym_hist[i])
+                for j in range(1, nD):
+                    s0 += D1[j] * (y[i - j, q] - ym_hist[i - j])  # (27) before η(k)
+                eta = 0.0
+                if eta_mode == 1:
+                    eta = mu * mk[q] * W[p, k]  # A2, random
+                elif eta_mode == 2:
+                    eta = mu * mk[q] if s0 >= 0.0 else -mu * mk[q]  # A2, adversarial
+                yk = acc + eta  # (1)
+                y[i, q] = yk
+                s = s0 + D1[0] * eta  # (27)
+                v = ystar_lead[k]  # D1 y_m(k+d)
+                for j in range(1, nu):
+                    v -= theta_u[j] * u[i - j, q]  # θ̄2ᵀ φ̄2(k), u-part (25)-(26)
+                for j in range(nr):
+                    v -= R1[j] * y[i - j, q]  # θ̄2ᵀ φ̄2(k), y-part
+                if robust:
+                    r = s / Phi
+                    sat = 1.0 if r >= 1.0 else (-1.0 if r <= -1.0 else r)  # (29)
+                    v += s - K * sat  # (28)
+                uk = v / b0  # (24) / (28)
+                u[i, q] = uk
+                if not (np.isfinite(yk) and np.isfinite(uk)) or abs(yk) > y_bound:
+                    diverged_at[p] = k
+                    alive[q] = False
+                    n_alive -= 1
+                    continue
+                e = yk - ym_hist[i]
+                if record:
+                    e2 = 0.0
+                    for j in range(nD):
+                        e2 += D1[j] * y[i - j, q]
+                    for j in range(nu):
+                        e2 -= theta_u[j] * u[i - d - j, q]
+                    for j in range(nr):
+                        e2 -= R1[j] * y[i - d - j, q]  # (7): η2 = D1 y - θ2ᵀ φ2(k-d)
+                    rec[0, p, k] = yk
+                    rec[1, p, k] = uk
+                    rec[2, p, k] = s
+                    rec[3, p, k] = mk[q]
+                    rec[4, p, k] = e2
+                    rec[5, p, k] = eta
+                if abs(uk) > peak_u[q]:
+                    peak_u[q] = abs(uk)
+                if k >= steady_start:
+                    sse[q] += e * e
+                    if abs(e) > peak_e[q]:
+                        peak_e[q] = abs(e)
+                    if abs(s) > peak_s[q]:
+                        peak_s[q] = abs(s)
+        for q in range(nb):
+            stats[p0 + q, 0] = sse[q]
+            stats[p0 + q, 1] = peak_e[q]
+            stats[p0 + q, 2] = peak_u[q]
+            stats[p0 + q, 3] = peak_s[q]
+
+if HAVE_NUMBA:  # pragma: no cover - one branch per environment
+    _serial: Callable[..., None] = numba.njit(cache=True)(closed_loop_source)
+    _parallel: Callable[..., None] = numba.njit(cache=True, parallel=True)(closed_loop_source)
+else:  # pragma: no cover
+    _serial = _parallel = closed_loop_source
+
+
+def closed_loop(*args: Any) -> None:
+    """:func:`closed_loop_source`, compiled: serial below ``PARALLEL_MIN`` members, else parallel."""
+    kernel = _parallel if args[0].shape[0] >= PARALLEL_MIN else _serial
+    kernel(*args)

@@ -17,7 +17,7 @@ from slidecert.analysis.reference import reference_signal
 from slidecert.sim import Controller, Eta, EtaMode, Trace, controller_coefficients, run
 from slidecert.sim.batch import pad_plants, run_batch
 from slidecert.sim.controller import true_plant_arx
-from slidecert.sim.kernel import HAVE_NUMBA, closed_loop
+from slidecert.sim.kernel import HAVE_NUMBA, closed_loop, closed_loop_source
 from slidecert.spec import Spec, TruePlant, load
 from slidecert.testing import designs, plants
 
@@ -163,25 +163,31 @@ def test_batch_equals_single_runs(spec: Spec) -> None:
 
 @pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed: the kernel runs as Python")
 def test_compiled_kernel_equals_its_python_source(spec: Spec) -> None:
-    """The numba-compiled kernel and the same function run as plain Python agree."""
+    """The numba-compiled kernel (serial and parallel) and its source run as Python agree."""
     ctrl = controller_coefficients(spec.plant, spec.design)
     a, c = pad_plants([true_plant_arx(tp.plant) for tp in spec.plants])
     T = 300
     y_m = reference_signal(spec.reference, T + 1)
     outs = []
-    for f in (closed_loop, closed_loop.py_func):
-        rec = np.full((6, 3, T), np.nan)
-        stats = np.zeros((3, 4))
-        div = np.full(3, -1, dtype=np.int64)
+    from slidecert.sim import kernel
+
+    P = kernel.PARALLEL_MIN
+    a = np.repeat(a, P // 3 + 1, axis=0)[:P]
+    c = np.repeat(c, P // 3 + 1, axis=0)[:P]
+    for f in (closed_loop, kernel._serial, closed_loop_source):
+        rec = np.full((6, P, T), np.nan)
+        stats = np.zeros((P, 4))
+        div = np.full(P, -1, dtype=np.int64)
         ym_hist = np.concatenate((np.zeros(6), y_m[:T]))
         lead = np.convolve(y_m, ctrl.D1)[1:T + 1]
-        W = np.random.default_rng(0).uniform(-1, 1, (3, T))
+        W = np.random.default_rng(0).uniform(-1, 1, (P, T))
         f(a, c, np.asarray(ctrl.D1), np.asarray(ctrl.theta_u), np.asarray(ctrl.R1), 1,
           0.5, 5.0, True, 0.9, 0.0, 1e-3, 1, W, ym_hist, lead, 1e9, 100, rec, stats, div)
         outs.append((rec, stats, div))
-    np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(outs[0][1], outs[1][1], rtol=1e-12)
-    np.testing.assert_array_equal(outs[0][2], outs[1][2])
+    for other in outs[1:]:
+        np.testing.assert_allclose(outs[0][0], other[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(outs[0][1], other[1], rtol=1e-12)
+        np.testing.assert_array_equal(outs[0][2], other[2])
 
 
 def test_spectral_radius_of_the_nominal_loops(spec: Spec) -> None:
