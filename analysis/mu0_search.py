@@ -32,6 +32,8 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from slidecert.errors import SolverFailure
+
 from . import bounds as bd
 from . import conditions as cd
 from .certificate import NU2_FORMS, Verdict
@@ -158,6 +160,8 @@ def maximise_mu0(plant: Plant, D1: Poly, unc: Any, *, forms: tuple[str, ...] = (
     ts = np.geomspace(*GAP_RANGE, grid)
     for t in ts:
         point(float(t))
+    if not cache:  # pragma: no cover - every grid point rounded onto a pole modulus
+        raise SolverFailure("K_p frontier", "empty", f"no sigma_p above the pole modulus {r:.9g}")
     s_lo, s_hi = float(SIGMA_RANGE[0]), float(SIGMA_RANGE[1])
     sigmas = np.linspace(s_lo, s_hi, sigma_grid)
     optima: list[Mu0Optimum] = []
