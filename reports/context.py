@@ -56,8 +56,8 @@ def spec_context(spec: Any) -> dict[str, Any]:
     plant = spec.plant
     cont = None
     if plant.continuous_num is not None and plant.continuous_den is not None:
-        cont = Latex("\\frac{" + poly_latex(plant.continuous_num[::-1], "s") + "}{"
-                     + poly_latex(plant.continuous_den[::-1], "s") + "}")
+        cont = Latex("\\frac{" + poly_latex(plant.continuous_num[::-1], "s", descending=True) + "}{"
+                     + poly_latex(plant.continuous_den[::-1], "s", descending=True) + "}")
     unc = spec.uncertainty
     ref = spec.reference
     plants = []
@@ -67,8 +67,8 @@ def spec_context(spec: Any) -> dict[str, Any]:
         if tp.is_nominal:
             model = "the nominal model"
         elif p.continuous_num is not None and p.continuous_den is not None:
-            model = Latex("$\\frac{" + poly_latex(p.continuous_num[::-1], "s") + "}{"
-                          + poly_latex(p.continuous_den[::-1], "s") + "}$")
+            model = Latex("$\\frac{" + poly_latex(p.continuous_num[::-1], "s", descending=True) + "}{"
+                          + poly_latex(p.continuous_den[::-1], "s", descending=True) + "}$")
         else:
             model = Latex(f"$z^{{-{p.d}}}({poly_latex(p.B)})/({poly_latex(p.A)})$")
         plants.append({"name": tp.name, "model": model})
@@ -92,8 +92,11 @@ def spec_context(spec: Any) -> dict[str, Any]:
     }
 
 
-def plant_context(cert: Any, spec: Any) -> dict[str, Any]:
-    """Discrete coefficients (with the paper's printed ones), poles and zeros."""
+def plant_context(cert: Any, spec: Any, audited: dict[str, str] | None = None
+                  ) -> dict[str, Any]:
+    """Discrete coefficients (with the paper's printed ones and the audit's verdict on
+    each printed number, claim "Section 4: a1" etc.), poles and zeros."""
+    audited = audited or {}
     plant = cert.plant
     paper = is_paper_plant(spec.plant)
     rows = []
@@ -103,6 +106,7 @@ def plant_context(cert: Any, spec: Any) -> dict[str, Any]:
         printed = PAPER_PLANT.get(name) if paper else None
         diff = (float(val) - float(printed)) if printed is not None else None
         rows.append({"name": Latex(f"${name}$"), "value": val,
+                     "audit": audited.get(f"Section 4: {name.replace('_', '')}", ""),
                      "printed": Latex(f"${printed}$") if printed is not None else None,
                      "diff": diff})
     zeros = [complex(z) for z in plant.zeros()]
@@ -110,6 +114,8 @@ def plant_context(cert: Any, spec: Any) -> dict[str, Any]:
     return {"paper": paper, "rows": rows,
             "zeros": [_cplx(z) for z in zeros], "poles": [_cplx(p) for p in poles],
             "zero_printed": Latex(f"${PAPER_PLANT['closed loop zero']}$") if paper else None,
+            "zero_audit": audited.get("Section 4: closed loop zero", ""),
+            "audited": bool(audited) and paper,
             "A": _poly(plant.A), "B": _poly(plant.B), "d": plant.d,
             "notes": list(plant.notes)}
 
@@ -374,8 +380,10 @@ def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict
     ctx["missing"]["crosscheck"] = NOT_AVAILABLE
     if inputs.certificate.ok:
         cert = inputs.certificate.result
+        audited = ({c.ref: _verdict_word(c.verdict) for c in inputs.audit.result.claims}
+                   if inputs.audit.ok else {})
         ctx["cert"] = {
-            "plant": plant_context(cert, spec), "dio": diophantine_context(cert),
+            "plant": plant_context(cert, spec, audited), "dio": diophantine_context(cert),
             "bounds": bounds_context(cert), "exp": exponential_context(cert),
             "chain": chain_context(cert), "cond": conditions_context(cert),
         }

@@ -43,20 +43,25 @@ def substituted(expr: sp.Expr, integers: Mapping[sp.Symbol, int],
     return Latex(text)
 
 
-def poly_latex(coeffs: Sequence[Fraction], var: str = "z^{-1}", digits: int = 6) -> Latex:
-    """c_0 + c_1 z^{-1} + ... with rounded coefficients (ascending powers)."""
-    terms: list[str] = []
+def poly_latex(coeffs: Sequence[Fraction], var: str = "z^{-1}", digits: int = 6, *,
+               descending: bool = False) -> Latex:
+    """c_0 + c_1 z^{-1} + ... with rounded coefficients (``coeffs`` ascending in ``var``);
+    ``descending`` prints the highest power first (s-polynomials)."""
+    terms: list[tuple[bool, str]] = []
     for i, c in enumerate(coeffs):
         if c == 0 and len(coeffs) > 1:
             continue
-        neg = c < 0
         mag = fmt_num(abs(c), digits)
-        power = "" if i == 0 else (f" {var}" if i == 1 else
-                                   f" z^{{-{i}}}" if var == "z^{-1}" else f" {var}^{{{i}}}")
-        body = mag if (i == 0 or mag != "1") else ""
-        body = f"{body}{power}".strip()
-        if not terms:
-            terms.append(f"-{body}" if neg else body)
+        if i == 0:
+            power = ""
+        elif var == "z^{-1}":
+            power = " z^{-1}" if i == 1 else f" z^{{-{i}}}"
         else:
-            terms.append(f"- {body}" if neg else f"+ {body}")
-    return Latex(" ".join(terms) if terms else "0")
+            power = f" {var}" if i == 1 else f" {var}^{{{i}}}"
+        body = f"{mag if (i == 0 or mag != '1') else ''}{power}".strip()
+        terms.append((c < 0, body))
+    if descending:
+        terms.reverse()
+    out = [("-" if neg else "") + body if k == 0 else ("- " if neg else "+ ") + body
+           for k, (neg, body) in enumerate(terms)]
+    return Latex(" ".join(out) if out else "0")

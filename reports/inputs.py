@@ -87,9 +87,9 @@ def _certificate(spec: Any) -> Part:
 
 
 def _audit(spec: Any) -> Part:
-    if available("slidecert.proofs.audit"):
-        run = getattr(importlib.import_module("slidecert.proofs.audit"), "audit", None)
-        if callable(run):
+    if available("slidecert.proofs"):
+        run = getattr(importlib.import_module("slidecert.proofs"), "audit", None)
+        if callable(run):  # slidecert.proofs.audit(), the public entry point
             kwargs: dict[str, Any] = {}
             if "norm" in inspect.signature(run).parameters:  # (5) depends on the norm of A3
                 kwargs["norm"] = spec.uncertainty.norm
