@@ -162,4 +162,5 @@ def test_counterexample_of_22_is_an_exact_sequence(full: tuple[AuditResult, floa
     assert all(abs(e) <= mu * mk for e, mk in zip(eta, m, strict=True))  # A2
     k = len(P) - 1
     nu_2 = 1 + 3 * rho_1 * rho_2 * n * (d - 1) * sigma ** (-n - (d - 1))  # (22), typed here
-    assert abs(sum(P[i] * eta[k - i] for i in range(k + 1))) > nu_2 * mu * m[k]
+    lhs: Fraction = abs(sum((P[i] * eta[k - i] for i in range(k + 1)), Fraction(0)))
+    assert lhs > nu_2 * mu * m[k]

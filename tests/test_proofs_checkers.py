@@ -44,10 +44,14 @@ def test_z3_counterexample_of_47_rechecked_by_hand() -> None:
     """The point z3 gives for (47) satisfies the printed hypotheses and has ΔV >= 0 (plain floats)."""
     out = lemma(Statement(hypotheses=(sp.Abs(s) >= Phi, sp.Abs(e2) <= F2, K > F2,
                                       K > 2 * sp.Abs(s) - F2), conclusion=dV < 0))
-    assert out.holds is False and out.counterexample is not None
+    assert out.holds is False
+    assert out.counterexample is not None
     v = {k: float(Fraction(x)) for k, x in out.counterexample.items()}
     sv, ev, Kv, Fv, Pv = v["s"], v["eta_2"], v["K"], v["F_2"], v["Phi"]
-    assert abs(sv) >= Pv and abs(ev) <= Fv and Kv > Fv and Kv > 2 * abs(sv) - Fv
+    assert abs(sv) >= Pv
+    assert abs(ev) <= Fv
+    assert Kv > Fv
+    assert Kv > 2 * abs(sv) - Fv
     assert abs(sv + ev - Kv * math.copysign(1, sv)) - abs(sv) >= 0
 
 
@@ -90,13 +94,15 @@ def test_bound_checker_perturbed_coefficient_of_nu_1() -> None:
     good = bound_claim(lambda c: [([c.A], 0)], bd.nu_1_derived, None, None, 2)
     halved = bound_claim(lambda c: [([c.A], 0)], 1 + (bd.nu_1_derived - 1) / 3, None, None, 2)
     assert good.holds is True
-    assert halved.holds is False and halved.counterexample is not None
+    assert halved.holds is False
+    assert halved.counterexample is not None
 
 
 def test_bound_checker_printed_nu_2_refuted_corrected_proved() -> None:
     """(22) is refuted with a re-checked witness; (A.15) line 1 (the correction) is proved."""
     out = bound_claim(lambda c: [([c.A, c.S1], 0)], bd.nu_2_printed, bd.nu_2_derived, "line 1", 2)
-    assert out.holds is False and out.correction_holds is True
+    assert out.holds is False
+    assert out.correction_holds is True
 
 
 def test_u_bound_checker_perturbed_exponent() -> None:
@@ -136,7 +142,8 @@ def test_identity_checker_perturbed_theta_2_entry() -> None:
     grid = [(1, 1, 2), (2, 1, 3)]
     assert identity_claim(res(1), None, None, grid).holds is True
     bad = identity_claim(res(-1), None, None, grid)
-    assert bad.holds is False and bad.counterexample is not None
+    assert bad.holds is False
+    assert bad.counterexample is not None
     assert bad.counterexample["lhs - rhs"] != 0
 
 
