@@ -82,20 +82,22 @@ def _blocks(loop: LureLoop, theta: Sequence[Fraction], V_bar: Fraction):  # type
     return A, [V_bar * b for b in B_v], B_psi, C_s, V_bar * D_sv
 
 
-def _solve(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction, alpha: float,
+def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
            scale: np.ndarray):  # type: ignore[no-untyped-def]
-    """The float SDP (in coordinates x = T z, T = diag(scale)) for one α; minimize Q_11."""
+    """The float SDP (coordinates x = T z, T = diag(scale)) with α a parameter; min Q_11."""
     import cvxpy as cp
 
     nx = loop.nx
     robust = loop.law is Law.ROBUST
     T = np.diag(scale)
     Ti = np.diag(1 / scale)
+    alpha = cp.Parameter(nonneg=True)
     Qz = cp.Variable((nx, nx), symmetric=True)
     cons = [Qz >> MARGIN * np.eye(nx)]
     Y = cp.Variable((1, nx)) if robust else None
     S = cp.Variable() if robust else None
     eps = MARGIN
+    one_minus = cp.reshape(alpha - 1, (1, 1), order="F")
     for theta in thetas:
         A, B_v, B_psi, C_s, D_sv = _blocks(loop, theta, V_bar)
         Az = Ti @ _float(A) @ T
@@ -109,7 +111,7 @@ def _solve(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction, alpha:
             dsv = float(D_sv)
             M = cp.bmat([
                 [-alpha * Qz, np.zeros((nx, 1)), Y.T, AQ.T],
-                [np.zeros((1, nx)), np.array([[-(1 - alpha)]]), np.array([[dsv]]), bv.T],
+                [np.zeros((1, nx)), one_minus, np.array([[dsv]]), bv.T],
                 [Y, np.array([[dsv]]), cp.reshape(-2 * S, (1, 1), order="F"), S * bp.T],
                 [AQ, bv, S * bp, -Qz],
             ])
@@ -120,7 +122,7 @@ def _solve(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction, alpha:
         else:
             M = cp.bmat([
                 [-alpha * Qz, np.zeros((nx, 1)), AQ.T],
-                [np.zeros((1, nx)), np.array([[-(1 - alpha)]]), bv.T],
+                [np.zeros((1, nx)), one_minus, bv.T],
                 [AQ, bv, -Qz],
             ])
             cons.append((M + M.T) / 2 << -eps * np.eye(2 * nx + 1))
@@ -128,17 +130,26 @@ def _solve(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction, alpha:
         assert S is not None
         cons.append(S >= eps)
     prob = cp.Problem(cp.Minimize(Qz[0, 0] * float(scale[0]) ** 2), cons)
+    return prob, alpha, Qz, Y, S, T
+
+
+def _solve(built, alpha_value: float):  # type: ignore[no-untyped-def]
+    """Solve the built SDP for one α; only an OPTIMAL status gives a solution."""
+    import cvxpy as cp
+
+    prob, alpha, Qz, Y, S, T = built
+    alpha.value = alpha_value
     try:
         with warnings.catch_warnings():  # "inaccurate" is a status, judged below
             warnings.simplefilter("ignore")
             prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError:
         return "solver_error", None, None, None
-    if prob.status != cp.OPTIMAL:
+    if prob.status != cp.OPTIMAL or Qz.value is None:
         return str(prob.status), None, None, None
     Qx = T @ Qz.value @ T
-    Yx = (Y.value @ T) if robust and Y is not None else None
-    Sv = float(S.value) if robust and S is not None and S.value is not None else None  # type: ignore[arg-type]
+    Yx = (Y.value @ T) if Y is not None and Y.value is not None else None
+    Sv = float(S.value) if S is not None and S.value is not None else None
     return "optimal", Qx, Yx, Sv
 
 
@@ -207,9 +218,10 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     lo = rho_max ** 2
     best: tuple[float, float, np.ndarray, np.ndarray | None, float | None] | None = None
     status = "infeasible"
+    built = _build(loop, float_vertices, V_bar, scale)
     for t in np.geomspace(0.6, 0.01, _ALPHA_STEPS):
         alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
-        st, Qx, Yx, Sv = _solve(loop, float_vertices, V_bar, alpha, scale)
+        st, Qx, Yx, Sv = _solve(built, alpha)
         if st != "optimal" or Qx is None:
             status = st if best is None else status
             continue

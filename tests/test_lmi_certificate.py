@@ -1,0 +1,174 @@
+"""Tests of ``certify --method lmi``: verdicts, exact re-check, and the simulator's cross-check."""
+
+from __future__ import annotations
+
+import json
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slidecert import api
+from slidecert.analysis.certificate import Verdict
+from slidecert.analysis.lmi_box import _exact_check, solve_box, vertices
+from slidecert.analysis.lmi_certificate import LmiCertificate, certify_lmi
+from slidecert.analysis.lure import Law, lure_loop
+from slidecert.cli import main
+from slidecert.jsonout import dumps
+from slidecert.sim.batch import pad_plants, run_batch
+from slidecert.sim.controller import (
+    Controller,
+    TruePlantARX,
+    controller_coefficients,
+    spectral_radius,
+    true_plant_arx,
+)
+from slidecert.sim.families import draw_members
+from slidecert.sim.run import run
+from slidecert.spec import Spec, load, loads
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
+
+HEAD = EXAMPLE.read_text().split("[[plants]]")[0]
+
+
+@pytest.fixture(scope="module")
+def spec() -> Spec:
+    return load(EXAMPLE)
+
+
+@pytest.fixture(scope="module")
+def certs(spec: Spec) -> dict[str, LmiCertificate]:
+    return {law: certify_lmi(spec, controller=law) for law in ("ptc", "robust")}
+
+
+def _family_spec(name: str, num: str, den: str) -> Spec:
+    family = (f'[[plants]]\nname = "nominal"\n\n[[families]]\nname = "{name}"\nsamples = 12\n'
+              f"continuous = {{ num = [{num}], den = [{den}] }}\n")
+    return loads(HEAD + family)
+
+
+def _set(cert: LmiCertificate, name: str):  # type: ignore[no-untyped-def]
+    return next(s for s in cert.sets if s.name == name)
+
+
+def test_paper_plants_verdicts(certs: dict[str, LmiCertificate]) -> None:
+    """(24) is refuted by (64) (unstable loop) and certifies (63); (28) certifies both."""
+    ptc, robust = certs["ptc"], certs["robust"]
+    assert ptc.verdict is Verdict.REFUTED
+    assert _set(ptc, "order (64)").verdict is Verdict.REFUTED
+    assert _set(ptc, "parameter (63)").verdict is Verdict.CERTIFIED
+    assert robust.verdict is Verdict.CERTIFIED
+    assert robust.exact_rechecked == robust.boxes["certified"] == 3
+
+
+def test_counterexample_is_unstable_by_the_simulators_eigenvalues(
+        spec: Spec, certs: dict[str, LmiCertificate]) -> None:
+    """The counterexample's spectral radius agrees with the simulator's and exceeds its proved bound."""
+    ce = certs["ptc"].counterexample
+    assert ce is not None
+    assert ce.rho_lower_bound > 1
+    pl = next(tp.plant for tp in spec.plants if tp.name == "order (64)")
+    rho = spectral_radius(controller_coefficients(spec.plant, spec.design), true_plant_arx(pl),
+                          Controller.PTC)
+    assert rho == pytest.approx(ce.spectral_radius, rel=1e-9)
+    assert rho >= float(ce.rho_lower_bound)
+
+
+@pytest.mark.parametrize("law", ["ptc", "robust"])
+def test_simulated_runs_stay_within_certified_bounds(spec: Spec, certs: dict[str, LmiCertificate],
+                                                     law: str) -> None:
+    """Each certified plant's simulated |y - y_m| and |s| never exceed the certified bounds."""
+    for s in certs[law].sets:
+        if s.verdict is not Verdict.CERTIFIED:
+            continue
+        trace = run(spec, s.name, law)
+        assert not trace.diverged
+        assert float(np.max(np.abs(trace.e))) <= float(s.tracking_error)
+        assert float(np.max(np.abs(trace.s))) <= float(s.s_ultimate)
+
+
+def test_refuted_plant_diverges_in_the_simulator(spec: Spec) -> None:
+    """The counterexample of (24), plant (64), diverges when simulated."""
+    assert run(spec, "order (64)", "ptc").diverged
+
+
+def test_exact_recheck_rejects_a_shrunk_ellipsoid(spec: Spec) -> None:
+    """A solution that passes the exact re-check fails it once Q is scaled down (not invariant)."""
+    pl = next(tp.plant for tp in spec.plants if tp.name == "parameter (63)")
+    theta = list(pl.A[1:]) + list(pl.B)
+    box = tuple((t, t) for t in theta)
+    loop = lure_loop(spec.plant, spec.design, Law.PTC, 2, 2)
+    res = solve_box(loop, box, Fraction(1, 10), 0.93)
+    assert res.rechecked
+    assert res.Q is not None
+    assert res.alpha is not None
+    assert _exact_check(loop, vertices(box), Fraction(1, 10), res.alpha, res.Q, None, None)
+    half = [[q / 2 for q in row] for row in res.Q]
+    assert not _exact_check(loop, vertices(box), Fraction(1, 10), res.alpha, half, None, None)
+    assert not _exact_check(loop, vertices(box), Fraction(1, 5), res.alpha, res.Q, None, None)
+
+
+def test_cli_json_equals_api_json(spec: Spec, capsys: pytest.CaptureFixture[str]) -> None:
+    """`certify --method lmi --controller ptc --json` prints the API's JSON and exits 1 (refuted)."""
+    rc = main(["certify", str(EXAMPLE), "--method", "lmi", "--controller", "ptc", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1
+    assert out == json.loads(dumps(api.certify(spec, method="lmi", controller="ptc")))
+    assert {"method", "controller", "verdict", "boxes", "bounds", "counterexample",
+            "exact_recheck"} <= set(out)
+    assert out["counterexample"]["spectral_radius"] > 1
+
+
+def test_bad_controller_is_a_spec_error(spec: Spec) -> None:
+    """An unknown law is refused naming the field."""
+    from slidecert.errors import SpecError
+
+    with pytest.raises(SpecError, match="controller"):
+        certify_lmi(spec, controller="pid")
+
+
+@pytest.mark.parametrize("law", ["ptc", "robust"])
+def test_small_family_certified_and_monte_carlo_within_bounds(law: str) -> None:
+    """K2 in [159,160], T2 in [0.002,0.00205] is certified; random members stay within the bounds."""
+    fam = _family_spec("K2 T2 small", "[159.0, 160.0]", "[0.002, 0.00205], 1.0, 0.0")
+    cert = certify_lmi(fam, controller=law, include_plants=False)
+    (res,) = cert.sets
+    assert res.verdict is Verdict.CERTIFIED
+    assert res.tracking_error is not None
+    assert res.s_ultimate is not None
+    assert fam.plant.Ts is not None
+    draw = draw_members(fam.families, 6, float(fam.plant.Ts), seed=7)
+    T = 4 * fam.reference.points_per_rev  # ramp and three steady revolutions (a prefix of the run)
+    ctrl = controller_coefficients(fam.plant, fam.design)
+    from slidecert.analysis.reference import reference_signal
+
+    y_m = reference_signal(fam.reference, T + ctrl.d)
+    batch = run_batch(ctrl, draw.a, draw.c, Controller(law), y_m,
+                      sigma=float(fam.uncertainty.sigma), y_bound=1e9, steady_start=0, record=True)
+    y, s = batch.rec[0], batch.rec[2]
+    e = y - y_m[None, :T]
+    assert np.all(batch.diverged_at < 0)
+    assert float(np.max(np.abs(e))) <= float(res.tracking_error)
+    assert float(np.max(np.abs(s))) <= float(res.s_ultimate)
+
+
+def test_lag_family_refuted_for_ptc_and_counterexample_diverges() -> None:
+    """A lag family around (64) is refuted for (24); its counterexample diverges when simulated."""
+    fam = _family_spec("lag", "160.0", "[0.000005, 0.000007], 0.005, 1.0, 0.0")
+    cert = certify_lmi(fam, controller="ptc", include_plants=False)
+    assert cert.verdict is Verdict.REFUTED
+    ce = cert.counterexample
+    assert ce is not None
+    na = 3
+    arx = TruePlantARX(a=np.array([float(t) for t in ce.theta[:na]]),
+                       c=np.array([float(t) for t in ce.theta[na:]]))
+    ctrl = controller_coefficients(fam.plant, fam.design)
+    a, c = pad_plants([arx])
+    from slidecert.analysis.reference import reference_signal
+
+    T = fam.reference.steps
+    y_m = reference_signal(fam.reference, T + ctrl.d)
+    batch = run_batch(ctrl, a, c, Controller.PTC, y_m, sigma=0.9, y_bound=1e9, steady_start=0)
+    assert batch.diverged_at[0] >= 0

@@ -1,0 +1,110 @@
+"""Tests of the deviation Lur'e loop (analysis/lure.py) against the simulator's loop."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slidecert.analysis.lure import (
+    Law,
+    characteristic_polynomial,
+    ideal_input,
+    lure_loop,
+    rho_lower_bound,
+    v_signal,
+)
+from slidecert.analysis.reference import reference_signal
+from slidecert.sim.controller import Controller, controller_coefficients, true_plant_arx
+from slidecert.sim.controller import characteristic_polynomial as sim_charpoly
+from slidecert.sim.run import run
+from slidecert.spec import Spec, load
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
+
+
+@pytest.fixture(scope="module")
+def spec() -> Spec:
+    return load(EXAMPLE)
+
+
+def _theta(spec: Spec, name: str) -> tuple[list[Fraction], int, int]:
+    pl = next(tp.plant for tp in spec.plants if tp.name == name)
+    L = pl.d + pl.m
+    c = [Fraction(0)] * (pl.d - 1) + list(pl.B)
+    return list(pl.A[1:]) + c, pl.n, L
+
+
+def _f(M: list[list[Fraction]]) -> np.ndarray:
+    return np.array([[float(x) for x in r] for r in M])
+
+
+@pytest.mark.parametrize("name", ["nominal", "parameter (63)", "order (64)"])
+@pytest.mark.parametrize("law", [Law.PTC, Law.ROBUST])
+def test_state_matrix_poles_are_the_simulators_loop_poles(spec: Spec, name: str, law: Law) -> None:
+    """Nonzero eigenvalues of A(θ) equal the roots of the simulator's characteristic polynomial."""
+    theta, na, L = _theta(spec, name)
+    loop = lure_loop(spec.plant, spec.design, law, na, L)
+    ev = np.linalg.eigvals(_f(loop.matrices(theta)[0]))
+    ev = np.sort_complex(ev[np.abs(ev) > 1e-6])
+    pl = next(tp.plant for tp in spec.plants if tp.name == name)
+    ctrl = controller_coefficients(spec.plant, spec.design)
+    p = np.trim_zeros(sim_charpoly(ctrl, true_plant_arx(pl), Controller(law.value)), "b")
+    roots = np.roots(p)
+    roots = np.sort_complex(roots[np.abs(roots) > 1e-6])
+    np.testing.assert_allclose(ev, roots, atol=1e-7)  # eigenvalue conditioning of ~1e-15 data
+    exact = np.roots([float(c) for c in characteristic_polynomial(loop, theta)])
+    np.testing.assert_allclose(np.sort_complex(exact[np.abs(exact) > 1e-6]), roots, atol=1e-7)
+
+
+@pytest.mark.parametrize("name", ["parameter (63)", "order (64)"])
+@pytest.mark.parametrize("law", [Law.PTC, Law.ROBUST])
+def test_deviation_loop_reproduces_the_simulated_tracking_error(spec: Spec, name: str,
+                                                                law: Law) -> None:
+    """x+ = A x + B_v v + B_ψ ψ(s) driven by v = A_t y_m - C_t u° gives the simulator's y - y_m."""
+    T = 600
+    trace = run(spec, name, law.value, steps=T)
+    theta, na, L = _theta(spec, name)
+    loop = lure_loop(spec.plant, spec.design, law, na, L)
+    A_q, B_v_q, B_psi_q, C_s_q, D_sv_q = loop.matrices(theta)
+    A = _f(A_q)
+    B_v, B_psi, C_s = (np.array([float(b) for b in vec]) for vec in (B_v_q, B_psi_q, C_s_q))
+    D_sv = float(D_sv_q)
+    y_m = reference_signal(spec.reference, T + spec.plant.d)
+    u0 = ideal_input(spec.plant, y_m)
+    th = [float(t) for t in theta]
+    Phi = float(spec.design.Phi)
+    x = np.zeros(loop.nx)
+    e = np.zeros(T)
+    for k in range(T):
+        v = y_m[k] + sum(th[i - 1] * y_m[k - i] for i in range(1, na + 1) if k >= i)
+        v -= sum(th[na + j - 1] * u0[k - j] for j in range(1, L + 1) if k >= j)
+        s = float(np.dot(C_s, x)) + D_sv * v
+        psi = s - Phi * np.clip(s / Phi, -1, 1)
+        x = A @ x + B_v * v + B_psi * psi
+        e[k] = x[0]
+    scale = max(1.0, float(np.max(np.abs(trace.e))))
+    if trace.diverged:  # compare up to where the simulator stopped
+        T = int(trace.diverged_at or 0)
+    np.testing.assert_allclose(e[:T], trace.e[:T], atol=1e-8 * scale, rtol=1e-8)
+
+
+def test_nominal_plant_has_no_reference_input(spec: Spec) -> None:
+    """For the nominal plant v = A y_m - z^-d B u° vanishes (up to float rounding of y_m)."""
+    theta, na, _ = _theta(spec, "nominal")
+    y_m = reference_signal(spec.reference)
+    u0 = ideal_input(spec.plant, y_m)
+    v = v_signal([float(t) for t in theta], [0.0] * len(theta), na, y_m, u0)
+    assert v < 1e-9 * float(np.max(np.abs(y_m)))
+    theta63, na63, _ = _theta(spec, "parameter (63)")
+    assert v_signal([float(t) for t in theta63], [0.0] * len(theta63), na63, y_m, u0) > 1e-3
+
+
+def test_rho_lower_bound_decides_root_moduli() -> None:
+    """The scaled Jury test proves a root of modulus >= r exactly when there is one."""
+    p = (Fraction(1), Fraction(-17, 10), Fraction(6, 10))  # roots z = 1.2 and 0.5
+    assert rho_lower_bound(p, Fraction(11, 10))
+    assert not rho_lower_bound(p, Fraction(13, 10))
+    assert not rho_lower_bound((Fraction(1), Fraction(-1, 2)), Fraction(1))  # root 0.5
