@@ -46,6 +46,7 @@ S. H. Cho, (1)-(4), A2, (63)-(66).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -98,13 +99,22 @@ def m_signal(u: np.ndarray, y: np.ndarray, sigma: float, m0: float = 0.0) -> np.
 
 
 def homogeneous_basis(A: np.ndarray, steps: int) -> np.ndarray:
-    """Ψ (steps x n): A(z^-1) ψ_j(k) = 0 for k >= n, ψ_j(i) = δ_ij for i < n."""
+    """Ψ (steps x n): A(z^-1) ψ_j(k) = 0 for k >= n, ψ_j(i) = δ_ij for i < n (read-only)."""
+    return _basis(tuple(float(a) for a in A), steps)
+
+
+@lru_cache(maxsize=8)
+def _basis(A: tuple[float, ...], steps: int) -> np.ndarray:
+    from scipy.signal import lfilter, lfiltic
+
     n = len(A) - 1
     Psi = np.zeros((steps, n))
     for j in range(min(n, steps)):
         Psi[j, j] = 1.0
-    for k in range(n, steps):
-        Psi[k] = -sum(A[i] * Psi[k - i] for i in range(1, n + 1))
+        if steps > n:  # continue the free response of 1/A from psi_j(0..n-1)
+            zi = lfiltic([1.0], A, y=Psi[n - 1::-1, j])
+            Psi[n:, j] = lfilter([1.0], A, np.zeros(steps - n), zi=zi)[0]
+    Psi.setflags(write=False)
     return Psi
 
 
