@@ -120,10 +120,14 @@ def plant_from_continuous(num: Sequence[object], den: Sequence[object], Ts: obje
         raise SpecError(f"{field_prefix}.continuous.num",
                         f"deg num={len(nump) - 1} >= deg den={len(denp) - 1}: the plant must be "
                         "strictly proper so that its ZOH equivalent has a delay d >= 1")
-    tf = zoh(nump, denp, ts)
+    try:
+        tf = zoh(nump, denp, ts)
+    except ValueError as exc:  # too stiff for Ts, or ill-conditioned beyond MAX_DPS digits
+        raise SpecError(f"{field_prefix}.continuous.den", str(exc)) from None
     return Plant(A=tf.A, B=tf.B, d=tf.d, Ts=ts, continuous_num=tuple(nump),
                  continuous_den=tuple(denp), coefficient_error=ZOH_ERROR,
-                 notes=(f"ZOH of the continuous plant at Ts={float(ts):g} s (60-digit evaluation)",))
+                 notes=(f"ZOH of the continuous plant at Ts={float(ts):g} s (high-precision "
+                        "evaluation, relative error <= 1e-45)",))
 
 
 def plant_from_transfer_function(tf: object, Ts: object | None = None) -> Plant:

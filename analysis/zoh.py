@@ -6,10 +6,11 @@ and the augmented matrix exponential
 .. math:: \\exp\\left(\\begin{bmatrix} A_c & B_c \\\\ 0 & 0 \\end{bmatrix} T_s\\right)
           = \\begin{bmatrix} \\Phi & \\Gamma \\\\ 0 & 1 \\end{bmatrix}
 
-is evaluated with mpmath at ``DPS`` decimal digits.  The discrete denominator is
-det(zI - Φ) and the numerator is C adj(zI - Φ) Γ = det(zI - Φ + Γ C) - det(zI - Φ).
-The result is returned as exact rationals of the ``DPS``-digit values; ``ZOH_ERROR``
-bounds their relative distance from the true (transcendental) coefficients.
+is evaluated with mpmath, from ``DPS`` decimal digits up until two precisions agree.
+The discrete denominator is det(zI - Φ) and the numerator is
+C adj(zI - Φ) Γ = det(zI - Φ + Γ C) - det(zI - Φ).  The result is returned as exact
+rationals of the high-precision values; ``ZOH_ERROR`` bounds their relative distance
+from the true (transcendental) coefficients (checked by that agreement).
 
 References
 ----------
@@ -19,6 +20,7 @@ Sec. 4.3 (ZOH equivalent).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -28,10 +30,16 @@ import mpmath
 __all__ = ["DPS", "ZOH_ERROR", "DiscreteTF", "zoh"]
 
 DPS = 60
-"""Working precision (decimal digits) of the ZOH computation."""
+"""Starting precision (decimal digits) of the ZOH computation."""
+DPS_STEP = 30
+"""Extra digits per refinement; the result is accepted when two precisions agree."""
+MAX_DPS = 600
+"""Largest precision tried before giving up (ValueError)."""
 ZOH_ERROR = Fraction(1, 10**45)
-"""Claimed bound on the relative error of each returned coefficient (60-digit work)."""
-_ZERO = mpmath.mpf(10) ** -40
+"""Bound on the relative error of each returned coefficient: two successive precisions
+agree to it, the second having DPS_STEP more digits."""
+MAX_POLE_TS = 10**4
+"""Refuse plants whose poles may satisfy |p| Ts > MAX_POLE_TS (e^(p Ts) < 10^-4000)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -60,9 +68,18 @@ def zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction) -> Discr
     """ZOH equivalent of num(s)/den(s) (descending powers of s), strictly proper.
 
     Returns the discrete model in the paper's form (1): z^-d B(z^-1)/A(z^-1).
+
+    The work starts at ``DPS`` digits and repeats with ``DPS_STEP`` more until two
+    successive precisions agree to ``ZOH_ERROR`` (relative, every coefficient): the
+    numerator is a difference of determinants, and Faddeev-LeVerrier loses digits with
+    the order, so a fixed 60 digits does not give 1e-45 for every plant (n = 10 at
+    Ts = 1e-3 kept only 24 correct digits of B).  The numerator is computed for the
+    normalised num (largest coefficient 1) and scaled back exactly, so a tiny or huge
+    gain costs no digits.  Raises ``ValueError`` for a plant too stiff for ``Ts``
+    (|pole| Ts may exceed ``MAX_POLE_TS``) or when no precision up to ``MAX_DPS`` agrees.
     """
-    num = list(num)
-    den = list(den)
+    num = [Fraction(c) for c in num]
+    den = [Fraction(c) for c in den]
     while num and num[0] == 0:
         num.pop(0)
     while den and den[0] == 0:
@@ -70,7 +87,52 @@ def zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction) -> Discr
     n = len(den) - 1
     if n < 1 or not num or len(num) - 1 >= n:
         raise ValueError("the continuous plant must be strictly proper with order >= 1")
-    with mpmath.workdps(DPS):
+    if Ts <= 0:
+        raise ValueError(f"Ts={float(Ts):g} must be > 0")
+    # Fujiwara: every pole p has |p| <= 2 max_j |den_j/den_0|^(1/j)
+    log_bound = max((_log10(c / den[0]) / j for j, c in enumerate(den) if j and c),
+                    default=-math.inf)
+    if log_bound > -math.inf and math.log10(2) + log_bound + _log10(Ts) > math.log10(
+            MAX_POLE_TS):
+        raise ValueError(f"the poles may reach |p| ~ {2 * 10**min(log_bound, 300):.3g} rad/s: "
+                         f"|p| Ts > {MAX_POLE_TS} at Ts={float(Ts):g}, too stiff for a ZOH model "
+                         "(its discrete pole e^(p Ts) is below any usable precision)")
+    gain = max(abs(c) for c in num)
+    unit_num = [c / gain for c in num]
+    dps = DPS
+    prev = _zoh_at(unit_num, den, Ts, dps)
+    while True:
+        dps += DPS_STEP
+        cur = _zoh_at(unit_num, den, Ts, dps)
+        if cur is not None and _agree(prev, cur):
+            return DiscreteTF(A=cur.A, B=tuple(gain * c for c in cur.B), d=cur.d)
+        if dps >= MAX_DPS:
+            raise ValueError(f"the ZOH did not settle to {float(ZOH_ERROR):g} relative within "
+                             f"{MAX_DPS} digits (ill-conditioned plant)")
+        prev = cur
+
+
+def _log10(x: Fraction) -> float:
+    """log10 |x| of a nonzero rational, without overflow or underflow to float."""
+    return math.log10(abs(x.numerator)) - math.log10(x.denominator)
+
+
+def _agree(p: DiscreteTF | None, q: DiscreteTF | None) -> bool:
+    if p is None or q is None:
+        return False
+    if p.d != q.d or len(p.A) != len(q.A) or len(p.B) != len(q.B):
+        return False
+    return all(abs(x - y) <= ZOH_ERROR * abs(y) for x, y in zip(p.A + p.B, q.A + q.B,
+                                                                strict=True))
+
+
+def _zoh_at(num: list[Fraction], den: list[Fraction], Ts: Fraction,
+            dps: int) -> DiscreteTF | None:
+    """One ZOH evaluation at ``dps`` digits (see :func:`zoh`); None if the numerator is
+    lost in cancellation at this precision."""
+    n = len(den) - 1
+    zero = mpmath.mpf(10) ** (-(2 * dps) // 3)  # noise floor of a coefficient, relative
+    with mpmath.workdps(dps):
         lead = mpmath.mpf(den[0].numerator) / den[0].denominator
         alpha = [mpmath.mpf(c.numerator) / c.denominator / lead for c in den[1:]]
         beta_full = [mpmath.mpf(0)] * (n - len(num)) + [
@@ -101,14 +163,14 @@ def zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction) -> Discr
         numz = [b_plus_a[i] - a[i] for i in range(n + 1)]  # descending powers of z
         scale = max(abs(c) for c in numz)
         if scale == 0:
-            raise ValueError("the discretized numerator vanishes")
+            return None  # all digits cancelled: try more
         # numz[0] is z^n: zero for a strictly proper plant. Leading zeros set the delay.
         k = 0
-        while k <= n and abs(numz[k]) <= _ZERO * scale:
+        while k <= n and abs(numz[k]) <= zero * scale:
             k += 1
         d = k
         Bz = list(numz[k:])
-        while Bz and abs(Bz[-1]) <= _ZERO * scale:
+        while Bz and abs(Bz[-1]) <= zero * scale:
             Bz.pop()
 
         def exact(x: mpmath.mpf) -> Fraction:

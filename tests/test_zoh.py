@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+
 from slidecert.analysis.exponential import impulse_response
 from slidecert.analysis.plant import plant_from_continuous
 from slidecert.analysis.zoh import ZOH_ERROR, zoh
@@ -206,3 +207,46 @@ def test_zoh_refuses_improper():
     """A proper (not strictly proper) plant has no ZOH equivalent with d >= 1."""
     with pytest.raises(ValueError, match="strictly proper"):
         zoh([Fraction(1), Fraction(1)], [Fraction(1), Fraction(2)], Fraction(1, 10))
+
+
+def _ref_zoh(num, den, Ts, dps=300):
+    """The same ZOH at ``dps`` starting digits: a reference for the precision claim."""
+    import slidecert.analysis.zoh as zoh_module
+
+    saved = zoh_module.DPS
+    zoh_module.DPS = dps
+    try:
+        return zoh(num, den, Ts)
+    finally:
+        zoh_module.DPS = saved
+
+
+def _max_rel(p, q):
+    return max(abs(float((x - y) / y)) for x, y in zip(p, q, strict=True) if y)
+
+
+@pytest.mark.parametrize(("name", "num", "den", "Ts"), [
+    # n = 10, poles -1..-10: a fixed 60 digits kept only 24 correct digits of B here
+    ("n=10, Ts=1e-3", [Fraction(1)],
+     [Fraction(int(c)) for c in np.poly(np.arange(-10, 0)).round()], Fraction(1, 1000)),
+    ("1/s^2, Ts=1e-10", [Fraction(1)], [Fraction(1), Fraction(0), Fraction(0)],
+     Fraction(1, 10**10)),
+    ("gain 1.5e-298", [Fraction(150)], [Fraction(10**300), Fraction(1), Fraction(0)],
+     Fraction(4, 10000)),
+])
+def test_precision_claim_holds_on_hard_plants(name, num, den, Ts):
+    """Every coefficient is within ZOH_ERROR (1e-45) relative of a 300-digit evaluation,
+    also where cancellation eats digits (high order, tiny Ts, tiny gain)."""
+    got, ref = zoh(num, den, Ts), _ref_zoh(num, den, Ts)
+    assert (got.d, len(got.A), len(got.B)) == (ref.d, len(ref.A), len(ref.B))
+    assert _max_rel(got.A + got.B, ref.A + ref.B) <= float(ZOH_ERROR), name
+
+
+def test_stiff_plant_refused_with_field():
+    """A pole at -1e30 rad/s with Ts = 0.4 ms (e^(pTs) ~ 10^-10^26) is refused on the
+    continuous.den field, quickly, instead of building a 10^26-bit rational."""
+    from slidecert.errors import SpecError
+
+    with pytest.raises(SpecError, match="stiff") as exc:
+        plant_from_continuous([160], [Fraction(1, 10**30), 1, 0], TS_59, field_prefix="plants[1]")
+    assert exc.value.field == "plants[1].continuous.den"
