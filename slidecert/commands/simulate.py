@@ -1,5 +1,6 @@
 """``slidecert simulate SPEC [--plant NAME] [--controller ptc|robust|both] [--trace-dir DIR]
-[--monte-carlo N --seed S] [--eta none|random|adversarial --mu X] [--figures DIR]``.
+[--monte-carlo N --seed S] [--eta none|random|adversarial --mu X] [--figures DIR]
+[--figure-format pdf|png|svg] [--no-crosscheck]``.
 
 Exit 0 when no bound the certificate claims is violated by a run; 1 when one is (said
 loudly on stderr); 2 for bad input.
@@ -32,7 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-crosscheck", action="store_true",
                    help="skip the comparison with the certificate's bounds")
     p.add_argument("--figures", default=None, metavar="DIR",
-                   help="draw Figs. 5-8 of the paper into DIR (PDF)")
+                   help="draw Figs. 5-8 of the paper into DIR")
+    p.add_argument("--figure-format", choices=["pdf", "png", "svg"], default="pdf",
+                   help="file format of --figures (default pdf)")
 
 
 def _f(x: float, spec: str = ".4g") -> str:
@@ -134,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     if args.figures:
         from slidecert.sim.figures import make_figures
 
-        make_figures(spec, args.figures)
+        make_figures(spec, args.figures, fmt=args.figure_format)
     print(dumps(res) if args.json else format_result(res))
     bad = res.violated_claims
     if bad:
