@@ -133,28 +133,39 @@ def _a3(norm: int | str) -> Outcome:
 
 
 def _a15_2() -> Outcome:
-    """(A.15), second line: line 1 <= 1 + 3 ρ1 ρ2 n (d-1) σ^(-n-(d-1)) for all ρ1, ρ2, σ."""
+    """(A.15), second line: line 1 <= 1 + 3 ρ1 ρ2 n (d-1) σ^(-n-(d-1)) for all ρ1, ρ2 > 0,
+    σ in (0, 1), decided for every n, d <= 3; the correction is the exact factorisation
+    line 1 = (1 + ρ1 n σ^-n)(1 + ρ2 (d-1) σ^-(d-1))."""
+    first: Outcome | None = None
+    fails: list[tuple[int, int]] = []
+    corr_ok = True
     for n in (1, 2, 3):
         for d in (1, 2, 3):
-            st = Statement(hypotheses=(w > 1,),
+            st = Statement(hypotheses=(w > 1, bd.rho_2 > 0),
                            conclusion=sp.Le(in_w(bd.nu_2_derived, n, 0, d),
                                             in_w(bd.nu_2_printed, n, 0, d)))
             corr = Statement(hypotheses=(w > 1,), conclusion=sp.Eq(
                 in_w(bd.nu_2_derived, n, 0, d),
                 sp.expand(in_w((1 + bd.rho_1 * bd.n * bd.sigma**-bd.n)
                                * (1 + bd.rho_2 * (bd.d - 1) * bd.sigma ** (1 - bd.d)), n, 0, d))))
-            out = lemma(st, corr, scope="n, d <= 3",
-                        what=f"line 1 <= line 2 at n={n}, d={d}")
-            if out.holds is not True:
-                cx = {"n": n, "d": d, **(out.counterexample or {})}
-                if "w" in cx:
-                    cx["sigma"] = str(1 / sp.Rational(str(cx.pop("w"))))
-                return Outcome(holds=out.holds, method=out.method, reason=out.reason,
-                               counterexample=cx if out.holds is False else None,
-                               correction="ν2 = (1 + ρ1 n σ^-n)(1 + ρ2 (d-1) σ^-(d-1)) "
-                                          "(= line 1, exactly)",
-                               correction_holds=out.correction_holds)
-    return Outcome(holds=True, method="z3, n, d <= 3", reason="line 1 <= line 2 proved")
+            out = lemma(st, corr, scope="n, d <= 3", what=f"line 1 <= line 2 at n={n}, d={d}")
+            if out.holds is None:
+                return out
+            if out.holds is False:
+                fails.append((n, d))
+                corr_ok = corr_ok and bool(out.correction_holds)
+                if first is None:
+                    cx = {"n": n, "d": d, **(out.counterexample or {})}
+                    if "w" in cx:
+                        cx["sigma"] = str(1 / sp.Rational(str(cx.pop("w"))))
+                    first = Outcome(holds=False, method=out.method, reason="", counterexample=cx)
+    if first is None:
+        return Outcome(holds=True, method="z3, n, d <= 3", reason="line 1 <= line 2 proved")
+    return Outcome(holds=False, method=first.method, counterexample=first.counterexample,
+                   correction="ν2 = (1 + ρ1 n σ^-n)(1 + ρ2 (d-1) σ^-(d-1)) (= line 1, exactly)",
+                   correction_holds=corr_ok,
+                   reason=f"line 1 > line 2 for some ρ1, ρ2, σ at every (n, d) in {fails} "
+                          "(at d = 1 the factor d-1 kills every term of line 2)")
 
 
 def claims(norm: int | str = 2) -> list[Claim]:

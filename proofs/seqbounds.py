@@ -51,11 +51,11 @@ class Coefficients:
         return [sp.Integer(1), *self.s]
 
     def hypotheses(self, norm: int | str) -> tuple[sp.Basic, ...]:
-        """A3 and A4 with the chosen norm, b0 != 0, σ in (0, 1) (w > 1)."""
+        """A3 and A4 with the chosen norm (ρ1, ρ2 > 0), b0 != 0, σ in (0, 1) (w > 1)."""
         theta_1 = [*self.a, *self.b]
         theta_d = [*self.s, *self.r]
         return (_norm_le(theta_1, bd.rho_1, norm), _norm_le(theta_d, bd.rho_2, norm),
-                sp.Ne(self.b[0], 0), w > 1)
+                sp.Ne(self.b[0], 0), w > 1, bd.rho_2 > 0)  # A4: ρ2 "a known positive scalar"
 
 
 def _norm_le(v: Sequence[sp.Expr], rho: sp.Symbol, norm: int | str) -> sp.Basic:
