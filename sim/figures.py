@@ -69,8 +69,13 @@ def _save(fig: Any, outdir: Path, name: str, fmt: str) -> Path:
     return path
 
 
-def make_figures(spec: Spec, outdir: str | Path, fmt: str = "pdf") -> dict[str, Path]:
-    """Draw Figs. 5-8 into ``outdir``; returns {"fig5": path, ..., "fig8": path}."""
+def make_figures(spec: Spec, outdir: str | Path, fmt: str = "pdf", *,
+                 result: Any = None) -> dict[str, Path]:
+    """Draw Figs. 5-8 into ``outdir``; returns {"fig5": path, ..., "fig8": path}.
+
+    ``result``, a :class:`~slidecert.sim.SimulationResult` of the same spec, lends its
+    traces of the order plant to Fig. 7 instead of running them again.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -118,7 +123,10 @@ def make_figures(spec: Spec, outdir: str | Path, fmt: str = "pdf") -> dict[str, 
     order = _plant_named(spec, "(64)", "order")
     if order is None:
         raise SpecError("plants", "Fig. 7 needs a true plant named like 'order (64)'")
-    traces = {c: run(spec, order[1], c) for c in Controller}
+    reuse = {r.controller: r.trace for r in getattr(result, "runs", ())
+             if r.plant == order[0] and r.trace is not None
+             and r.trace.Phi == float(spec.design.Phi) and r.trace.K == float(spec.design.K)}
+    traces = {c: reuse.get(c) or run(spec, order[1], c) for c in Controller}
     paths["fig7"] = _fig7(plt, spec, order[0], traces, out, fmt)
 
     # Fig. 8: boundary layers under parameter uncertainty

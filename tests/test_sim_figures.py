@@ -23,7 +23,9 @@ def spec() -> Spec:
 
 def test_make_figures_writes_four_pdfs(spec: Spec, tmp_path: Path) -> None:
     """make_figures returns fig5..fig8, each a PDF file in the output directory."""
-    paths = make_figures(spec, tmp_path)
+    from slidecert.sim import simulate
+
+    paths = make_figures(spec, tmp_path, result=simulate(spec, crosscheck=False))
     assert sorted(paths) == ["fig5", "fig6", "fig7", "fig8"]
     for p in paths.values():
         assert p.parent == tmp_path
