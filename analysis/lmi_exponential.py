@@ -75,7 +75,7 @@ SIGMA_MARGIN = (1e-4, 1e-2)
 MAX_HEAD = 256
 """Longest exact head N of the LMI bound (doubled from N_min while the tail dominates)."""
 
-EXP_MAX_HORIZON = 64
+EXP_MAX_HORIZON = 32
 """Horizon cap of the exact modal bound inside the frontier (it stays rigorous beyond)."""
 
 

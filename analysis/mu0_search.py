@@ -170,12 +170,15 @@ def maximise_mu0(plant: Plant, D1: Poly, unc: Any, *, forms: tuple[str, ...] = (
         nu2 = nu_2_of_sigma(plant, rho_1, rho_2, form)
         f = _mu0_function(nu2)
 
-        def best_sigma(fp: FrontierPoint, f: Callable[..., Any] = f) -> tuple[float, float]:
+        def best_sigma(fp: FrontierPoint, f: Callable[..., Any] = f,
+                       polish: bool = True) -> tuple[float, float]:
             if fp.K_p is None:
                 return 0.0, s_lo
             sp_f, kp_f = float(fp.sigma_p), float(fp.K_p)
             vals = np.broadcast_to(f(sigmas, sp_f, kp_f), sigmas.shape)
             i = int(np.argmax(vals))
+            if not polish:
+                return float(vals[i]), float(sigmas[i])
             lo, hi = sigmas[max(i - 1, 0)], sigmas[min(i + 1, len(sigmas) - 1)]
             s_star = _golden(lambda x: float(f(x, sp_f, kp_f)), float(lo), float(hi),
                              40) if hi > lo else float(lo)
@@ -183,8 +186,8 @@ def maximise_mu0(plant: Plant, D1: Poly, unc: Any, *, forms: tuple[str, ...] = (
             return (v, s_star) if v >= vals[i] else (float(vals[i]), float(sigmas[i]))
 
         def objective(logt: float, best_sigma: Callable[..., Any] = best_sigma) -> float:
-            fp = point(math.exp(logt))
-            return best_sigma(fp)[0] if fp is not None else 0.0
+            fp = point(math.exp(logt))  # sigma on its grid: ranking only; polished below
+            return best_sigma(fp, polish=False)[0] if fp is not None else 0.0
 
         keys = sorted(cache)
         j = max(range(len(keys)), key=lambda i: objective(math.log(keys[i])))
