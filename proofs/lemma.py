@@ -81,7 +81,10 @@ def lemma(printed: Statement, corrected: Statement | None = None, *, scope: str 
     return Outcome(holds=False, method=method, counterexample=cx,
                    correction=corrected.text() if corrected is not None else None,
                    correction_holds=corr_holds,
-                   reason=f"refuted by z3, counterexample re-checked exactly{': ' + what if what else ''}")
+                   reason=f"refuted{': ' + what if what else ''} fails at "
+                          + ", ".join(f"{k}={v}" for k, v in cx.items())
+                          + " (z3 model, re-checked exactly)"
+                          + ("; correction proved" if corr_holds else ""))
 
 
 def _fmt(v: Fraction) -> str:
