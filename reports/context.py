@@ -47,6 +47,11 @@ def _holds_word(h: bool | None) -> str:
     return "holds" if h is True else ("fails" if h is False else "unresolved")
 
 
+def _norm_latex(norm: object) -> Latex:
+    """The norm index of A3/A4 for math mode: 1, 2 or \\infty."""
+    return Latex({1: "1", 2: "2", "inf": "\\infty"}.get(norm, "?"))  # type: ignore[call-overload]
+
+
 def _poly(p: Sequence[Fraction]) -> Latex:
     return poly_latex(p)
 
@@ -83,7 +88,7 @@ def spec_context(spec: Any) -> dict[str, Any]:
         "Phi": spec.design.Phi, "K": spec.design.K,
         "lambda_given": spec.design.lambda_given,
         "lambda_": spec.design.lambda_,
-        "sigma": unc.sigma, "norm": str(unc.norm),
+        "sigma": unc.sigma, "norm": _norm_latex(unc.norm),
         "mu": unc.mu, "rho_1": unc.rho_1, "rho_2": unc.rho_2, "sigma_p": unc.sigma_p,
         "eta0": spec.eta0,
         "reference": {"a": ref.semi_axes[0], "b": ref.semi_axes[1], "N": ref.points_per_rev,
@@ -136,7 +141,7 @@ def diophantine_context(cert: Any) -> dict[str, Any]:
 
     return {"S1": _poly(dio.S1), "R1": _poly(dio.R1), "theta_1": vec(dio.theta_1),
             "theta_2": vec(dio.theta_2), "theta_d": vec(dio.theta_d),
-            "theta_7": vec(dio.theta_7), "norm": str(cert.norm),
+            "theta_7": vec(dio.theta_7), "norm": _norm_latex(cert.norm),
             "rho_1": cert.rho_1, "rho_2": cert.rho_2}
 
 
@@ -376,7 +381,7 @@ def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict
                     if _SAFE_NAME.fullmatch(path.name)},
         "figure_captions": [(key, Latex(cap)) for key, cap in FIGURE_CAPTIONS],
     }
-    ctx["missing"]["figures"] = NOT_AVAILABLE
+    ctx["missing"]["figures"] = inputs.figures_missing or f"Figures 5-8 are {NOT_AVAILABLE}"
     ctx["missing"]["crosscheck"] = NOT_AVAILABLE
     if inputs.certificate.ok:
         cert = inputs.certificate.result

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from slidecert.errors import SpecError
+
 __all__ = ["DEPENDENCIES", "NOT_AVAILABLE", "Part", "ReportInputs", "available", "gather", "versions"]
 
 DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarabel",
@@ -52,6 +54,7 @@ class ReportInputs:
     simulation: Part
     search: Part
     figures: dict[str, Path] = field(default_factory=dict)
+    figures_missing: str = ""  # why Figures 5-8 are absent ("" when drawn)
     versions: tuple[tuple[str, str], ...] = ()
     tex: str = ""
 
@@ -117,14 +120,21 @@ def _search(spec: Any) -> Part:
     return Part(name="search", missing=f"the design search is {NOT_AVAILABLE}")
 
 
-def _sim_figures(spec: Any, simulation: Part, outdir: Path) -> dict[str, Path]:
-    if not simulation.ok or not available("slidecert.sim.figures"):
-        return {}
+def _sim_figures(spec: Any, simulation: Part, outdir: Path) -> tuple[dict[str, Path], str]:
+    """Figures 5-8 and, when there are none, why."""
+    if not simulation.ok:
+        return {}, simulation.missing
+    if not available("slidecert.sim.figures"):
+        return {}, f"Figures 5-8 are {NOT_AVAILABLE}"
     make = importlib.import_module("slidecert.sim.figures").make_figures
     kwargs: dict[str, Any] = {"fmt": "pdf"}
     if "result" in inspect.signature(make).parameters:  # reuse the runs already made
         kwargs["result"] = simulation.result
-    return {str(k): Path(v) for k, v in make(spec, outdir, **kwargs).items()}
+    try:
+        made = make(spec, outdir, **kwargs)
+    except SpecError as exc:  # the spec lacks what the paper's figures show (e.g. plant (64))
+        return {}, f"Figures 5-8 are not drawn for this spec: {exc}"
+    return {str(k): Path(v) for k, v in made.items()}, ""
 
 
 def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
@@ -141,10 +151,10 @@ def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
            else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
     search = (_search(spec) if with_search
               else Part(name="search", missing="design search skipped (--no-search)"))
-    figures: dict[str, Path] = {}
-    figures.update(_sim_figures(spec, sim, figdir))
+    figures, figures_missing = _sim_figures(spec, sim, figdir)
     if search.ok:
         operating = ((float(cert.result.sigma), float(cert.result.mu0)) if cert.ok else None)
         figures.update(search_figures(search.result, figdir, operating=operating))
     return ReportInputs(spec=spec, certificate=cert, audit=audit, simulation=sim, search=search,
-                        figures=figures, versions=versions(), tex=tex_version())
+                        figures=figures, figures_missing=figures_missing, versions=versions(),
+                        tex=tex_version())

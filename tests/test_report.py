@@ -6,6 +6,7 @@ import math
 import re
 import shutil
 import subprocess
+import unicodedata
 from pathlib import Path
 
 import pytest
@@ -211,3 +212,69 @@ def test_example_fonts_are_vector_and_figures_are_vector(example_report: tuple[P
         images = subprocess.run(["pdfimages", "-list", str(fig)], capture_output=True,
                                 text=True, check=True).stdout.splitlines()
         assert len(images) <= 2, fig  # the header lines only
+
+
+DISCRETE = """
+title = "Discrete plant d=2 \u2014 Gr\u00f6\u00dfe \u00b1 5 \u00b5m"
+
+[plant]
+A = [1.0, -1.5, 0.7]
+B = [1.0, 0.5]
+d = 2
+Ts = 0.001
+
+[design]
+D1 = [1.0, -0.5]
+Phi = 5.0
+K = 0.5
+
+[uncertainty]
+sigma = 0.95
+norm = "inf"
+mu = 1e-6
+
+[reference]
+semi_axes = [20.05, 19.95]
+points_per_rev = 50
+revolutions = 4
+ramp_revs = 1
+"""
+
+
+@needs_tex
+def test_discrete_non_paper_spec(tmp_path: Path) -> None:
+    """A discrete d=2 plant (not the paper's): no printed column, exact S1 of (6), accents kept."""
+    from fractions import Fraction
+
+    spec_path = tmp_path / "d2.toml"
+    spec_path.write_text(DISCRETE, encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["report", str(spec_path), "-o", str(out), "--no-simulation", "--no-search",
+                 "--no-audit"]) == 0
+    text = unicodedata.normalize("NFC", _text(out / "report.pdf"))  # TeX accents decompose
+    assert "Gr\u00f6\u00dfe \u00b1 5" in text
+    assert "printed in Section 4" not in text
+    # (6) by hand: D1 = A S1 + z^-2 R1 with S1 = 1 + s1 z^-1: s1 = d1 - a1 = -0.5 + 1.5 = 1
+    cert = certify(slidecert.load(spec_path))
+    assert cert.diophantine.S1 == (Fraction(1), Fraction(1))
+    assert "1 + z" in text.replace("\n", " ")
+
+
+@needs_tex
+def test_latex_failure_exit_1_first_error_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    """A TeX error: exit 1, the first error line (file:line) on stderr, .tex and .log kept."""
+    import slidecert.reports.build as build
+
+    monkeypatch.setattr(build, "render", lambda inputs, **kw: (
+        "\\documentclass{article}\\begin{document}\\nosuchmacro\\end{document}\n"))
+    out = tmp_path / "out"
+    status = main(["report", str(EXAMPLE), "-o", str(out), "--no-simulation", "--no-search",
+                   "--no-audit"])
+    err = capsys.readouterr().err
+    assert status == 1
+    assert "report.tex:1: Undefined control sequence." in err  # file:line: message
+    assert "Traceback" not in err
+    assert (out / "report.tex").is_file()
+    assert (out / "report.log").is_file()
+    assert not (out / "report.pdf").exists()
