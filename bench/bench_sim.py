@@ -146,6 +146,11 @@ def main() -> None:
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         walls.append(time.perf_counter() - t0)
+    if proc.returncode != 0:
+        tail = (proc.stderr.strip().splitlines() or ["(no stderr)"])[-1]
+        print(f"`slidecert simulate ... --monte-carlo {MEMBERS}` FAILED (exit "
+              f"{proc.returncode}): {tail}")
+        return
     print(f"`slidecert simulate {EXAMPLE.relative_to(ROOT)} --monte-carlo {MEMBERS}`{note}: "
           f"wall {min(walls):.2f} s best of 3 (all: {', '.join(f'{w:.2f}' for w in walls)}; "
           f"target < 5 s), exit {proc.returncode}")
