@@ -198,3 +198,15 @@ def test_spectral_radius_of_the_nominal_loops(spec: Spec) -> None:
     rob = run(spec, "nominal", Controller.ROBUST, steps=10).spectral_radius
     assert ptc == pytest.approx(max(zero_B, roots_D1), rel=1e-9)
     assert rob == pytest.approx(max(zero_B, roots_D1, float(spec.design.lambda_)), rel=1e-9)
+
+
+def test_trace_is_frozen_and_read_only(spec: Spec) -> None:
+    """A Trace cannot be changed: frozen fields, read-only arrays."""
+    tr = run(spec, "nominal", Controller.ROBUST, steps=20)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        tr.diverged = True  # type: ignore[misc]
+    for name in Trace.COLUMNS:
+        arr = getattr(tr, name)
+        assert not arr.flags.writeable
+        with pytest.raises(ValueError, match="read-only"):
+            arr[0] = 1.0
