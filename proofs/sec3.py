@@ -190,6 +190,37 @@ def _theorem_statement(extra: tuple[sp.Basic, ...]) -> Statement:
                                        sp.Implies(sp.Abs(s) <= Phi, sp.Abs(nxt) <= Phi)))
 
 
+def _with_alternative(out: Outcome, alternative: Statement, text: str) -> Outcome:
+    """Add to a refuted outcome whether a second correction (``text``) is proved as well."""
+    if out.holds is not False:
+        return out
+    alt, _ = decide(alternative)
+    verdict = "proved" if alt else "refuted" if alt is False else "undecided"
+    return Outcome(holds=out.holds, method=out.method, counterexample=out.counterexample,
+                   correction=f"{out.correction}   [alternative: {text}: {verdict}]",
+                   correction_holds=out.correction_holds, reason=out.reason)
+
+
+def _eq58() -> Outcome:
+    """(58): F2/(1-|λ|) < Φ from (57), (51), (53), K > F2; corrected with K < 2Φ - F2 (the
+    corrected (47).2 at |s| = Φ, "the minimum value of 2|s| - F2 is 2Φ - F2")."""
+    base = (K > F_2, sp.Eq(lam, 1 - K / Phi), sp.Abs(lam) < 1)
+    concl = F_2 / (1 - sp.Abs(lam)) < Phi
+    out = lemma(Statement(hypotheses=base, conclusion=concl),
+                Statement(hypotheses=(*base, K < 2 * Phi - F_2), conclusion=concl),
+                what="the bound F2/(1-|λ|) of (57) is below Φ")
+    return _with_alternative(out, Statement(hypotheses=(*base, lam >= 0), conclusion=concl),
+                             "λ >= 0 instead of K < 2Φ - F2")
+
+
+def _theorem() -> Outcome:
+    """The Theorem, one step of (43); corrected with K < 2Φ - F2 (the corrected (47).2)."""
+    out = lemma(_theorem_statement(()), _theorem_statement((K < 2 * Phi - F_2,)),
+                what="one step of (43) under the Theorem's hypotheses")
+    return _with_alternative(out, _theorem_statement((lam >= 0,)),
+                             "λ >= 0 instead of K < 2Φ - F2")
+
+
 def _eq54() -> Outcome:
     """(54): unrolling s(k) = λ s(k-d) + η2(k) (50) gives the printed s_i(k), d <= 3, k < 4d."""
     for d in (1, 2, 3):
@@ -457,13 +488,7 @@ def claims() -> list[Claim]:
         Claim(ref="(58)", kind=Kind.IMPLICATION, uses=("(57)", "(51)", "(53)"),
               later_use=LaterUse.PRINTED,
               statement=r"(57),\ (51),\ (53) \Rightarrow |\lim s(k)| < \Phi",
-              check=lambda: lemma(
-                  Statement(hypotheses=(K > F_2, sp.Eq(lam, 1 - K / Phi), sp.Abs(lam) < 1),
-                            conclusion=F_2 / (1 - sp.Abs(lam)) < Phi),
-                  Statement(hypotheses=(K > F_2, sp.Eq(lam, 1 - K / Phi), sp.Abs(lam) < 1,
-                                        lam >= 0),
-                            conclusion=F_2 / (1 - sp.Abs(lam)) < Phi),
-                  what="the bound F2/(1-|λ|) of (57) is below Φ")),
+              check=_eq58),
         Claim(ref="Proposition 3", kind=Kind.IMPLICATION,
               uses=("Proposition 2", "(31)", "(32)", "(33)", "(35)", "(36)", "(41)", "(42)"),
               later_use=LaterUse.PRINTED,
@@ -475,8 +500,7 @@ def claims() -> list[Claim]:
               later_use=LaterUse.PRINTED,
               statement=r"(46), (48), (51), (53): |s| > \Phi \Rightarrow |s(k+d)| < |s(k)|;\ "
                         r"|s| \le \Phi \Rightarrow |s(k+d)| \le \Phi",
-              check=lambda: lemma(_theorem_statement(()), _theorem_statement((lam >= 0,)),
-                                  what="one step of (43) under the Theorem's hypotheses")),
+              check=_theorem),
     ]
 
 

@@ -66,13 +66,16 @@ def test_z3_dropped_hypothesis_of_45_and_50() -> None:
 
 
 def test_z3_corrected_theorem_holds_and_printed_fails() -> None:
-    """The Theorem's one-step statement fails for λ < 0 and holds once λ >= 0 is added."""
+    """The Theorem's one-step statement fails for λ < 0; it holds with λ >= 0 or with the corrected
+    (47).2 at |s| = Φ (K < 2Φ - F2), and fails with the printed direction K > 2Φ - F2."""
     nxt = s + e2 - K * sat(s)
     concl = sp.And(sp.Implies(sp.Abs(s) > Phi, sp.Abs(nxt) < sp.Abs(s)),
                    sp.Implies(sp.Abs(s) <= Phi, sp.Abs(nxt) <= Phi))
     hyps = (sp.Abs(e2) <= F2, sp.Eq(K, F2 + eta0), sp.Eq(lam, 1 - K / Phi), sp.Abs(lam) < 1)
     assert decide(Statement(hypotheses=hyps, conclusion=concl))[0] is False
     assert decide(Statement(hypotheses=(*hyps, lam >= 0), conclusion=concl))[0] is True
+    assert decide(Statement(hypotheses=(*hyps, K < 2 * Phi - F2), conclusion=concl))[0] is True
+    assert decide(Statement(hypotheses=(*hyps, K > 2 * Phi - F2), conclusion=concl))[0] is False
 
 
 def test_z3_a_statement_and_its_negation_never_both_hold() -> None:
