@@ -12,7 +12,7 @@ from fractions import Fraction
 
 from slidecert.errors import SpecError
 
-from .poly import Poly, poly_mul, schur_stable
+from .poly import Poly, fmt_g, poly_mul, schur_stable
 
 __all__ = ["Design", "Uncertainty", "check_design", "check_uncertainty", "d1_from_roots"]
 
@@ -56,33 +56,33 @@ def check_design(design: Design, field: str = "design") -> None:
     """D1 monic and strictly stable, Φ > 0, K > 0, λ consistent with (51) if given."""
     D1 = design.D1
     if not D1 or D1[0] != 1:
-        raise SpecError(f"{field}.D1", f"D1[0]={float(D1[0]) if D1 else 0:g} must be 1 (D1 monic, (6))")
+        raise SpecError(f"{field}.D1", f"D1[0]={fmt_g(D1[0]) if D1 else 0} must be 1 (D1 monic, (6))")
     if len(D1) > 1 and not schur_stable(D1):
         raise SpecError(f"{field}.D1", "D1 has a root on or outside the unit circle: the paper "
                         "needs D1 strictly stable (pole assignment (6), Proposition 3)")
     if design.Phi <= 0:
-        raise SpecError(f"{field}.Phi", f"Phi={float(design.Phi):g} must be > 0 (boundary layer (29))")
+        raise SpecError(f"{field}.Phi", f"Phi={fmt_g(design.Phi)} must be > 0 (boundary layer (29))")
     if design.K <= 0:
-        raise SpecError(f"{field}.K", f"K={float(design.K):g} must be > 0 (gain of (28))")
+        raise SpecError(f"{field}.K", f"K={fmt_g(design.K)} must be > 0 (gain of (28))")
     lam = design.lambda_given
     if lam is not None and abs(lam - design.lambda_) > Fraction(1, 10**9):
-        raise SpecError(f"{field}.lambda", f"lambda={float(lam):g} but 1 - K/Phi="
-                        f"{float(design.lambda_):g}: (51) ties lambda to K and Phi")
+        raise SpecError(f"{field}.lambda", f"lambda={fmt_g(lam)} but 1 - K/Phi="
+                        f"{fmt_g(design.lambda_)}: (51) ties lambda to K and Phi")
 
 
 def check_uncertainty(unc: Uncertainty, field: str = "uncertainty") -> None:
     """0 < σ < 1 (2), μ >= 0 (A2), ρ1, ρ2 > 0 (A3, A4), σ_p in (0, 1)."""
     if not 0 < unc.sigma < 1:
-        raise SpecError(f"{field}.sigma", f"sigma={float(unc.sigma):g} must lie in (0, 1) (eq. (2))")
+        raise SpecError(f"{field}.sigma", f"sigma={fmt_g(unc.sigma)} must lie in (0, 1) (eq. (2))")
     if unc.norm not in (1, 2, "inf"):
         raise SpecError(f"{field}.norm", f"norm={unc.norm!r} must be 1, 2 or \"inf\" (A3, A4)")
     if unc.mu is not None and unc.mu < 0:
-        raise SpecError(f"{field}.mu", f"mu={float(unc.mu):g} must be >= 0 (A2)")
+        raise SpecError(f"{field}.mu", f"mu={fmt_g(unc.mu)} must be >= 0 (A2)")
     for name in ("rho_1", "rho_2"):
         val = getattr(unc, name)
         if val is not None and val <= 0:
-            raise SpecError(f"{field}.{name.replace('_', '')}", f"{name}={float(val):g} must be > 0 "
+            raise SpecError(f"{field}.{name.replace('_', '')}", f"{name}={fmt_g(val)} must be > 0 "
                             f"({'A3' if name == 'rho_1' else 'A4'})")
     if unc.sigma_p is not None and not 0 < unc.sigma_p < 1:
-        raise SpecError(f"{field}.sigma_p", f"sigma_p={float(unc.sigma_p):g} must lie in (0, 1) "
+        raise SpecError(f"{field}.sigma_p", f"sigma_p={fmt_g(unc.sigma_p)} must lie in (0, 1) "
                         "(Proposition 3)")

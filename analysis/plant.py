@@ -18,7 +18,7 @@ import numpy as np
 
 from slidecert.errors import SpecError
 
-from .poly import Poly, as_fraction, poly, poly_gcd, roots_z, schur_stable, trim
+from .poly import Poly, as_fraction, fmt_g, poly, poly_gcd, roots_z, schur_stable, trim
 from .zoh import ZOH_ERROR, zoh
 
 __all__ = ["Plant", "SlidecertWarning", "check_nominal", "plant_from_continuous",
@@ -91,10 +91,12 @@ def plant_from_discrete(A: Sequence[object], B: Sequence[object], d: int, *,
         raise SpecError(f"{field_prefix}.A", "a0 = 0: A must have a nonzero constant term (A monic)")
     if Ap[0] != 1:
         a0 = Ap[0]
-        notes.append(f"A normalised to monic: A and B divided by a0={float(a0):g}")
+        notes.append(f"A normalised to monic: A and B divided by a0={fmt_g(a0)}")
         Ap = tuple(c / a0 for c in Ap)
         Bp = tuple(c / a0 for c in Bp)
     Bp = trim(Bp)
+    _check_range(Ap, f"{field_prefix}.A")
+    _check_range(Bp, f"{field_prefix}.B")
     ts = as_fraction(Ts) if Ts is not None else None
     return Plant(A=Ap, B=Bp, d=d, Ts=ts, notes=tuple(notes))
 
@@ -104,7 +106,7 @@ def plant_from_continuous(num: Sequence[object], den: Sequence[object], Ts: obje
     """Plant from num(s)/den(s) (descending powers of s) by zero-order hold at Ts."""
     ts = as_fraction(Ts)
     if ts <= 0:
-        raise SpecError(f"{field_prefix}.Ts", f"Ts={float(ts):g} must be > 0 (sampling period)")
+        raise SpecError(f"{field_prefix}.Ts", f"Ts={fmt_g(ts)} must be > 0 (sampling period)")
     nump = [as_fraction(c) for c in num]
     denp = [as_fraction(c) for c in den]
     while nump and nump[0] == 0:
@@ -115,7 +117,7 @@ def plant_from_continuous(num: Sequence[object], den: Sequence[object], Ts: obje
         raise SpecError(f"{field_prefix}.continuous.num", "num is zero: the plant has no input path")
     if len(denp) < 2:
         raise SpecError(f"{field_prefix}.continuous.den",
-                        f"den={[float(c) for c in denp]} has order < 1: the paper needs n >= 1")
+                        f"den=[{', '.join(fmt_g(c) for c in denp)}] has order < 1: the paper needs n >= 1")
     if len(nump) >= len(denp):
         raise SpecError(f"{field_prefix}.continuous.num",
                         f"deg num={len(nump) - 1} >= deg den={len(denp) - 1}: the plant must be "
@@ -124,9 +126,11 @@ def plant_from_continuous(num: Sequence[object], den: Sequence[object], Ts: obje
         tf = zoh(nump, denp, ts)
     except ValueError as exc:  # too stiff for Ts, or ill-conditioned beyond MAX_DPS digits
         raise SpecError(f"{field_prefix}.continuous.den", str(exc)) from None
+    _check_range(tf.A, f"{field_prefix}.continuous.den", "the ZOH model's A")
+    _check_range(tf.B, f"{field_prefix}.continuous.num", "the ZOH model's B")
     return Plant(A=tf.A, B=tf.B, d=tf.d, Ts=ts, continuous_num=tuple(nump),
                  continuous_den=tuple(denp), coefficient_error=ZOH_ERROR,
-                 notes=(f"ZOH of the continuous plant at Ts={float(ts):g} s (high-precision "
+                 notes=(f"ZOH of the continuous plant at Ts={fmt_g(ts)} s (high-precision "
                         "evaluation, relative error <= 1e-45)",))
 
 
@@ -150,6 +154,19 @@ def plant_from_transfer_function(tf: object, Ts: object | None = None) -> Plant:
     d = len(den) - len(num)
     dt = tf.dt if tf.dt not in (None, True) else None
     return plant_from_discrete(den, num, d, Ts=Ts if Ts is not None else dt)
+
+
+COEFFICIENT_LIMIT = Fraction(10**300)
+"""Largest coefficient magnitude of a model: beyond it, the double-precision views
+(A_float, simulation) would overflow."""
+
+
+def _check_range(p: Poly, field: str, what: str = "") -> None:
+    for i, c in enumerate(p):
+        if abs(c) > COEFFICIENT_LIMIT:
+            name = what or field.rsplit(".", 1)[-1]
+            raise SpecError(field, f"{name}[{i}]={fmt_g(c)} exceeds 1e300 in magnitude: the "
+                            "model leaves the double-precision range (rescale the units)")
 
 
 def check_nominal(plant: Plant, field_prefix: str = "plant") -> None:

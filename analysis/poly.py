@@ -8,6 +8,7 @@ and warnings, while stability questions are decided exactly by the Jury test.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from decimal import Decimal
 from fractions import Fraction
@@ -18,6 +19,7 @@ __all__ = [
     "Poly",
     "as_fraction",
     "degree",
+    "fmt_g",
     "poly",
     "poly_add",
     "poly_apply",
@@ -58,6 +60,22 @@ def as_fraction(x: object) -> Fraction:
     if isinstance(x, np.floating):
         return Fraction(float(x))
     raise TypeError(f"cannot convert {type(x).__name__} to an exact rational")
+
+
+def fmt_g(x: object, digits: int = 6) -> str:
+    """``f"{x:.6g}"`` for any real (Fraction, int, Decimal, float), never overflowing.
+
+    ``float(Fraction(10**400))`` raises OverflowError; error messages must not.
+    """
+    if isinstance(x, bool) or not isinstance(x, Fraction | int | Decimal | float):
+        return str(x)
+    if isinstance(x, float):
+        return f"{x:.{digits}g}"
+    q = Fraction(x)
+    if q == 0 or 1e-300 < abs(q) < 1e300:
+        return f"{float(q):.{digits}g}"
+    dec = (Decimal(q.numerator) / Decimal(q.denominator)).normalize()
+    return f"{dec:.{digits}g}"
 
 
 def trim(p: Sequence[Fraction]) -> Poly:
@@ -163,11 +181,30 @@ def poly_gcd(p: Poly, q: Poly) -> Poly:
 
 
 def roots_z(p: Poly) -> np.ndarray:
-    """Roots in z of z^deg p(z^-1) (floating point, for display and warnings)."""
+    """Roots in z of z^deg p(z^-1) (floating point, for display and warnings).
+
+    The polynomial is first scaled exactly, z = 2^e w with 2^e near the geometric mean
+    of the root moduli, so coefficients far outside the double range (1e-312, 1e300)
+    neither overflow nor underflow; a root beyond the double range comes out inf.
+    """
     p = trim(p)
     if len(p) <= 1:
         return np.zeros(0, dtype=complex)
-    return np.roots([float(c) for c in p]).astype(complex)
+    n = len(p) - 1
+    lo = next(i for i, c in enumerate(p) if c != 0)  # roots at z = 0 cannot occur (trim)
+    e = round(_log2(p[n] / p[lo]) / n) if lo == 0 else 0
+    scaled = [c / Fraction(2) ** (e * i) for i, c in enumerate(p)]  # coefficient of w^(n-i)
+    top = max(abs(c) for c in scaled)
+    q = [float(c / top) for c in scaled]
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        w = np.roots(q).astype(complex)
+        k = max(-10**4, min(10**4, e))
+        return (np.ldexp(w.real, k) + 1j * np.ldexp(w.imag, k)).astype(complex)
+
+
+def _log2(x: Fraction) -> float:
+    """log2 |x| of a nonzero rational, without float overflow."""
+    return math.log2(abs(x.numerator)) - math.log2(x.denominator)
 
 
 def schur_stable(p: Poly) -> bool:

@@ -32,12 +32,14 @@ from slidecert.analysis.plant import (
     plant_from_continuous,
     plant_from_discrete,
 )
-from slidecert.analysis.poly import poly
+from slidecert.analysis.poly import fmt_g, poly
 from slidecert.analysis.reference import UNITS, Reference
 from slidecert.errors import SpecError
 
 __all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "load", "loads", "parse"]
 
+NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
+"""Smallest and largest nonzero magnitude of a spec number."""
 MAX_ORDER = 40
 """Largest plant order accepted (keeps exact arithmetic and ZOH affordable)."""
 
@@ -129,7 +131,11 @@ def _number(value: Any, path: str) -> Fraction:
         raise SpecError(path, f"{value} is not a finite number")
     if isinstance(value, float) and not math.isfinite(value):
         raise SpecError(path, f"{value} is not a finite number")
-    return Fraction(value)
+    x = Fraction(value)
+    if x != 0 and not NUMBER_RANGE[0] <= abs(x) <= NUMBER_RANGE[1]:
+        raise SpecError(path, f"{fmt_g(x)} is outside the range +-[1e-300, 1e300] that "
+                        "slidecert handles (values also enter double-precision simulation)")
+    return x
 
 
 def _int(value: Any, path: str, lo: int = 0, hi: int = 10**9) -> int:
@@ -196,7 +202,7 @@ def _read_plant(t: Mapping[str, Any]) -> Plant:
     _check_keys(t, "plant", "plant")
     Ts = _number(t["Ts"], "plant.Ts") if "Ts" in t else None
     if Ts is not None and Ts <= 0:
-        raise SpecError("plant.Ts", f"Ts={float(Ts):g} must be > 0 (sampling period, (59))")
+        raise SpecError("plant.Ts", f"Ts={fmt_g(Ts)} must be > 0 (sampling period, (59))")
     plant = _read_model(t, "plant", Ts, "plant", nominal=True)
     assert plant is not None
     check_nominal(plant, "plant")
@@ -220,7 +226,7 @@ def _read_design(t: Mapping[str, Any], plant: Plant) -> tuple[Design, Fraction |
     check_design(design, "design")
     eta0 = _number(t["eta0"], "design.eta0") if "eta0" in t else None
     if eta0 is not None and eta0 <= 0:
-        raise SpecError("design.eta0", f"eta0={float(eta0):g} must be > 0 ((48))")
+        raise SpecError("design.eta0", f"eta0={fmt_g(eta0)} must be > 0 ((48))")
     return design, eta0
 
 
@@ -293,7 +299,7 @@ def _interval(value: Any, path: str) -> tuple[Fraction, Fraction]:
             raise SpecError(path, "an interval is [lo, hi]")
         lo, hi = _number(value[0], f"{path}[0]"), _number(value[1], f"{path}[1]")
         if lo > hi:
-            raise SpecError(path, f"interval [{float(lo):g}, {float(hi):g}] has lo > hi")
+            raise SpecError(path, f"interval [{fmt_g(lo)}, {fmt_g(hi)}] has lo > hi")
         return lo, hi
     v = _number(value, path)
     return v, v
