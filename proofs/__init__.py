@@ -8,7 +8,7 @@
 
 from __future__ import annotations
 
-from .auditing import audit, registry, verdicts_for
+from .audit import audit, registry, verdicts_for  # the function shadows the module name on purpose
 from .claims import AuditResult, Claim, ClaimResult, Kind, LaterUse, Outcome, Verdict, verdict_of
 
 __all__ = ["AuditResult", "Claim", "ClaimResult", "Kind", "LaterUse", "Outcome", "Verdict",
