@@ -39,7 +39,7 @@ FIGURE_CAPTIONS: tuple[tuple[str, str], ...] = (
     ("fig7", "Control input and output error under order uncertainty (64), "
              "PTC (24) and robust law (28) (the paper's Fig. 7)."),
     ("fig8", "Output error for several boundary layers $\\Phi$ under parameter "
-             "uncertainty (63) (the paper's Fig. 8)."),
+             "uncertainty (the paper's Fig. 8)."),
     ("mu0_frontier", "Design search: the admissible $\\mu_0$ frontier."),
 )
 """Figure key -> caption (LaTeX written here, not user text), in the paper's numbering."""

@@ -278,3 +278,22 @@ def test_latex_failure_exit_1_first_error_line(tmp_path: Path, monkeypatch: pyte
     assert (out / "report.tex").is_file()
     assert (out / "report.log").is_file()
     assert not (out / "report.pdf").exists()
+
+
+@pytest.mark.slow  # the fixture runs every component (~15-25 s)
+@needs_tex
+def test_example_formulas_are_the_analysis_expressions(example_report: tuple[Path, str]
+                                                       ) -> None:
+    """report.tex prints sympy.latex of the very expressions bounds.py and conditions.py hold."""
+    import sympy as sp
+
+    from slidecert.analysis import bounds as bd
+    from slidecert.analysis import conditions as cd
+
+    out, _ = example_report
+    tex = (out / "report.tex").read_text()
+    for printed, derived in bd.BOUNDS.values():
+        assert sp.latex(printed.expr) in tex
+        assert sp.latex(derived.expr) in tex
+    for expr in (cd.d0_max, cd.mu0_expr, cd.C_l1, cd.m_bar_expr, cd.F2_expr, cd.band_expr):
+        assert sp.latex(expr) in tex
