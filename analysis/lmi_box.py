@@ -211,7 +211,7 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
     float_vertices = exact_vertices if width > 1e-20 else [[(lo + hi) / 2 for lo, hi in box]]
     if rho_max >= 1:
-        return BoxLmi(solved=False, rechecked=False, status="unstable vertex")
+        return BoxLmi(solved=False, rechecked=False, status="a vertex loop has spectral radius >= 1")
     scale = np.ones(loop.nx)
     b0 = float(loop.beta[0])
     scale[loop.p:] = 2.0 ** round(math.log2(1 / abs(b0)))  # ũ ~ ỹ / b0: balance the state

@@ -12,9 +12,9 @@ continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``
    re-checked exactly: the box is ``certified``, with rational bounds on |y - y_m| and |s|
    valid at every step of the run from rest;
 4. members of the box (the corners and the centre of the continuous box) whose loop
-   around the ideal trajectory (inside the boundary layer, (50), for (28)) has spectral
-   radius > 1, shown exactly by a Jury test on the scaled characteristic polynomial,
-   refute the set; such a member is the counterexample;
+   around the ideal trajectory has spectral radius > 1 (for (28): both inside the
+   boundary layer, (50), and far outside it), shown exactly by a Jury test on the scaled
+   characteristic polynomial, refute the set; such a member is the counterexample;
 5. otherwise the box is split along its widest (relative) coefficient, up to a budget of
    boxes; boxes left are ``inconclusive``.
 
@@ -69,6 +69,7 @@ class Counterexample:
     theta: tuple[Fraction, ...]  # (a_1..a_n, c_1..c_L) of its discrete loop
     spectral_radius: float
     rho_lower_bound: Fraction  # proved exactly: spectral radius >= this > 1
+    spectral_radius_outside: float | None = None  # (28): the loop with ψ of slope 1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -153,7 +154,8 @@ def _ce_data(ce: Counterexample) -> dict[str, Any]:
 
     return {"plant_set": ce.plant_set, "num": to_data(ce.num), "den": to_data(ce.den),
             "theta": to_data(ce.theta), "spectral_radius": ce.spectral_radius,
-            "rho_lower_bound": to_data(ce.rho_lower_bound)}
+            "rho_lower_bound": to_data(ce.rho_lower_bound),
+            "spectral_radius_outside": ce.spectral_radius_outside}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -173,21 +175,39 @@ def _theta_of(A: Sequence[Fraction], B: Sequence[Fraction], d: int, L: int) -> l
     return list(A[1:]) + c[:L]
 
 
-def _member_check(ctx: _Context, name: str, theta: list[Fraction], na: int, L: int,
-                  num: tuple[Fraction, ...] | None,
-                  den: tuple[Fraction, ...] | None) -> Counterexample | None:
-    """An exact proof that this member's loop has spectral radius > 1, or None."""
-    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
-    p = characteristic_polynomial(loop, theta)
+def _proved_radius(p: tuple[Fraction, ...]) -> tuple[float, Fraction | None]:
+    """Float spectral radius of z^N p(z^-1) and an exactly proved lower bound > 1, if any."""
     roots = roots_z(p)
     rho = float(np.max(np.abs(roots))) if roots.size else 0.0
     if rho <= 1 + 1e-9:
-        return None
+        return rho, None
     r = Fraction(1 + (rho - 1) / 2).limit_denominator(10**9)
-    if r <= 1 or not rho_lower_bound(p, r):
+    return rho, (r if r > 1 and rho_lower_bound(p, r) else None)
+
+
+def _member_check(ctx: _Context, name: str, theta: list[Fraction], na: int, L: int,
+                  num: tuple[Fraction, ...] | None,
+                  den: tuple[Fraction, ...] | None) -> Counterexample | None:
+    """An exact proof that this member's loop is unstable, or None.
+
+    (24): the linear loop has spectral radius > 1.  (28): both the loop inside the
+    boundary layer (50) and the loop far outside it (ψ of slope 1) have spectral radius
+    > 1; outside, x+ = A_out x + (bounded input), so its unstable mode grows without
+    bound.  (With only the inside loop unstable the ideal trajectory is unstable but the
+    run may stay bounded: that member leaves its box inconclusive, not refuted.)
+    """
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    rho, r = _proved_radius(characteristic_polynomial(loop, theta))
+    if r is None:
         return None
+    rho_out: float | None = None
+    if ctx.law is Law.ROBUST:
+        rho_out, r_out = _proved_radius(characteristic_polynomial(loop, theta, slope=Fraction(1)))
+        if r_out is None:
+            return None
     return Counterexample(plant_set=name, num=num, den=den, theta=tuple(theta),
-                          spectral_radius=rho, rho_lower_bound=r)
+                          spectral_radius=rho, rho_lower_bound=r,
+                          spectral_radius_outside=rho_out)
 
 
 def _v_bar(ctx: _Context, box: Box, na: int) -> Fraction:
@@ -383,7 +403,9 @@ def format_lmi(cert: LmiCertificate) -> str:
                     if ce.num is not None and ce.den is not None else
                     f"theta={[float(c) for c in ce.theta]}")
             lines.append(f"counterexample ({s.name}): {what}: spectral radius "
-                         f"{ce.spectral_radius:.6g} >= {float(ce.rho_lower_bound):.6g} (exact Jury)")
+                         f"{ce.spectral_radius:.6g} >= {float(ce.rho_lower_bound):.6g} (exact Jury)"
+                         + ("" if ce.spectral_radius_outside is None else
+                            f", outside the boundary layer {ce.spectral_radius_outside:.6g}"))
         for note in s.notes:
             lines.append(f"note ({s.name}): {note}")
     b = cert.boxes

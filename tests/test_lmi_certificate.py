@@ -172,3 +172,19 @@ def test_lag_family_refuted_for_ptc_and_counterexample_diverges() -> None:
     y_m = reference_signal(fam.reference, T + ctrl.d)
     batch = run_batch(ctrl, a, c, Controller.PTC, y_m, sigma=0.9, y_bound=1e9, steady_start=0)
     assert batch.diverged_at[0] >= 0
+
+
+def test_robust_refutation_needs_both_loops_unstable_and_diverges() -> None:
+    """(28) with K2 = 1000 is refuted (inside and outside loops unstable) and diverges; K2 = 735
+    (inside unstable, outside marginal) stays bounded in simulation and is not refuted."""
+    head = HEAD + '[[plants]]\nname = "K1000"\ncontinuous = { num = [1000.0], den = [0.002, 1.0, 0.0] }\n'
+    head += '[[plants]]\nname = "K735"\ncontinuous = { num = [735.0], den = [0.002, 1.0, 0.0] }\n'
+    spec = loads(head)
+    cert = certify_lmi(spec, controller="robust")
+    k1000, k735 = cert.sets
+    assert k1000.verdict is Verdict.REFUTED
+    assert k1000.counterexample is not None
+    assert (k1000.counterexample.spectral_radius_outside or 0) > 1
+    assert run(spec, "K1000", "robust").diverged
+    assert k735.verdict is Verdict.INCONCLUSIVE
+    assert not run(spec, "K735", "robust").diverged
