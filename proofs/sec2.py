@@ -161,11 +161,18 @@ def _a15_2() -> Outcome:
                     first = Outcome(holds=False, method=out.method, reason="", counterexample=cx)
     if first is None:
         return Outcome(holds=True, method="z3, n, d <= 3", reason="line 1 <= line 2 proved")
-    return Outcome(holds=False, method=first.method, counterexample=first.counterexample,
+    # d = 1, every n, symbolically: line 2 is 1, line 1 - 1 = ρ1 n σ^-n > 0
+    line2_d1 = sp.simplify(bd.nu_2_printed.subs(bd.d, 1))
+    gap_d1 = sp.simplify(bd.nu_2_derived.subs(bd.d, 1) - line2_d1)
+    symbolic = line2_d1 == 1 and bool(gap_d1.is_positive)
+    return Outcome(holds=False, method=first.method + "; sympy for d = 1 and every n",
+                   counterexample=first.counterexample,
                    correction="ν2 = (1 + ρ1 n σ^-n)(1 + ρ2 (d-1) σ^-(d-1)) (= line 1, exactly)",
                    correction_holds=corr_ok,
-                   reason=f"line 1 > line 2 for some ρ1, ρ2, σ at every (n, d) in {fails} "
-                          "(at d = 1 the factor d-1 kills every term of line 2)")
+                   reason=f"line 1 > line 2 for some ρ1, ρ2, σ at every (n, d) in {fails}"
+                          + (f"; at d = 1 for every n (symbolic: line 2 = 1, line 1 - line 2 = "
+                             f"{gap_d1} > 0): the factor d-1 kills every term of line 2"
+                             if symbolic else ""))
 
 
 def claims(norm: int | str = 2) -> list[Claim]:

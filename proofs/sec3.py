@@ -166,7 +166,9 @@ def _eq33() -> Outcome:
     return Outcome(holds=out.holds, method=out.method, counterexample=out.counterexample,
                    reason="the step |s(k-1)| <= d0 m(k-1) is Proposition 2 for the robust law; "
                           "refuted by the same run",
-                   correction=None, correction_holds=None)
+                   correction="for the law (24) and k-1 >= d: |s(k-1)| = |η2(k-1)| <= d0 m(k-1); "
+                              "for (28) a bound on s from (43) is needed",
+                   correction_holds=out.correction_holds)
 
 
 def _jury(strict: bool = True) -> Outcome:

@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'ref':<{w_ref}}  {'verdict':<9}  reason")
     for c in result.claims:
         extra = f" [rests on {', '.join(c.rests_on)}]" if c.rests_on else ""
-        print(f"{c.ref:<{w_ref}}  {c.verdict.value:<9}  {_cell(c.reason + extra, 200)}")
+        print(f"{c.ref:<{w_ref}}  {c.verdict.value:<9}  {_cell(c.reason + extra, 300)}")
     counts: dict[str, int] = {}
     for c in result.claims:
         counts[c.verdict.value] = counts.get(c.verdict.value, 0) + 1
