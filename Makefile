@@ -3,7 +3,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-TEX_PACKAGES := texlive-latex-base texlive-latex-recommended texlive-fonts-recommended latexmk poppler-utils
+TEX_PACKAGES := texlive-latex-base texlive-latex-recommended latexmk poppler-utils
 
 .PHONY: test demo venv tex lint types bench clean
 
@@ -40,8 +40,11 @@ types: venv
 test: venv tex lint types
 	$(BIN)/python -m pytest -q -p no:cacheprovider
 
+# certify and simulate exit 1 when the design is not certified or a bound fails (the
+# paper's example is refuted by its own chain): that is a result, so the demo goes on.
 demo: venv tex
-	$(BIN)/slidecert certify examples/cho_noncircular.toml
+	-$(BIN)/slidecert certify examples/cho_noncircular.toml
+	-$(BIN)/slidecert simulate examples/cho_noncircular.toml
 	$(BIN)/slidecert report examples/cho_noncircular.toml -o build
 	@echo "report: $$(pwd)/build/report.pdf"
 
