@@ -344,7 +344,7 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
     nominal: Plant = spec.plant
     if nominal.Ts is None and include_families and spec.families:
         raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
-    y_m = reference_signal(spec.reference)
+    y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
     u0 = ideal_input(nominal, y_m)
     ctx = _Context(nominal=nominal, design=spec.design, law=law,
                    Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m, u0=u0,
