@@ -51,10 +51,15 @@ def bound_claim(blocks_at: Callable[[Coefficients], Sequence[Block]],
     corr = None
     if corrected is not None:
         corr, _, _ = bound_decide(blocks_at, corrected, grid, norm, sequences=sequences)
+    assert cx is not None
+    params = ", ".join(f"{k}={v}" for k, v in cx.items() if k not in ("n", "m", "d", "sequences"))
+    seq = cx.get("sequences")
+    shown = (f"; sequences u = 0, y = η, μ = {seq['mu']}: |P η(k)| = {seq['|P eta(k)|']} > "
+             f"ν μ m(k) = {seq['nu mu m(k)']}" if isinstance(seq, dict) else "")
     return Outcome(holds=False, method=method, counterexample=cx, correction=correction_text,
                    correction_holds=corr,
-                   reason=f"{what} fails at (n,m,d)=({cx['n']},{cx['m']},{cx['d']})"  # type: ignore[index]
-                   + (f"; correction proved for {_scope(grid)}" if corr else ""))
+                   reason=f"{what} fails at (n,m,d)=({cx['n']},{cx['m']},{cx['d']}), {params}"
+                   + shown + (f"; correction proved for {_scope(grid)}" if corr else ""))
 
 
 def _random_point(syms: Iterable[sp.Symbol], rng: random.Random) -> dict[sp.Symbol, sp.Rational]:

@@ -8,6 +8,7 @@ S. H. Cho, Eqs. (1)-(22), Proposition 1, (A.1)-(A.15).
 from __future__ import annotations
 
 from collections.abc import Callable
+from fractions import Fraction
 
 import sympy as sp
 
@@ -16,7 +17,7 @@ from slidecert.analysis import bounds as bd
 from .checks import GRID, GRID_U, bound_claim, identity_claim, well_formed
 from .claims import Claim, Kind, LaterUse, Outcome
 from .lemma import Statement, lemma
-from .seqbounds import Coefficients, in_w, w
+from .seqbounds import Coefficients, eta_witness, in_w, w
 from .zpoly import E, U, Y, apoly, bpoly, coeffs, d1poly, q, r1poly, s1poly, series
 
 __all__ = ["claims"]
@@ -294,9 +295,10 @@ def claims(norm: int | str = 2) -> list[Claim]:
         Claim(ref="(22)", kind=Kind.INEQUALITY, uses=("(21)", "(A.15).2"),
               later_use=LaterUse.PRINTED,
               statement=r"\nu_2 = " + _L(bd.nu_2_printed) + r"\ \text{bounds } |\eta_2|/(\mu m)",
-              check=lambda: bound_claim(lambda c: [([c.A, c.S1], 0)], bd.nu_2_printed,
-                                        bd.nu_2_derived, "ν2 = " + str(bd.nu_2_derived)
-                                        + " ((A.15), line 1)", norm, what="ν2 of (22)")),
+              check=lambda: _with_section4(bound_claim(
+                  lambda c: [([c.A, c.S1], 0)], bd.nu_2_printed, bd.nu_2_derived,
+                  "ν2 = " + str(bd.nu_2_derived) + " ((A.15), line 1)", norm,
+                  what="ν2 of (22)"))),
         Claim(ref="(A.1)", kind=Kind.DEFINITION, statement=r"\eta_1(k) = A(z^{-1})\eta(k)",
               check=lambda: well_formed(s_sym("eta_1") - s_sym("A") * s_sym("eta"),
                                         {"eta_1", "A", "eta"})),
@@ -376,6 +378,26 @@ def claims(norm: int | str = 2) -> list[Claim]:
                                         what="(A.15)")),
     ]
     return out
+
+
+def _with_section4(out: Outcome) -> Outcome:
+    """Add the paper's own plant (Section 4: d = 1, printed A, σ = 0.9) as a second witness:
+    with d = 1, (22) gives ν2 = 1 whatever ρ1, ρ2, while |A η(k)| reaches
+    (1 + Σ|a_i| σ^-i) μ m(k)."""
+    if out.holds is not False:
+        return out
+    A = [Fraction(1), Fraction("-1.81873"), Fraction("0.81873")]
+    sigma_ = Fraction(9, 10)
+    nu = Fraction(str(bd.evaluate(bd.nu_2_printed, n=2, d=1)))  # = 1: no ρ left at d = 1
+    wit = eta_witness(A, sigma_, nu)
+    if wit is None:
+        return out
+    cx = {**(out.counterexample or {}), "Section 4 (d = 1, sigma = 9/10)": wit}
+    return Outcome(holds=False, method=out.method, counterexample=cx, correction=out.correction,
+                   correction_holds=out.correction_holds,
+                   reason=out.reason + f"; also the paper's plant (d = 1, σ = 0.9): ν2 = {nu} but "
+                   f"|A η(k)| = {float(str(wit['|P eta(k)|'])):.4g} > ν2 μ m(k) = "
+                   f"{float(str(wit['nu mu m(k)'])):.4g} (μ = {wit['mu']})")
 
 
 def _per_norm(run: object, norm: int | str) -> Outcome:
