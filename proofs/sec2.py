@@ -396,8 +396,8 @@ def _with_section4(out: Outcome) -> Outcome:
     return Outcome(holds=False, method=out.method, counterexample=cx, correction=out.correction,
                    correction_holds=out.correction_holds,
                    reason=out.reason + f"; also the paper's plant (d = 1, σ = 0.9): ν2 = {nu} but "
-                   f"|A η(k)| = {float(str(wit['|P eta(k)|'])):.4g} > ν2 μ m(k) = "
-                   f"{float(str(wit['nu mu m(k)'])):.4g} (μ = {wit['mu']})")
+                   f"|A η(k)| = {float(Fraction(str(wit['|P eta(k)|']))):.4g} > ν2 μ m(k) = "
+                   f"{float(Fraction(str(wit['nu mu m(k)']))):.4g} (μ = {wit['mu']})")
 
 
 def _per_norm(run: object, norm: int | str) -> Outcome:
