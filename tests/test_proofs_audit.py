@@ -53,6 +53,7 @@ def test_audit_under_60_seconds_and_every_claim_decided_or_explained(
     assert len(res.claims) == len(registry())
     for c in res.claims:
         assert c.reason.strip(), c.ref
+        assert c.method != "checker error", (c.ref, c.reason)  # a crash decides nothing
         if c.verdict in (Verdict.TYPO, Verdict.INVALID):
             assert c.counterexample, c.ref
             assert c.correction or c.verdict is Verdict.INVALID, c.ref
