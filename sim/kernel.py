@@ -2,9 +2,11 @@
 
 Every run of the toolkit (a single trace, the six runs of a spec, a Monte-Carlo sweep)
 goes through :func:`closed_loop`.  Its one Python source is compiled twice by numba when
-numba is installed: serially for small batches (a parallel launch costs more than a
-single 2,500-step run) and with ``parallel=True`` (members split across cores) for
-large ones; without numba the same source runs as plain Python.  There is exactly one
+numba is installed (:func:`make_closed_loop` fixes the block size as a compile-time
+constant): serially, one member at a time, for small batches (a parallel launch costs
+more than a single 2,500-step run), and with ``parallel=True``, blocks of ``BLOCK``
+members split across cores, for large ones; without numba the same source runs as
+plain Python.  There is exactly one
 copy of the recurrence either way.
 
 Per member p and step k (zero initial conditions; ``H`` leading zeros stand for k < 0):
@@ -28,19 +30,20 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ETA_ADVERSARIAL", "ETA_NONE", "ETA_RANDOM", "HAVE_NUMBA", "NSTATS", "PARALLEL_MIN",
-           "closed_loop", "closed_loop_source"]
+__all__ = ["BLOCK", "ETA_ADVERSARIAL", "ETA_NONE", "ETA_RANDOM", "HAVE_NUMBA", "NSTATS",
+           "PARALLEL_MIN", "closed_loop", "closed_loop_source", "make_closed_loop"]
 
 ETA_NONE, ETA_RANDOM, ETA_ADVERSARIAL = 0, 1, 2
 NSTATS = 4
 """Columns of ``stats``: Σ e² (steady), max |e| (steady), max |u| (whole run), max |s| (steady)."""
 
-PARALLEL_MIN = 64
-"""Batches of at least this many members use the parallel compilation."""
+PARALLEL_MIN = 128
+"""Batches of at least this many members use the parallel, blocked compilation."""
 
-BLOCK = 16
-"""Members advanced together, step by step, in one thread: their independent recurrences
-interleave in the CPU's pipelines (one member alone is bound by its own latency chain)."""
+BLOCK = 128
+"""Members advanced together, step by step, in one thread: each operation of the step is a
+loop over the block (SIMD lanes), and the members' independent recurrences interleave in
+the CPU's pipelines (one member alone is bound by its own latency chain)."""
 
 try:  # pragma: no cover - exercised by whichever environment runs the tests
     import numba
@@ -52,140 +55,178 @@ except ImportError:  # pragma: no cover
     _prange = range
 
 
-def closed_loop_source(a, c, D1, theta_u, R1, d, K, Phi, robust, sigma, m0, mu, eta_mode, W,
-                ym_hist, ystar_lead, y_bound, steady_start, rec, stats, diverged_at):  # type: ignore[no-untyped-def]
-    """Run the loop for every member; results go into ``rec``, ``stats``, ``diverged_at``.
+def make_closed_loop(block: int) -> Callable[..., None]:
+    """The recurrence for members advanced ``block`` at a time (one source for every variant)."""
 
-    Parameters
-    ----------
-    a, c : (P, na), (P, L) float arrays
-        True plants (ARX form, delay folded into ``c``; zero padding allowed).
-    D1, theta_u, R1 : 1-d float arrays
-        Nominal controller: D1 (6), the u-part of θ2 (B S1, first entry b0) and R1 (8).
-    d : int
-        Nominal delay (for η2 (7) and the preview y_m(k+d)).
-    K, Phi : float
-        Gain and boundary layer of (28)-(29); used only when ``robust``.
-    robust : bool
-        True: law (28); False: perfect tracking (24).
-    sigma, m0 : float
-        σ of (2) and m(0).
-    mu, eta_mode, W : float, int, (P, T) or (0, 0) array
-        Additive η of A2: bound μ m(k); W holds w(k) in [-1, 1] for the random mode.
-    ym_hist : (H + T,) array
-        y_m(k) at index H + k (zeros for k < 0).
-    ystar_lead : (T,) array
-        y*(k+d) = D1(z^-1) y_m(k+d).
-    y_bound : float
-        Divergence bound on |y|.
-    steady_start : int
-        First step of the steady-state window.
-    rec : (6, P, T) or (0, 0, 0) array
-        Recorded y, u, s, m, η2, η (when non-empty); pre-filled with NaN.
-    stats : (P, NSTATS) array, zeros on entry
-    diverged_at : (P,) int array, -1 on entry
-    """
-    P = a.shape[0]
-    T = ystar_lead.shape[0]
-    na = a.shape[1]
-    L = c.shape[1]
-    nD = D1.shape[0]
-    nu = theta_u.shape[0]
-    nr = R1.shape[0]
-    H = ym_hist.shape[0] - T
-    record = rec.shape[0] > 0
-    b0 = theta_u[0]
-    B = BLOCK
-    for blk in _prange((P + B - 1) // B):
-        p0 = blk * B
-        nb = min(B, P - p0)
-        yp = np.zeros((H + T, B))  # histories of the block's members, side by side
-        y = np.zeros((H + T, B))
-        u = np.zeros((H + T, B))
-        mk = np.full(B, m0)
-        sse = np.zeros(B)
-        peak_e = np.zeros(B)
-        peak_u = np.zeros(B)
-        peak_s = np.zeros(B)
-        alive = np.ones(B, dtype=np.bool_)
-        n_alive = nb
-        for k in range(T):
-            if n_alive == 0:
-                break
-            i = H + k
-            for q in range(nb):  # independent members: their recurrences interleave
-                if not alive[q]:
-                    continue
-                p = p0 + q
-                acc = 0.0
+    def closed_loop_source(a, c, D1, theta_u, R1, d, K, Phi, robust, sigma, m0, mu, eta_mode, W,
+                    ym_hist, ystar_lead, y_bound, steady_start, rec, stats, diverged_at):  # type: ignore[no-untyped-def]
+        """Run the loop for every member; results go into ``rec``, ``stats``, ``diverged_at``.
+
+        Parameters
+        ----------
+        a, c : (P, na), (P, L) float arrays
+            True plants (ARX form, delay folded into ``c``; zero padding allowed).
+        D1, theta_u, R1 : 1-d float arrays
+            Nominal controller: D1 (6), the u-part of θ2 (B S1, first entry b0) and R1 (8).
+        d : int
+            Nominal delay (for η2 (7) and the preview y_m(k+d)).
+        K, Phi : float
+            Gain and boundary layer of (28)-(29); used only when ``robust``.
+        robust : bool
+            True: law (28); False: perfect tracking (24).
+        sigma, m0 : float
+            σ of (2) and m(0).
+        mu, eta_mode, W : float, int, (P, T) or (0, 0) array
+            Additive η of A2: bound μ m(k); W holds w(k) in [-1, 1] for the random mode.
+        ym_hist : (H + T,) array
+            y_m(k) at index H + k (zeros for k < 0).
+        ystar_lead : (T,) array
+            y*(k+d) = D1(z^-1) y_m(k+d).
+        y_bound : float
+            Divergence bound on |y|.
+        steady_start : int
+            First step of the steady-state window.
+        rec : (6, P, T) or (0, 0, 0) array
+            Recorded y, u, s, m, η2, η (when non-empty); pre-filled with NaN.
+        stats : (P, NSTATS) array, zeros on entry
+        diverged_at : (P,) int array, -1 on entry
+        """
+        P = a.shape[0]
+        T = ystar_lead.shape[0]
+        na = a.shape[1]
+        L = c.shape[1]
+        nD = D1.shape[0]
+        nu = theta_u.shape[0]
+        nr = R1.shape[0]
+        H = ym_hist.shape[0] - T
+        record = rec.shape[0] > 0
+        b0 = theta_u[0]
+        B = block  # a compile-time constant of each compiled variant
+        for blk in _prange((P + B - 1) // B):
+            p0 = blk * B
+            nb = min(B, P - p0)
+            aT = np.zeros((na, B))  # the block's plants, member index innermost
+            cT = np.zeros((L, B))
+            for q in range(nb):
                 for j in range(na):
-                    acc -= a[p, j] * yp[i - 1 - j, q]  # (1): A_t y_p
+                    aT[j, q] = a[p0 + q, j]
                 for j in range(L):
-                    acc += c[p, j] * u[i - 1 - j, q]  # (1): z^-d B_t u
-                yp[i, q] = acc
+                    cT[j, q] = c[p0 + q, j]
+            yp = np.zeros((H + T, B))  # histories of the block's members, side by side
+            y = np.zeros((H + T, B))
+            u = np.zeros((H + T, B))
+            mk = np.full(B, m0)
+            acc = np.zeros(B)
+            s = np.zeros(B)
+            eta = np.zeros(B)
+            v = np.zeros(B)
+            sse = np.zeros(B)
+            peak_e = np.zeros(B)
+            peak_u = np.zeros(B)
+            peak_s = np.zeros(B)
+            alive = np.zeros(B, dtype=np.bool_)
+            alive[:nb] = True
+            div_k = np.full(B, -1, dtype=np.int64)
+            n_alive = nb
+            for k in range(T):
+                if n_alive == 0:
+                    break
+                i = H + k
+                ym_k = ym_hist[i]
+                # each statement below is one loop over the block's members (SIMD lanes)
+                for q in range(B):
+                    acc[q] = 0.0
+                for j in range(na):
+                    for q in range(B):
+                        acc[q] -= aT[j, q] * yp[i - 1 - j, q]  # (1): A_t y_p
+                for j in range(L):
+                    for q in range(B):
+                        acc[q] += cT[j, q] * u[i - 1 - j, q]  # (1): z^-d B_t u
                 if k > 0:
-                    mk[q] = sigma * mk[q] + abs(u[i - 1, q]) + abs(y[i - 1, q])  # (2)
-                s0 = D1[0] * (acc - ym_hist[i])
+                    for q in range(B):
+                        mk[q] = sigma * mk[q] + abs(u[i - 1, q]) + abs(y[i - 1, q])  # (2)
+                for q in range(B):
+                    yp[i, q] = acc[q]
+                    s[q] = D1[0] * (acc[q] - ym_k)
                 for j in range(1, nD):
-                    s0 += D1[j] * (y[i - j, q] - ym_hist[i - j])  # (27) before η(k)
-                eta = 0.0
+                    for q in range(B):
+                        s[q] += D1[j] * (y[i - j, q] - ym_hist[i - j])  # (27) before η(k)
                 if eta_mode == 1:
-                    eta = mu * mk[q] * W[p, k]  # A2, random
+                    for q in range(nb):
+                        eta[q] = mu * mk[q] * W[p0 + q, k]  # A2, random
                 elif eta_mode == 2:
-                    eta = mu * mk[q] if s0 >= 0.0 else -mu * mk[q]  # A2, adversarial
-                yk = acc + eta  # (1)
-                y[i, q] = yk
-                s = s0 + D1[0] * eta  # (27)
-                v = ystar_lead[k]  # D1 y_m(k+d)
+                    for q in range(B):
+                        eta[q] = mu * mk[q] if s[q] >= 0.0 else -mu * mk[q]  # A2, adversarial
+                for q in range(B):
+                    y[i, q] = acc[q] + eta[q]  # (1)
+                    s[q] += D1[0] * eta[q]  # (27)
+                    v[q] = ystar_lead[k]  # D1 y_m(k+d)
                 for j in range(1, nu):
-                    v -= theta_u[j] * u[i - j, q]  # θ̄2ᵀ φ̄2(k), u-part (25)-(26)
+                    for q in range(B):
+                        v[q] -= theta_u[j] * u[i - j, q]  # θ̄2ᵀ φ̄2(k), u-part (25)-(26)
                 for j in range(nr):
-                    v -= R1[j] * y[i - j, q]  # θ̄2ᵀ φ̄2(k), y-part
+                    for q in range(B):
+                        v[q] -= R1[j] * y[i - j, q]  # θ̄2ᵀ φ̄2(k), y-part
                 if robust:
-                    r = s / Phi
-                    sat = 1.0 if r >= 1.0 else (-1.0 if r <= -1.0 else r)  # (29)
-                    v += s - K * sat  # (28)
-                uk = v / b0  # (24) / (28)
-                u[i, q] = uk
-                if not (np.isfinite(yk) and np.isfinite(uk)) or abs(yk) > y_bound:
-                    diverged_at[p] = k
-                    alive[q] = False
-                    n_alive -= 1
-                    continue
-                e = yk - ym_hist[i]
+                    for q in range(B):
+                        sat = min(1.0, max(-1.0, s[q] / Phi))  # (29)
+                        v[q] += s[q] - K * sat  # (28)
+                for q in range(B):
+                    u[i, q] = v[q] / b0  # (24) / (28)
+                steady = k >= steady_start
+                for q in range(B):
+                    yk = y[i, q]
+                    uk = u[i, q]
+                    bad = not (np.isfinite(yk) and np.isfinite(uk)) or abs(yk) > y_bound
+                    died = alive[q] and bad
+                    div_k[q] = k if died else div_k[q]
+                    ok = alive[q] and not bad
+                    alive[q] = ok
+                    e = yk - ym_k
+                    peak_u[q] = max(peak_u[q], abs(uk) if ok else 0.0)
+                    if steady:
+                        sse[q] += e * e if ok else 0.0
+                        peak_e[q] = max(peak_e[q], abs(e) if ok else 0.0)
+                        peak_s[q] = max(peak_s[q], abs(s[q]) if ok else 0.0)
+                n_alive = 0
+                for q in range(nb):
+                    n_alive += 1 if alive[q] else 0
                 if record:
-                    e2 = 0.0
-                    for j in range(nD):
-                        e2 += D1[j] * y[i - j, q]
-                    for j in range(nu):
-                        e2 -= theta_u[j] * u[i - d - j, q]
-                    for j in range(nr):
-                        e2 -= R1[j] * y[i - d - j, q]  # (7): η2 = D1 y - θ2ᵀ φ2(k-d)
-                    rec[0, p, k] = yk
-                    rec[1, p, k] = uk
-                    rec[2, p, k] = s
-                    rec[3, p, k] = mk[q]
-                    rec[4, p, k] = e2
-                    rec[5, p, k] = eta
-                if abs(uk) > peak_u[q]:
-                    peak_u[q] = abs(uk)
-                if k >= steady_start:
-                    sse[q] += e * e
-                    if abs(e) > peak_e[q]:
-                        peak_e[q] = abs(e)
-                    if abs(s) > peak_s[q]:
-                        peak_s[q] = abs(s)
-        for q in range(nb):
-            stats[p0 + q, 0] = sse[q]
-            stats[p0 + q, 1] = peak_e[q]
-            stats[p0 + q, 2] = peak_u[q]
-            stats[p0 + q, 3] = peak_s[q]
+                    for q in range(nb):
+                        if alive[q]:
+                            p = p0 + q
+                            e2 = 0.0
+                            for j in range(nD):
+                                e2 += D1[j] * y[i - j, q]
+                            for j in range(nu):
+                                e2 -= theta_u[j] * u[i - d - j, q]
+                            for j in range(nr):
+                                e2 -= R1[j] * y[i - d - j, q]  # (7): η2 = D1 y - θ2ᵀ φ2(k-d)
+                            rec[0, p, k] = y[i, q]
+                            rec[1, p, k] = u[i, q]
+                            rec[2, p, k] = s[q]
+                            rec[3, p, k] = mk[q]
+                            rec[4, p, k] = e2
+                            rec[5, p, k] = eta[q]
+            for q in range(nb):
+                stats[p0 + q, 0] = sse[q]
+                stats[p0 + q, 1] = peak_e[q]
+                stats[p0 + q, 2] = peak_u[q]
+                stats[p0 + q, 3] = peak_s[q]
+                diverged_at[p0 + q] = div_k[q]
+
+    return closed_loop_source
+
+
+closed_loop_source = make_closed_loop(BLOCK)
+"""The kernel as plain Python (what numba compiles), with the parallel variant's block."""
 
 if HAVE_NUMBA:  # pragma: no cover - one branch per environment
-    _serial: Callable[..., None] = numba.njit(cache=True)(closed_loop_source)
-    _parallel: Callable[..., None] = numba.njit(cache=True, parallel=True)(closed_loop_source)
+    _serial: Callable[..., None] = numba.njit(cache=True)(make_closed_loop(1))
+    _parallel: Callable[..., None] = numba.njit(cache=True, parallel=True)(make_closed_loop(BLOCK))
 else:  # pragma: no cover
-    _serial = _parallel = closed_loop_source
+    _serial = make_closed_loop(1)
+    _parallel = closed_loop_source
 
 
 def closed_loop(*args: Any) -> None:

@@ -89,7 +89,7 @@ def test_monte_carlo_members_match_single_runs() -> None:
                  den=((Fraction(2, 1000), Fraction(5, 1000)), (Fraction(1), Fraction(1)),
                       (Fraction(0), Fraction(0))))
     spec = dataclasses.replace(spec, families=(fam,))
-    res = simulate(spec, controller="robust", monte_carlo=50, seed=4, crosscheck=False)
+    res = simulate(spec, controller="robust", monte_carlo=200, seed=4, crosscheck=False)  # parallel path
     mc = res.monte_carlo
     assert mc is not None
     worst = mc.by_controller[0]
