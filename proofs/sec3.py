@@ -203,6 +203,21 @@ def _with_alternative(out: Outcome, alternative: Statement, text: str) -> Outcom
                    correction_holds=out.correction_holds, reason=out.reason)
 
 
+def _eq49() -> Outcome:
+    """(49): V = |s| decreases along (43) (the loop's own s-dynamics, with sat) wherever
+    |s| > F2 + η0/2.  The paper derives it from (45), whose sgn form holds only outside the
+    layer; corrected: the region intersected with |s| >= Φ (what the Theorem uses)."""
+    dV_sat = sp.Abs(s + eta_2 - K * sat(s)) - sp.Abs(s)
+    base = (sp.Eq(K, F_2 + eta_0), sp.Abs(eta_2) <= F_2, sp.Abs(s) > F_2 + eta_0 / 2)
+    out = lemma(Statement(hypotheses=base, conclusion=dV_sat < 0),
+                Statement(hypotheses=(*base, sp.Abs(s) >= Phi), conclusion=dV_sat < 0),
+                what="ΔV < 0 along (43) in the region (49)")
+    return _with_alternative(out, Statement(hypotheses=(*base, K <= Phi,
+                                                        sp.Abs(s) > F_2 * Phi / K),
+                                            conclusion=dV_sat < 0),
+                             "inside the layer, K <= Φ and |s| > F2 Φ/K = F2/(1-λ)")
+
+
 def _eq58() -> Outcome:
     """(58): F2/(1-|λ|) < Φ from (57), (51), (53), K > F2; corrected with K < 2Φ - F2 (the
     corrected (47).2 at |s| = Φ, "the minimum value of 2|s| - F2 is 2Φ - F2")."""
@@ -449,12 +464,9 @@ def claims() -> list[Claim]:
               check=lambda: lemma(Statement(hypotheses=(sp.Eq(K, F_2 + eta_0),),
                                             conclusion=K > F_2),
                                   what="(48) with η0 > 0 meets (47).1")),
-        Claim(ref="(49)", kind=Kind.IMPLICATION, uses=("(45)", "(47)", "(48)"),
-              statement=r"|s| > F_2 + \eta_0/2 \Rightarrow \Delta V < 0",
-              check=lambda: lemma(Statement(
-                  hypotheses=(sp.Eq(K, F_2 + eta_0), sp.Abs(eta_2) <= F_2,
-                              sp.Abs(s) > F_2 + eta_0 / 2), conclusion=dV < 0),
-                  what="ΔV of (45) < 0 in the region (49)")),
+        Claim(ref="(49)", kind=Kind.IMPLICATION, uses=("(43)", "(45)", "(47)", "(48)"),
+              statement=r"|s| > F_2 + \eta_0/2 \Rightarrow \Delta V < 0\ \text{for (43) (with sat)}",
+              check=_eq49),
         Claim(ref="(50)", kind=Kind.IDENTITY, uses=("(43)",),
               statement=r"|s| < \Phi \Rightarrow s(k+d) = (1 - K/\Phi)s(k) + \eta_2(k+d)",
               check=lambda: lemma(Statement(

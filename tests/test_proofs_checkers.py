@@ -199,3 +199,19 @@ def test_well_formed_checker_flags_undeclared_symbol() -> None:
     phi, y = sp.symbols("phi y")
     assert well_formed(phi - y, {"y"}).holds is False
     assert well_formed(phi - y, {"y", "phi"}).holds is True
+
+
+def test_z3_region_49_needs_the_outside_of_the_layer() -> None:
+    """(49) along (43) with sat: refuted in the printed region, proved once |s| >= Φ is added;
+    the refuting point re-checked with plain floats."""
+    dv = sp.Abs(s + e2 - K * sat(s)) - sp.Abs(s)
+    base = (sp.Eq(K, F2 + eta0), sp.Abs(e2) <= F2, sp.Abs(s) > F2 + eta0 / 2)
+    holds, pt = decide(Statement(hypotheses=base, conclusion=dv < 0))
+    assert holds is False
+    assert pt is not None
+    v = {k: float(x) for k, x in pt.items()}
+    sv, ev, Kv, Pv = v["s"], v["eta_2"], v["K"], v["Phi"]
+    satv = 1.0 if sv >= Pv else -1.0 if sv <= -Pv else sv / Pv
+    assert abs(sv) > v["F_2"] + v["eta_0"] / 2
+    assert abs(sv + ev - Kv * satv) >= abs(sv)
+    assert decide(Statement(hypotheses=(*base, sp.Abs(s) >= Phi), conclusion=dv < 0))[0] is True
