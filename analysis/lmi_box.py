@@ -42,7 +42,8 @@ __all__ = ["MARGIN", "BoxLmi", "solve_box", "vertices"]
 
 MARGIN = 1e-7
 """Strictness asked of the float LMIs (relative), so that rounding keeps them feasible."""
-_ALPHA_STEPS = 7
+_ALPHA_STEPS = 9
+_RECHECKS = 3
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -83,7 +84,7 @@ def _blocks(loop: LureLoop, theta: Sequence[Fraction], V_bar: Fraction):  # type
 
 
 def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
-           scale: np.ndarray):  # type: ignore[no-untyped-def]
+           scale: np.ndarray, margin: float = MARGIN):  # type: ignore[no-untyped-def]
     """The float SDP (coordinates x = T z, T = diag(scale)) with α a parameter; min Q_11."""
     import cvxpy as cp
 
@@ -93,10 +94,10 @@ def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
     Ti = np.diag(1 / scale)
     alpha = cp.Parameter(nonneg=True)
     Qz = cp.Variable((nx, nx), symmetric=True)
-    cons = [Qz >> MARGIN * np.eye(nx)]
+    cons = [Qz >> margin * np.eye(nx)]
     Y = cp.Variable((1, nx)) if robust else None
     S = cp.Variable() if robust else None
-    eps = MARGIN
+    eps = margin
     one_minus = cp.reshape(alpha - 1, (1, 1), order="F")
     for theta in thetas:
         A, B_v, B_psi, C_s, D_sv = _blocks(loop, theta, V_bar)
@@ -216,29 +217,34 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     b0 = float(loop.beta[0])
     scale[loop.p:] = 2.0 ** round(math.log2(1 / abs(b0)))  # ũ ~ ỹ / b0: balance the state
     lo = rho_max ** 2
-    best: tuple[float, float, np.ndarray, np.ndarray | None, float | None] | None = None
     status = "infeasible"
-    built = _build(loop, float_vertices, V_bar, scale)
-    for t in np.geomspace(0.6, 0.01, _ALPHA_STEPS):
-        alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
-        st, Qx, Yx, Sv = _solve(built, alpha)
-        if st != "optimal" or Qx is None:
-            status = st if best is None else status
-            continue
-        status = "optimal"
-        if best is None or Qx[0, 0] < best[1]:
-            best = (alpha, float(Qx[0, 0]), Qx, Yx, Sv)
-    if best is None:
-        return BoxLmi(solved=False, rechecked=False, status=status)
-    alpha_f, _, Qx, Yx, Sv = best
-    alpha_r = Fraction(alpha_f)
-    Q = [[Fraction(float(x)) for x in row] for row in (Qx + Qx.T) / 2]
-    Y = [Fraction(float(x)) for x in np.ravel(Yx)] if Yx is not None else None
-    S = Fraction(Sv) if Sv is not None else None
-    ok = _exact_check(loop, exact_vertices, V_bar, alpha_r, Q, Y, S)
-    if not ok:
-        return BoxLmi(solved=True, rechecked=False, status="exact re-check failed",
-                      alpha=alpha_r, V_bar=V_bar)
+    found = None
+    for margin in (MARGIN, 100 * MARGIN):  # a larger margin when rounding breaks the first
+        built = _build(loop, float_vertices, V_bar, scale, margin)
+        candidates = []
+        for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
+            alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
+            st, Qx, Yx, Sv = _solve(built, alpha)
+            if st == "optimal" and Qx is not None:
+                candidates.append((float(Qx[0, 0]), alpha, Qx, Yx, Sv))
+            elif not candidates:
+                status = st
+        candidates.sort(key=lambda c: c[0])
+        for _, alpha_f, Qx, Yx, Sv in candidates[:_RECHECKS]:
+            alpha_r = Fraction(alpha_f)
+            Q = [[Fraction(float(x)) for x in row] for row in (Qx + Qx.T) / 2]
+            Y = [Fraction(float(x)) for x in np.ravel(Yx)] if Yx is not None else None
+            S = Fraction(Sv) if Sv is not None else None
+            if _exact_check(loop, exact_vertices, V_bar, alpha_r, Q, Y, S):
+                found = (alpha_r, Q)
+                break
+            status = "exact re-check failed"
+        if found is not None:
+            break
+    if found is None:
+        return BoxLmi(solved=status == "exact re-check failed", rechecked=False, status=status,
+                      V_bar=V_bar)
+    alpha_r, Q = found
     e = loop.c_error()
     c = loop.c_s_past()
     n = loop.nx
