@@ -211,8 +211,11 @@ def schur_stable(p: Poly) -> bool:
     """Exactly decide whether every root in z of z^n p(z^-1) lies strictly inside |z|<1.
 
     Schur-Cohn/Jury reduction over the rationals: with c(z) = c_0 z^n + ... + c_n,
-    c is Schur stable iff |c_n| < |c_0| and the reduced polynomial
-    (c_0 c(z) - c_n c*(z)) / z is Schur stable (c* the reversed polynomial).
+    c is Schur stable iff the reflection coefficient k = c_n/c_0 has |k| < 1 and the
+    reduced polynomial (c(z) - k c*(z)) / z is Schur stable (c* the reversed polynomial).
+    Dividing by c_0 at every step (rather than forming c_0 c - c_n c*) keeps the
+    rationals small: the unnormalised recursion doubles their size per step (2.9 s for
+    a degree-13 test with sigma_p = 29/40 against 1.4 ms normalised).
 
     References
     ----------
@@ -222,9 +225,8 @@ def schur_stable(p: Poly) -> bool:
     if not c:
         raise ValueError("the zero polynomial has no roots to test")
     while len(c) > 1:
-        c0, cn = c[0], c[-1]
-        if abs(cn) >= abs(c0):
+        k = c[-1] / c[0]  # reflection coefficient
+        if abs(k) >= 1:
             return False
-        rev = list(reversed(c))
-        c = [c0 * c[i] - cn * rev[i] for i in range(len(c) - 1)]
+        c = [c[i] - k * c[-1 - i] for i in range(len(c) - 1)]
     return True
