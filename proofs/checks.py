@@ -99,7 +99,9 @@ def identity_claim(residual: Callable[[int, int, int], sp.Expr],
     corr = None if corrected is None else first_failure(corrected) is None
     return Outcome(holds=False, method=method, counterexample=cx, correction=correction_text,
                    correction_holds=corr,
-                   reason=f"{what} fails at (n,m,d)=({cx['n']},{cx['m']},{cx['d']})".strip()
+                   reason=f"{what} fails at (n,m,d)=({cx['n']},{cx['m']},{cx['d']}), ".strip()
+                   + " " + ", ".join(f"{k}={v}" for k, v in cx.items() if k not in ("n", "m", "d"))
+                   + " (q = z^-1; U, Y, E mark u, y, η)"
                    + ("; correction verified" if corr else ""))
 
 
