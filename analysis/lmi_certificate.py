@@ -57,6 +57,8 @@ V_FLOOR = 1e-4
 """Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
 MAX_BOXES = 64
 """Default budget of boxes per family in the branch and bound."""
+REFINE = 8
+"""Default number of refinement splits of the loosest certified box (tightens the bound)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -249,20 +251,28 @@ def _corners(num: list[tuple[Fraction, Fraction]],
     return [(p[:len(num)], p[len(num):]) for p in pts]
 
 
+def _volume(num: list[tuple[Fraction, Fraction]], den: list[tuple[Fraction, Fraction]]) -> Fraction:
+    out = Fraction(1)
+    for lo, hi in num + den:
+        if hi != lo:
+            out *= hi - lo
+    return out
+
+
 def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             den: list[tuple[Fraction, Fraction]], kind: str, max_boxes: int,
-            counters: list[int]) -> SetResult:
+            counters: list[int], refine: int = 0) -> SetResult:
+    """Branch and bound over the continuous box; then refine the loosest certified boxes."""
     n = len(den) - 1
     na, L = n, n
-    queue = [(num, den)]
-    certified, inconclusive = 0, 0
-    e_max: Fraction | None = None
-    s_max: Fraction | None = None
-    v_max: Fraction | None = None
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    Cbox = tuple[list[tuple[Fraction, Fraction]], list[tuple[Fraction, Fraction]]]
     processed = 0
     notes: list[str] = []
-    while queue:
-        bnum, bden = queue.pop(0)
+
+    def process(bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+                ) -> tuple[Counterexample | None, Any, Fraction]:
+        nonlocal processed
         processed += 1
         for pnum, pden in _corners(bnum, bden):
             if pden[0] == 0:
@@ -271,40 +281,71 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             theta = _theta_of(tf.A, tf.B, tf.d, L)
             ce = _member_check(ctx, name, theta, na, L, tuple(pnum), tuple(pden))
             if ce is not None:
-                notes.append("the counterexample's coefficients are its 60-digit ZOH values "
-                             "(relative error <= 1e-45, far below its margin rho - 1)")
-                return SetResult(name=name, kind=kind, verdict=Verdict.REFUTED,
-                                 certified=certified, refuted=1,
-                                 inconclusive=inconclusive + len(queue), s_ultimate=None,
-                                 tracking_error=None, V_bar=v_max, counterexample=ce,
-                                 notes=tuple(notes))
-        dbox = zoh_box(bnum, bden, ctx.Ts, field=name)
-        box = dbox.theta
-        loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+                return ce, None, Fraction(0)
+        box = zoh_box(bnum, bden, ctx.Ts, field=name).theta
         V = _v_bar(ctx, box, na)
         res = solve_box(loop, box, V, _rho_max(ctx, box, na, L))
         if res.rechecked:
             counters[0] += 1
-            certified += 1
-            assert res.tracking_error is not None
-            assert res.s_bound is not None
-            e_max = res.tracking_error if e_max is None else max(e_max, res.tracking_error)
-            s_max = res.s_bound if s_max is None else max(s_max, res.s_bound)
-            v_max = V if v_max is None else max(v_max, V)
-            continue
-        if res.solved:
+        elif res.solved:
             counters[1] += 1
+        return None, res, V
+
+    queue: list[Cbox] = [(num, den)]
+    leaves: list[tuple[Cbox, Any, Fraction, bool]] = []  # (box, result, V, refinable)
+    undecided: list[Cbox] = []
+    while queue:
+        bnum, bden = queue.pop(0)
+        ce, res, V = process(bnum, bden)
+        if ce is not None:
+            notes.append("the counterexample's coefficients are its 60-digit ZOH values "
+                         "(relative error <= 1e-45, far below its margin rho - 1)")
+            return SetResult(name=name, kind=kind, verdict=Verdict.REFUTED,
+                             certified=len(leaves), refuted=1,
+                             inconclusive=len(undecided) + len(queue), s_ultimate=None,
+                             tracking_error=None, V_bar=None, counterexample=ce,
+                             notes=tuple(notes))
+        if res.rechecked:
+            leaves.append(((bnum, bden), res, V, True))
+            continue
         splittable = any(lo != hi for lo, hi in bnum + bden)
         if splittable and processed + len(queue) + 2 <= max_boxes:
             queue.extend(_split(bnum, bden))
         else:
-            inconclusive += 1
+            undecided.append((bnum, bden))
             notes.append(f"a box was left undecided: {res.status}")
-    verdict = Verdict.CERTIFIED if inconclusive == 0 else Verdict.INCONCLUSIVE
-    return SetResult(name=name, kind=kind, verdict=verdict, certified=certified, refuted=0,
-                     inconclusive=inconclusive, s_ultimate=s_max if verdict is Verdict.CERTIFIED
-                     else None, tracking_error=e_max if verdict is Verdict.CERTIFIED else None,
-                     V_bar=v_max, counterexample=None, notes=tuple(dict.fromkeys(notes)))
+    # refinement: split the certified box with the largest bound while the budget allows;
+    # the parent's certificate stays valid if a child fails
+    refined = 0
+    while not undecided and processed + 2 <= max_boxes and refined < refine:
+        refined += 1
+        refinable = [i for i, leaf in enumerate(leaves) if leaf[3]]
+        if not refinable:
+            break
+        i = max(refinable, key=lambda j: leaves[j][1].tracking_error)
+        (bnum, bden), parent, Vp, _ = leaves[i]
+        if not any(lo != hi for lo, hi in bnum + bden):
+            leaves[i] = ((bnum, bden), parent, Vp, False)
+            continue
+        kids = [(child, *process(*child)) for child in _split(bnum, bden)]
+        if all(ce is None and res.rechecked for _, ce, res, _ in kids):
+            leaves[i:i + 1] = [(child, res, V, True) for child, _, res, V in kids]
+        else:
+            leaves[i] = ((bnum, bden), parent, Vp, False)
+    total = _volume(num, den)
+    covered = sum((_volume(*leaf[0]) for leaf in leaves), Fraction(0))
+    if undecided:
+        notes.append(f"certified share of the box: {float(covered / total):.1%}" if total
+                     else "certified share of the box: 0")
+    verdict = Verdict.CERTIFIED if not undecided else Verdict.INCONCLUSIVE
+    e_max = max((leaf[1].tracking_error for leaf in leaves), default=None)
+    s_max = max((leaf[1].s_bound for leaf in leaves), default=None)
+    v_max = max((leaf[2] for leaf in leaves), default=None)
+    ok = verdict is Verdict.CERTIFIED
+    return SetResult(name=name, kind=kind, verdict=verdict, certified=len(leaves), refuted=0,
+                     inconclusive=len(undecided), s_ultimate=s_max if ok else None,
+                     tracking_error=e_max if ok else None, V_bar=v_max, counterexample=None,
+                     notes=tuple(dict.fromkeys(notes)))
 
 
 def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int]) -> SetResult:
@@ -334,7 +375,8 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int])
 
 
 def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_BOXES,
-                include_plants: bool = True, include_families: bool = True) -> LmiCertificate:
+                refine: int = REFINE, include_plants: bool = True,
+                include_families: bool = True) -> LmiCertificate:
     """The LMI certificate of every true plant and family of ``spec`` for one law."""
     try:
         law = Law(controller)
@@ -362,7 +404,7 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
     if include_families:
         for fam in spec.families:
             sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), "family",
-                                max_boxes, counters))
+                                max_boxes, counters, refine))
     if any(s.verdict is Verdict.REFUTED for s in sets):
         verdict = Verdict.REFUTED
     elif sets and all(s.verdict is Verdict.CERTIFIED for s in sets):

@@ -133,7 +133,7 @@ def test_bad_controller_is_a_spec_error(spec: Spec) -> None:
 def test_small_family_certified_and_monte_carlo_within_bounds(law: str) -> None:
     """K2 in [159,160], T2 in [0.002,0.00205] is certified; random members stay within the bounds."""
     fam = _family_spec("K2 T2 small", "[159.0, 160.0]", "[0.002, 0.00205], 1.0, 0.0")
-    cert = certify_lmi(fam, controller=law, include_plants=False)
+    cert = certify_lmi(fam, controller=law, include_plants=False, refine=0)
     (res,) = cert.sets
     assert res.verdict is Verdict.CERTIFIED
     assert res.tracking_error is not None
