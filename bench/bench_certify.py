@@ -126,6 +126,13 @@ def main() -> int:
           f"{flag}; exit {st_ex})")
     t_js, _, _ = wall([slidecert, "certify", "--json", str(EXAMPLE)])
     print(f"certify --json example:           {t_js:6.3f} s")
+    chain_only = ("import sys; from slidecert.spec import load; "
+                  "from slidecert.analysis.certificate import certify; "
+                  "from slidecert.commands.certify import format_certificate; "
+                  "print(format_certificate(certify(load(sys.argv[1]))))")
+    t_chain, _, _ = wall([py, "-c", chain_only, str(EXAMPLE)])
+    print(f"  of which without the audit verdicts (load + chain + table, subprocess): "
+          f"{t_chain:6.3f} s")
 
     with tempfile.TemporaryDirectory() as tmp:
         spec_path = Path(tmp) / "n10.toml"
@@ -167,8 +174,8 @@ def main() -> int:
     for _ in range(200):
         control.c2d(sysc, 0.0004, "zoh")
     t_c2d = (time.perf_counter() - t) / 200
-    print(f"ZOH of (60): slidecert {t_zoh * 1e3:.2f} ms, control.c2d {t_c2d * 1e3:.3f} ms "
-          f"(ratio {t_zoh / t_c2d:.0f}x slower: 90-digit work and exact rationals)")
+    print(f"ZOH of (60): slidecert {t_zoh * 1e3:.2f} ms (>= 90 digits, exact rationals), "
+          f"control.c2d {t_c2d * 1e3:.3f} ms: ratio {t_zoh / t_c2d:.2g}")
     return 0
 
 
