@@ -15,40 +15,51 @@ if TYPE_CHECKING:
 __all__ = ["certify"]
 
 
+def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
+    from slidecert.proofs import verdicts_for  # type: ignore[attr-defined]
+
+    return {ref: getattr(v, "value", str(v)) for ref, v in verdicts_for(refs, norm=norm).items()}
+
+
 @overload
 def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = "derived",
-            sigma_p: Fraction | None = None, controller: str = "robust") -> Certificate: ...
+            sigma_p: Fraction | None = None, controller: str = "robust",
+            with_audit: bool = True) -> Certificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: Literal["lmi"], nu_2_form: str = "derived",
-            sigma_p: Fraction | None = None, controller: str = "robust") -> LmiCertificate: ...
+            sigma_p: Fraction | None = None, controller: str = "robust",
+            with_audit: bool = True) -> LmiCertificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
-            sigma_p: Fraction | None = None,
-            controller: str = "robust") -> Certificate | LmiCertificate: ...
+            sigma_p: Fraction | None = None, controller: str = "robust",
+            with_audit: bool = True) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
-            ) -> Certificate | LmiCertificate:
-    """The certificate of ``spec``; with the audit installed, the verdicts of what it rests on.
+            with_audit: bool = True) -> Certificate | LmiCertificate:
+    """The certificate of ``spec``; with the audit, the verdicts of the claims it rests on.
 
     Parameters
     ----------
     spec
         A validated spec (:func:`slidecert.load`).
     method
-        ``"paper"``: the chain (41)-(58) of the paper.
+        ``"paper"``: the chain (41)-(58) of the paper; ``"lmi"``: the sound certificate
+        for the spec's sets of true plants.
     nu_2_form
         ``"derived"`` (the first line of (A.15)) or ``"printed"`` ((22)).
     sigma_p
         The exponent of Proposition 3; by default the spec's, else a documented choice.
     controller
-        For ``method="lmi"`` (the sound certificate for sets of true plants): the law,
-        ``"ptc"`` (24) or ``"robust"`` (28).
+        For ``method="lmi"``: the law, ``"ptc"`` (24) or ``"robust"`` (28).
+    with_audit
+        Attach the audit's verdict of each claim in ``rests_on`` (memoised on disk by
+        :mod:`slidecert.audit_cache`; the first call decides them, about 10 s).
     """
     if method == "lmi":
         from slidecert.analysis.lmi_certificate import certify_lmi
@@ -57,10 +68,9 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     from slidecert.analysis.certificate import certify as _certify
 
     cert = _certify(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
-    if importlib.util.find_spec("slidecert.proofs.audit") is not None:
-        from slidecert.proofs import verdicts_for  # type: ignore[attr-defined]
+    if with_audit and importlib.util.find_spec("slidecert.proofs.audit") is not None:
+        from slidecert.audit_cache import cached_verdicts
 
-        verdicts = verdicts_for(cert.rests_on)
-        pairs = tuple((ref, getattr(v, "value", str(v))) for ref, v in verdicts.items())
-        cert = dataclasses.replace(cert, rests_on_verdicts=pairs)
+        verdicts = cached_verdicts(cert.rests_on, spec.uncertainty.norm, _audit_verdicts)
+        cert = dataclasses.replace(cert, rests_on_verdicts=tuple(verdicts.items()))
     return cert

@@ -18,6 +18,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="for --method lmi: the law (24) (ptc) or (28) (robust, default)")
     p.add_argument("--nu2-form", choices=["derived", "printed"], default="derived",
                    help="nu_2 by the first line of (A.15) (derived, default) or by (22) (printed)")
+    p.add_argument("--no-audit", action="store_true",
+                   help="do not attach the audit's verdicts of the claims the chain rests on")
     p.add_argument("--sigma-p", type=str, default=None,
                    help="exponent sigma_p of Proposition 3 (default: the spec's, else halfway "
                         "between the largest pole modulus and 1)")
@@ -114,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
         lmi = api.certify(spec, method="lmi", controller=args.controller)
         sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
         return 0 if lmi.verdict is Verdict.CERTIFIED else 1
-    cert = api.certify(spec, method=args.method, nu_2_form=args.nu2_form, sigma_p=sigma_p)
+    cert = api.certify(spec, method=args.method, nu_2_form=args.nu2_form, sigma_p=sigma_p,
+                       with_audit=not args.no_audit)
     sys.stdout.write((dumps(cert) if args.json else format_certificate(cert)) + "\n")
     return 0 if cert.verdict is Verdict.CERTIFIED else 1
