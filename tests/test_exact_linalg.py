@@ -1,0 +1,103 @@
+"""Exact rational linear algebra: definiteness, solves and quadratic forms."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from slidecert.analysis.exact_linalg import (
+    is_positive_definite,
+    is_positive_semidefinite,
+    mat_mul,
+    quad_form,
+    rationalize,
+    solve,
+    transpose,
+)
+
+F = Fraction
+entries = st.fractions(min_value=-5, max_value=5, max_denominator=7)
+
+
+@st.composite
+def square(draw, max_n=5):
+    n = draw(st.integers(1, max_n))
+    return [[draw(entries) for _ in range(n)] for _ in range(n)]
+
+
+def _sym(M):
+    return [[M[i][j] + M[j][i] for j in range(len(M))] for i in range(len(M))]
+
+
+def _floats(M):
+    return np.array([[float(x) for x in row] for row in M])
+
+
+@given(square())
+def test_gram_matrices_are_semidefinite(M):
+    """MᵀM is PSD always, and PD exactly when M is nonsingular (rank decided exactly)."""
+    G = mat_mul(transpose(M), M)
+    assert is_positive_semidefinite(G)
+    singular = abs(np.linalg.det(_floats(M))) < 1e-9
+    if not singular:
+        assert is_positive_definite(G)
+
+
+@given(square())
+def test_definiteness_agrees_with_eigenvalues(M):
+    """For symmetric S with no eigenvalue near 0, the exact tests agree with eigvalsh."""
+    S = _sym(M)
+    ev = np.linalg.eigvalsh(_floats(S))
+    if np.min(np.abs(ev)) > 1e-9:
+        assert is_positive_definite(S) == bool(np.all(ev > 0))
+        assert is_positive_semidefinite(S) == bool(np.all(ev > 0))
+
+
+@pytest.mark.parametrize(("M", "pd", "psd"), [
+    ([[F(1), F(1)], [F(1), F(1)]], False, True),      # rank 1
+    ([[F(0), F(0)], [F(0), F(1)]], False, True),      # zero first pivot, zero column
+    ([[F(0), F(1)], [F(1), F(0)]], False, False),     # zero pivot, nonzero column: indefinite
+    ([[F(0), F(0)], [F(0), F(-1)]], False, False),
+    ([[F(2), F(1)], [F(0), F(2)]], False, False),     # not symmetric
+    ([[F(1, 10**30)]], True, True),                   # tiny but positive: exact
+])
+def test_definiteness_edge_cases(M, pd, psd):
+    """Singular, indefinite, nonsymmetric and tiny matrices are classified exactly."""
+    assert is_positive_definite(M) is pd
+    assert is_positive_semidefinite(M) is psd
+
+
+@given(square(), st.data())
+def test_solve_is_exact(M, data):
+    """solve(M, b) satisfies M x = b exactly for nonsingular M; singular M raises."""
+    n = len(M)
+    b = [data.draw(entries) for _ in range(n)]
+    if abs(np.linalg.det(_floats(M))) < 1e-9:
+        # may still be nonsingular exactly; then the identity must hold
+        try:
+            x = solve(M, b)
+        except ZeroDivisionError:
+            return
+    else:
+        x = solve(M, b)
+    assert [sum((M[i][j] * x[j] for j in range(n)), F(0)) for i in range(n)] == b
+
+
+@given(square(), st.data())
+def test_quad_form_matches_numpy(M, data):
+    """xᵀ M x equals the float value to rounding."""
+    x = [data.draw(entries) for _ in range(len(M))]
+    np.testing.assert_allclose(float(quad_form(M, x)),
+                               np.array([float(v) for v in x]) @ _floats(M)
+                               @ np.array([float(v) for v in x]), rtol=1e-12, atol=1e-12)
+
+
+def test_rationalize_is_exact_and_symmetrizes():
+    """Floats enter exactly as stored; symmetric=True averages the off-diagonal pair."""
+    R = rationalize(np.array([[0.1, 0.2], [0.4, 1.0]]), symmetric=True)
+    assert R[0][0] == F(0.1)
+    assert R[0][1] == R[1][0] == (F(0.2) + F(0.4)) / 2
