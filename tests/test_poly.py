@@ -10,9 +10,11 @@ import pytest
 import scipy.signal
 from hypothesis import given
 from hypothesis import strategies as st
+
 from slidecert.analysis.poly import (
     as_fraction,
     degree,
+    fmt_g,
     poly,
     poly_add,
     poly_apply,
@@ -24,7 +26,6 @@ from slidecert.analysis.poly import (
     series_div,
     trim,
 )
-
 from slidecert.testing import roots_polynomial
 
 coeff = st.fractions(min_value=-10, max_value=10, max_denominator=50)
@@ -160,3 +161,32 @@ def test_degree_and_trim():
     assert degree(()) == -1
     assert degree(poly([0, 0])) == -1
     assert degree(poly([0, 1])) == 1
+
+
+def test_roots_z_survives_extreme_coefficients():
+    """b0 = 8.1e-312 (subnormal) or coefficients 1e-300 / 1e300: no overflow, no warning;
+    a root beyond the double range is reported as inf."""
+    r = roots_z((Fraction(81, 10**313), Fraction(554, 100000)))
+    assert np.isinf(r[0].real)
+    assert r[0].real < 0
+    r2 = roots_z((Fraction(1, 10**150), Fraction(-1, 10**150 * 3)))  # root 1/3, tiny scale
+    np.testing.assert_allclose(r2, [1 / 3], rtol=1e-14)
+
+
+@given(st.data())
+def test_roots_z_agrees_with_planted_roots(data):
+    """roots_z finds the roots a polynomial was built from (distinct, on the 1/20 grid)."""
+    p = data.draw(roots_polynomial(data.draw(st.integers(1, 5)), max_modulus=Fraction(2),
+                                   grid=20, complex_roots=False))
+    got = np.sort_complex(roots_z(p))
+    # rebuild p from the float roots: coefficients agree (root order and repeats don't matter)
+    np.testing.assert_allclose(np.poly(got).real, [float(c) for c in p], atol=1e-8)
+
+
+def test_fmt_g_never_overflows():
+    """Messages format any rational: 1e400, -7.69e308 and 1e-400 do not raise."""
+    assert fmt_g(Fraction(10**400)) == "1e+400"
+    assert fmt_g(Fraction(-769 * 10**306)) == "-7.69e+308"
+    assert fmt_g(Fraction(1, 10**400)) == "1e-400"
+    assert fmt_g(Fraction(1, 3)) == "0.333333"
+    assert fmt_g(Decimal("0.00599")) == "0.00599"
