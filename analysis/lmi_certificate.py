@@ -137,7 +137,8 @@ class LmiCertificate:
             "bounds": to_data(self.bounds),
             "counterexample": None if ce is None else _ce_data(ce),
             "exact_recheck": {"passed": self.exact_rechecked, "failed": self.exact_failed,
-                              "all_certified_rechecked": True},
+                              "method": "rational LDL^T of every vertex LMI (Q, Y, S "
+                                        "rationalized from the solver's floats)"},
             "sets": [{"name": s.name, "kind": s.kind, "verdict": s.verdict.value,
                       "boxes": {"certified": s.certified, "refuted": s.refuted,
                                 "inconclusive": s.inconclusive},
