@@ -26,16 +26,17 @@ from slidecert.sim.controller import (
 )
 from slidecert.sim.families import draw_members
 from slidecert.sim.run import run
-from slidecert.spec import Spec, load, loads
+from slidecert.spec import Spec, loads
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
 HEAD = EXAMPLE.read_text().split("[[plants]]")[0]
+PLANTS_ONLY = EXAMPLE.read_text().split("[[families]]")[0]  # the paper's (63), (64), nominal
 
 
 @pytest.fixture(scope="module")
 def spec() -> Spec:
-    return load(EXAMPLE)
+    return loads(PLANTS_ONLY)
 
 
 @pytest.fixture(scope="module")
@@ -110,9 +111,12 @@ def test_exact_recheck_rejects_a_shrunk_ellipsoid(spec: Spec) -> None:
     assert not _exact_check(loop, vertices(box), Fraction(1, 5), res.alpha, res.Q, None, None)
 
 
-def test_cli_json_equals_api_json(spec: Spec, capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_json_equals_api_json(spec: Spec, capsys: pytest.CaptureFixture[str],
+                                  tmp_path: Path) -> None:
     """`certify --method lmi --controller ptc --json` prints the API's JSON and exits 1 (refuted)."""
-    rc = main(["certify", str(EXAMPLE), "--method", "lmi", "--controller", "ptc", "--json"])
+    path = tmp_path / "plants.toml"
+    path.write_text(PLANTS_ONLY)
+    rc = main(["certify", str(path), "--method", "lmi", "--controller", "ptc", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 1
     assert out == json.loads(dumps(api.certify(spec, method="lmi", controller="ptc")))
