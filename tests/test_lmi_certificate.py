@@ -192,3 +192,13 @@ def test_robust_refutation_needs_both_loops_unstable_and_diverges() -> None:
     assert run(spec, "K1000", "robust").diverged
     assert k735.verdict is Verdict.INCONCLUSIVE
     assert not run(spec, "K735", "robust").diverged
+
+
+def test_table_names_verdict_and_counterexample(certs: dict[str, LmiCertificate]) -> None:
+    """The human-readable table ends with the verdict and shows the proved spectral radius."""
+    from slidecert.analysis.lmi_certificate import format_lmi
+
+    text = format_lmi(certs["ptc"])
+    assert text.splitlines()[-1] == "verdict: refuted"
+    assert "counterexample (order (64))" in text
+    assert "exact Jury" in text
