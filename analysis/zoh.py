@@ -20,6 +20,7 @@ Sec. 4.3 (ZOH equivalent).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -65,6 +66,20 @@ def _charpoly(M: mpmath.matrix) -> list[mpmath.mpf]:
 
 
 def zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction) -> DiscreteTF:
+    """ZOH equivalent of num(s)/den(s); see :func:`_zoh` (results are memoised: branch and
+    bound over plant boxes asks for the same corners many times)."""
+    return _zoh_cached(tuple(Fraction(c) for c in num), tuple(Fraction(c) for c in den),
+                       Fraction(Ts), DPS)
+
+
+@functools.lru_cache(maxsize=4096)
+def _zoh_cached(num: tuple[Fraction, ...], den: tuple[Fraction, ...], Ts: Fraction,
+                dps: int) -> DiscreteTF:
+    return _zoh(num, den, Ts, dps)
+
+
+def _zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction,
+         start_dps: int) -> DiscreteTF:
     """ZOH equivalent of num(s)/den(s) (descending powers of s), strictly proper.
 
     Returns the discrete model in the paper's form (1): z^-d B(z^-1)/A(z^-1).
@@ -99,17 +114,32 @@ def zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction) -> Discr
                          "(its discrete pole e^(p Ts) is below any usable precision)")
     gain = max(abs(c) for c in num)
     unit_num = [c / gain for c in num]
-    dps = DPS
+    dps = start_dps
     prev = _zoh_at(unit_num, den, Ts, dps)
     while True:
         dps += DPS_STEP
         cur = _zoh_at(unit_num, den, Ts, dps)
         if cur is not None and _agree(prev, cur):
-            return DiscreteTF(A=cur.A, B=tuple(gain * c for c in cur.B), d=cur.d)
+            # rounded back to DPS digits (relative 1e-60, far inside ZOH_ERROR): the
+            # rationals stay as compact as a single DPS-digit evaluation's
+            return DiscreteTF(A=tuple(_round(c) for c in cur.A),
+                              B=tuple(gain * _round(c) for c in cur.B), d=cur.d)
         if dps >= MAX_DPS:
             raise ValueError(f"the ZOH did not settle to {float(ZOH_ERROR):g} relative within "
                              f"{MAX_DPS} digits (ill-conditioned plant)")
         prev = cur
+
+
+def _round(c: Fraction) -> Fraction:
+    """c rounded to DPS significant digits (binary), as an exact rational."""
+    with mpmath.workdps(DPS):
+        return _exact(mpmath.mpf(c.numerator) / c.denominator)
+
+
+def _exact(x: mpmath.mpf) -> Fraction:
+    sign, man, exp, _ = mpmath.mpf(x)._mpf_
+    value = Fraction(int(man)) * (Fraction(2) ** int(exp))
+    return -value if sign else value
 
 
 def _log10(x: Fraction) -> float:
@@ -173,11 +203,6 @@ def _zoh_at(num: list[Fraction], den: list[Fraction], Ts: Fraction,
         while Bz and abs(Bz[-1]) <= zero * scale:
             Bz.pop()
 
-        def exact(x: mpmath.mpf) -> Fraction:
-            sign, man, exp, _ = mpmath.mpf(x)._mpf_
-            value = Fraction(int(man)) * (Fraction(2) ** int(exp))
-            return -value if sign else value
-
-        A = tuple(exact(c) for c in a)
-        B = tuple(exact(c) for c in Bz)
+        A = tuple(_exact(c) for c in a)
+        B = tuple(_exact(c) for c in Bz)
     return DiscreteTF(A=A, B=B, d=d)
