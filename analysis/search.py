@@ -111,24 +111,16 @@ def _best_sigma_coverage(spec: Any, run: Run, sweep: Sequence[SigmaPoint],
     return min(finite, key=lambda c: c.factor or 0.0)
 
 
-def _sim_runs(spec: Any) -> list[Run]:
-    """Closed-loop runs of the robust law (28) on every true plant (``slidecert.sim``)."""
-    from slidecert import sim  # runtime import: the simulator sits above analysis
-
-    runs: list[Run] = []
-    for tp in spec.plants:
-        tr = sim.run(spec, tp, sim.Controller.ROBUST)
-        eta_0 = sim.modelling_error(tr, spec.plant)
-        runs.append((tp.name, np.asarray(tr.u), np.asarray(tr.y), np.asarray(eta_0),
-                     bool(tr.diverged)))
-    return runs
-
-
 def search(spec: Any, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Callable[[Any], list[Run]] | None = None) -> SearchResult:
-    """Run the design search on a spec (see the module docstring)."""
+           runs: Callable[[Any], list[Run]]) -> SearchResult:
+    """Run the design search on a spec (see the module docstring).
+
+    ``runs(spec)`` gives the closed-loop runs of the true plants for the coverage LP
+    (:func:`slidecert.api.search` supplies them from the simulator, which sits above
+    ``analysis`` in the import order).
+    """
     from slidecert.errors import SpecError
 
     from .certificate import NU2_FORMS
@@ -159,7 +151,7 @@ def search(spec: Any, *, nu_2_form: str = "derived",
         why = "no certified (K_p, sigma_p): the chain cannot be evaluated"
         bl, mine = unavailable("search", mu_source, why), unavailable("spec", mu_source, why)
     mu0_f = float(best.mu0)
-    run_list = (runs or _sim_runs)(spec)
+    run_list = runs(spec)
     cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
                                   diverged=div)
                   for name, u, y, eta_0, div in run_list)

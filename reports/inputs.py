@@ -114,9 +114,9 @@ def _simulation(spec: Any, certificate: Part) -> Part:
 
 def _search(spec: Any) -> Part:
     if available("slidecert.analysis.search"):
-        mod = importlib.import_module("slidecert.analysis.search")
-        if hasattr(mod, "search"):
-            return Part(name="search", result=mod.search(spec))
+        from slidecert.api import search
+
+        return Part(name="search", result=search(spec))
     return Part(name="search", missing=f"the design search is {NOT_AVAILABLE}")
 
 

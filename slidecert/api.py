@@ -5,14 +5,15 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 from fractions import Fraction
-from typing import TYPE_CHECKING, Literal, overload
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 if TYPE_CHECKING:
     from slidecert.analysis.certificate import Certificate
     from slidecert.analysis.lmi_certificate import LmiCertificate
+    from slidecert.analysis.search import SearchResult
     from slidecert.spec import Spec
 
-__all__ = ["certify"]
+__all__ = ["certify", "search", "true_plant_runs"]
 
 
 def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
@@ -74,3 +75,29 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         verdicts = cached_verdicts(cert.rests_on, spec.uncertainty.norm, _audit_verdicts)
         cert = dataclasses.replace(cert, rests_on_verdicts=tuple(verdicts.items()))
     return cert
+
+
+def true_plant_runs(spec: Spec) -> list[Any]:
+    """Closed-loop runs of the robust law (28) on every true plant, for the coverage LP.
+
+    Each run is (name, u, y, η of (1) along the run, diverged), from :mod:`slidecert.sim`.
+    """
+    import numpy as np
+
+    from slidecert.sim import Controller, modelling_error, run
+
+    runs: list[Any] = []
+    for tp in spec.plants:
+        tr = run(spec, tp, Controller.ROBUST)
+        eta = modelling_error(tr, spec.plant)
+        runs.append((tp.name, np.asarray(tr.u), np.asarray(tr.y), np.asarray(eta),
+                     bool(tr.diverged)))
+    return runs
+
+
+def search(spec: Spec, *, nu_2_form: str = "derived", **kwargs: Any) -> SearchResult:
+    """The design search (:func:`slidecert.analysis.search.search`) with the simulator's runs."""
+    from slidecert.analysis.search import search as _search
+
+    kwargs.setdefault("runs", true_plant_runs)
+    return _search(spec, nu_2_form=nu_2_form, **kwargs)

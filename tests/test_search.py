@@ -19,7 +19,7 @@ from slidecert.analysis.diophantine import solve_diophantine
 from slidecert.analysis.exponential import prop3_bounds
 from slidecert.analysis.mu0_search import maximise_mu0
 from slidecert.analysis.plant import plant_from_discrete
-from slidecert.analysis.search import search
+from slidecert.api import search
 from slidecert.cli import main
 from slidecert.errors import SpecError
 from slidecert.jsonout import dumps

@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from slidecert.analysis.search import search
+    from slidecert.api import search
     from slidecert.jsonout import dumps
     from slidecert.spec import load
 
