@@ -15,6 +15,7 @@ Run: ``.venv/bin/python bench/bench_certify.py``.
 from __future__ import annotations
 
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -95,16 +96,22 @@ unit = "um"
 """
 
 
-def wall(argv: list[str], repeat: int = REPEAT) -> tuple[float, int, str]:
-    """Median wall time of a subprocess, its exit status and its stderr."""
+def wall(argv: list[str], repeat: int = REPEAT, *, cold: bool = False) -> tuple[float, int, str]:
+    """Median wall time of a subprocess, its exit status and its stderr.  ``cold``: every run
+    gets an empty SLIDECERT_CACHE_DIR, so the audit verdicts are computed, not read back."""
     times = []
     status, err = 0, ""
     for _ in range(repeat):
+        env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+        if cold:
+            env["SLIDECERT_CACHE_DIR"] = tempfile.mkdtemp(prefix="slidecert-bench-")
         t = time.perf_counter()
-        proc = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT,
-                              env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}, check=False)
+        proc = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, env=env,
+                              check=False)
         times.append(time.perf_counter() - t)
         status, err = proc.returncode, proc.stderr
+        if cold:
+            shutil.rmtree(env["SLIDECERT_CACHE_DIR"], ignore_errors=True)
     return statistics.median(times), status, err
 
 
@@ -133,6 +140,9 @@ def main() -> int:
     t_chain, _, _ = wall([py, "-c", chain_only, str(EXAMPLE)])
     print(f"  of which without the audit verdicts (load + chain + table, subprocess): "
           f"{t_chain:6.3f} s")
+    t_cold, _, _ = wall([slidecert, "certify", str(EXAMPLE)], repeat=2, cold=True)
+    print(f"certify example, cold audit cache: {t_cold:6.3f} s  (first run after a change to "
+          "analysis/ or proofs/)")
 
     with tempfile.TemporaryDirectory() as tmp:
         spec_path = Path(tmp) / "n10.toml"
@@ -144,6 +154,8 @@ def main() -> int:
         flag = "ok" if t_n10 < TARGET_N10_S else "OVER TARGET"
         print(f"certify n=10, d=5 (subprocess):   {t_n10:6.3f} s  (target < {TARGET_N10_S} s: "
               f"{flag}; exit {st_n10})")
+        t_n10c, _, _ = wall([slidecert, "certify", str(spec_path)], repeat=1, cold=True)
+        print(f"certify n=10, d=5, cold cache:    {t_n10c:6.3f} s")
 
         from slidecert import api
         from slidecert.analysis.certificate import certify as chain
@@ -165,8 +177,11 @@ def main() -> int:
 
     from slidecert.analysis.zoh import zoh
     num, den, Ts = [Fraction(160)], [Fraction(2, 1000), Fraction(1), Fraction(0)], Fraction(4, 10**4)
+    from slidecert.analysis import zoh as zoh_module
+
     t = time.perf_counter()
     for _ in range(20):
+        zoh_module._zoh_cached.cache_clear()  # time the computation, not the memo
         zoh(num, den, Ts)
     t_zoh = (time.perf_counter() - t) / 20
     sysc = control.tf([160.0], [0.002, 1.0, 0.0])
