@@ -83,6 +83,11 @@ def format_certificate(cert: object) -> str:
         lines.append(f"note: {note}")
     lines.append("")
     lines.append(f"verdict: {d['verdict']}")
+    unsound = [r["ref"] for r in d["rests_on_verdicts"] if r["verdict"] in ("invalid", "undecided")]
+    if unsound and d["verdict"] == "certified":
+        lines.append("WARNING: this verdict is the paper's chain, and the chain rests on claims the "
+                     "audit finds invalid or cannot decide: " + ", ".join(unsound) + ". It is not a "
+                     "proof for the robust law (28); see `slidecert certify --method lmi`.")
     return "\n".join(lines)
 
 
