@@ -7,6 +7,7 @@ Pick one with ``HYPOTHESIS_PROFILE=dev pytest``.
 from __future__ import annotations
 
 import os
+import tempfile
 
 from hypothesis import HealthCheck, settings
 
@@ -17,3 +18,7 @@ settings.register_profile("ci", deadline=None, max_examples=25, derandomize=Fals
 settings.register_profile("dev", deadline=None, max_examples=200,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+# The audit-verdict cache (slidecert.audit_cache) of a test run lives in a fresh directory,
+# so tests never read a user's cache nor leave one behind in $HOME.
+os.environ.setdefault("SLIDECERT_CACHE_DIR", tempfile.mkdtemp(prefix="slidecert-test-cache-"))
