@@ -25,24 +25,26 @@ def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
 @overload
 def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
-            with_audit: bool = True) -> Certificate: ...
+            with_audit: bool = True, max_boxes: int | None = None) -> Certificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: Literal["lmi"], nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
-            with_audit: bool = True) -> LmiCertificate: ...
+            with_audit: bool = True, max_boxes: int | None = None) -> LmiCertificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
-            with_audit: bool = True) -> Certificate | LmiCertificate: ...
+            with_audit: bool = True,
+            max_boxes: int | None = None) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
-            with_audit: bool = True) -> Certificate | LmiCertificate:
+            with_audit: bool = True, max_boxes: int | None = None,
+            ) -> Certificate | LmiCertificate:
     """The certificate of ``spec``; with the audit, the verdicts of the claims it rests on.
 
     Parameters
@@ -61,11 +63,15 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     with_audit
         Attach the audit's verdict of each claim in ``rests_on`` (memoised on disk by
         :mod:`slidecert.audit_cache`; the first call decides them, about 10 s).
+    max_boxes
+        For ``method="lmi"``: the branch-and-bound budget of boxes per family.
     """
     if method == "lmi":
         from slidecert.analysis.lmi_certificate import certify_lmi
 
-        return certify_lmi(spec, controller=controller)
+        if max_boxes is None:
+            return certify_lmi(spec, controller=controller)
+        return certify_lmi(spec, controller=controller, max_boxes=max_boxes)
     from slidecert.analysis.certificate import certify as _certify
 
     cert = _certify(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)

@@ -18,6 +18,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="for --method lmi: the law (24) (ptc) or (28) (robust, default)")
     p.add_argument("--nu2-form", choices=["derived", "printed"], default="derived",
                    help="nu_2 by the first line of (A.15) (derived, default) or by (22) (printed)")
+    p.add_argument("--max-boxes", type=int, default=None,
+                   help="for --method lmi: budget of boxes per family in the branch and bound "
+                        "(default 64; the example's family needs about 200 with --controller robust)")
     p.add_argument("--no-audit", action="store_true",
                    help="do not attach the audit's verdicts of the claims the chain rests on")
     p.add_argument("--sigma-p", type=str, default=None,
@@ -118,7 +121,10 @@ def run(args: argparse.Namespace) -> int:
     if args.method == "lmi":
         from slidecert.analysis.lmi_certificate import format_lmi
 
-        lmi = api.certify(spec, method="lmi", controller=args.controller)
+        if args.max_boxes is not None and args.max_boxes < 1:
+            raise SpecError("--max-boxes", f"max_boxes={args.max_boxes} must be >= 1")
+        lmi = api.certify(spec, method="lmi", controller=args.controller,
+                          max_boxes=args.max_boxes)
         sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
         return 0 if lmi.verdict is Verdict.CERTIFIED else 1
     cert = api.certify(spec, method=args.method, nu_2_form=args.nu2_form, sigma_p=sigma_p,
