@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import re
-import shutil
 import subprocess
 import unicodedata
 from pathlib import Path
@@ -18,8 +17,7 @@ from slidecert.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "cho_noncircular.toml"
 
-needs_tex = pytest.mark.skipif(shutil.which("pdflatex") is None or shutil.which("pdftotext")
-                               is None, reason="TeX Live / poppler not installed")
+needs_tex = pytest.mark.usefixtures("tex_tools")  # conftest: a missing TeX fails, never skips
 
 
 def _text(pdf: Path) -> str:
@@ -29,9 +27,8 @@ def _text(pdf: Path) -> str:
 
 
 @pytest.fixture(scope="module")
-def example_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
-    if shutil.which("pdflatex") is None or shutil.which("pdftotext") is None:
-        pytest.skip("TeX Live / poppler not installed")
+def example_report(tmp_path_factory: pytest.TempPathFactory,
+                   tex_tools: None) -> tuple[Path, str]:
     out = tmp_path_factory.mktemp("report")
     assert main(["report", str(EXAMPLE), "-o", str(out)]) == 0
     return out, _text(out / "report.pdf")

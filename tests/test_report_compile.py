@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
 
 from slidecert.reports import LatexError, LatexMissing, compile_report
 
-needs_tex = pytest.mark.skipif(shutil.which("pdflatex") is None, reason="TeX Live not installed")
+needs_tex = pytest.mark.usefixtures("tex_tools")  # conftest: a missing TeX fails, never skips
 
 GOOD = "\\documentclass{article}\\begin{document}Hello\\end{document}\n"
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -14,8 +13,7 @@ from hypothesis import strategies as st
 from slidecert.reports import Latex, compile_report, latex_escape, make_environment
 from slidecert.reports.formulas import poly_latex
 
-needs_tex = pytest.mark.skipif(shutil.which("pdflatex") is None or shutil.which("pdftotext")
-                               is None, reason="TeX Live / poppler not installed")
+needs_tex = pytest.mark.usefixtures("tex_tools")  # conftest: a missing TeX fails, never skips
 
 SPECIALS = "\\{}$&#^_~%<>|\"`"
 

@@ -161,9 +161,11 @@ def test_batch_equals_single_runs(spec: Spec) -> None:
         np.testing.assert_array_equal(batch.stats[i], single.stats[0])
 
 
-@pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed: the kernel runs as Python")
 def test_compiled_kernel_equals_its_python_source(spec: Spec) -> None:
     """The numba-compiled kernel (serial and parallel) and its source run as Python agree."""
+    # numba is a dependency (pyproject.toml): without it this comparison would be the
+    # Python source against itself, so a missing numba fails instead of skipping
+    assert HAVE_NUMBA, "numba is not importable: the kernel would run as plain Python"
     ctrl = controller_coefficients(spec.plant, spec.design)
     a, c = pad_plants([true_plant_arx(tp.plant) for tp in spec.plants])
     T = 300
