@@ -123,18 +123,37 @@ def test_sigma_p_not_above_pole_is_rejected(example):
         lmi_bound(num, den, Fraction(93, 100))
 
 
+_REAL_SOLVE = cp.Problem.solve
+
+
 def _fake_solve(status):
+    """Solve for real (the variables hold a usable solution), then report ``status``: only
+    the status check can then keep the answer from being certified."""
     def solve(self, *args, **kwargs):
+        out = _REAL_SOLVE(self, *args, **kwargs)
+        assert self.status == cp.OPTIMAL  # the control run below certifies with this solution
         self._status = status
-        return None
+        return out
     return solve
+
+
+FIRST_ORDER = ((Fraction(1),), (Fraction(1), Fraction(-1, 2)), Fraction(9, 10))
+
+
+def test_first_order_filter_is_certified_by_the_lmi():
+    """Control for the status tests: unpatched, the same filter gets a certified LMI K_p."""
+    b = lmi_bound(*FIRST_ORDER)
+    assert b.status is Verdict.CERTIFIED
+    assert b.K_p is not None
+    assert b.solver_status == cp.OPTIMAL
 
 
 @pytest.mark.parametrize("status", [cp.OPTIMAL_INACCURATE, cp.USER_LIMIT, cp.INFEASIBLE])
 def test_non_optimal_status_is_inconclusive(monkeypatch, status):
-    """A solver status other than optimal makes the LMI bound inconclusive (no K_p)."""
+    """A solver status other than optimal makes the LMI bound inconclusive (no K_p), even when
+    the variables hold a solution that would pass the exact re-check."""
     monkeypatch.setattr(cp.Problem, "solve", _fake_solve(status))
-    b = lmi_bound((Fraction(1),), (Fraction(1), Fraction(-1, 2)), Fraction(9, 10))
+    b = lmi_bound(*FIRST_ORDER)
     assert b.status is Verdict.INCONCLUSIVE
     assert b.K_p is None
     assert status in b.solver_status
