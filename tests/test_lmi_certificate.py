@@ -6,10 +6,12 @@ import json
 from fractions import Fraction
 from pathlib import Path
 
+import cvxpy as cp
 import numpy as np
 import pytest
 
 from slidecert import api
+from slidecert.analysis import lmi_box
 from slidecert.analysis.certificate import Verdict
 from slidecert.analysis.lmi_box import _exact_check, solve_box, vertices
 from slidecert.analysis.lmi_certificate import LmiCertificate, certify_lmi
@@ -202,3 +204,49 @@ def test_table_names_verdict_and_counterexample(certs: dict[str, LmiCertificate]
     assert text.splitlines()[-1] == "verdict: refuted"
     assert "counterexample (order (64))" in text
     assert "exact Jury" in text
+
+
+_REAL_SOLVE = cp.Problem.solve
+PLANT_63 = HEAD + ('[[plants]]\nname = "parameter (63)"\n'
+                   "continuous = { num = [150.0], den = [0.005, 1.0, 0.0] }\n")
+
+
+@pytest.mark.parametrize("status", [cp.OPTIMAL_INACCURATE, cp.USER_LIMIT])
+def test_non_optimal_box_sdp_is_never_certified(monkeypatch: pytest.MonkeyPatch,
+                                                certs: dict[str, LmiCertificate],
+                                                status: str) -> None:
+    """(63) under (24) is certified (control, test_paper_plants_verdicts); when every SDP is
+    solved for real but reported as ``status``, the same plant is inconclusive."""
+    assert _set(certs["ptc"], "parameter (63)").verdict is Verdict.CERTIFIED
+
+    def solve(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        out = _REAL_SOLVE(self, *args, **kwargs)
+        self._status = status
+        return out
+
+    monkeypatch.setattr(cp.Problem, "solve", solve)
+    cert = certify_lmi(loads(PLANT_63), controller="ptc")
+    (res,) = cert.sets
+    assert res.verdict is Verdict.INCONCLUSIVE
+    assert cert.verdict is Verdict.INCONCLUSIVE
+    assert cert.exact_rechecked == 0
+    assert res.tracking_error is None
+
+
+def test_failed_exact_recheck_of_a_box_is_never_certified(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An OPTIMAL SDP whose rationalised solution fails the exact re-check is inconclusive and
+    counted as a failed re-check, never certified."""
+    calls: list[int] = []
+
+    def reject(*args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        return False
+
+    monkeypatch.setattr(lmi_box, "_exact_check", reject)
+    cert = certify_lmi(loads(PLANT_63), controller="ptc")
+    (res,) = cert.sets
+    assert calls  # the solver did return OPTIMAL candidates
+    assert res.verdict is Verdict.INCONCLUSIVE
+    assert cert.verdict is Verdict.INCONCLUSIVE
+    assert cert.exact_rechecked == 0
+    assert cert.exact_failed == 1
