@@ -111,6 +111,23 @@ def test_verdict_flips_at_mu_max_design(example_cert):
     assert all(c.holds for c in below.conditions if c.required)
 
 
+@pytest.mark.parametrize("factor", [1 - 1e-14, 1 + 1e-14])
+def test_margin_below_precision_is_inconclusive(example_cert, factor):
+    """A float margin within REL_TOL (1e-12) of zero is neither certified nor refuted: at
+    mu = mu_max_design (1 -/+ 1e-14) the capping conditions hold/fail by ~1e-14, which the
+    float Y* cannot resolve, so the verdict is inconclusive whatever the margin's sign."""
+    from slidecert.analysis.certificate import REL_TOL
+
+    c = certify(loads(_with_mu(float(example_cert.mu_max_design) * factor)))
+    assert c.verdict is Verdict.INCONCLUSIVE
+    undecided = [x for x in c.conditions if x.required and x.holds is None]
+    assert {x.ref for x in undecided} >= {"(47)", "(58)"}
+    for x in undecided:
+        assert abs(x.margin) < REL_TOL * 100  # tiny margins, not large ones
+        assert (x.margin > 0) is (factor < 1) or x.margin == 0  # the sign alone would decide
+    assert all(x.holds is not False for x in c.conditions if x.required)
+
+
 def test_printed_nu2_changes_mu0():
     """With nu_2 of (22) (which is 1 for d = 1) mu0 is larger by the factor nu_2 derived."""
     spec = loads(TEXT)
