@@ -8,9 +8,28 @@ from collections.abc import Callable
 
 import sympy as sp
 
+from slidecert.analysis import conditions as cd
+
 from .claims import Outcome
 from .lemma import Statement, lemma
-from .sec3_symbols import F_2, K, K_p, Phi, R, d_0, eta_0, eta_2, lam, s, sigma, sigma_p
+from .sec3_symbols import (
+    EQ41,
+    F_2,
+    C_l,
+    K,
+    K_p,
+    Phi,
+    R,
+    d_0,
+    eta_0,
+    eta_0_def,
+    eta_2,
+    lam,
+    lambda_def,
+    s,
+    sigma,
+    sigma_p,
+)
 from .seqbounds import Coefficients
 from .zpoly import E, apoly, bpoly, d1poly, q, r1poly, s1poly
 
@@ -81,11 +100,10 @@ def _eq29() -> Outcome:
 def _jury(strict: bool = True) -> Outcome:
     """(41): C_l(1) > 0 with σ, σ_p in (0,1) and K_p d0 > 0 puts both roots of
     z^2 - (σ + σ_p + 2 K_p d0) z + σ σ_p inside the unit circle (Jury conditions)."""
-    c = 2 * K_p * d_0
-    a1, a0 = -(sigma + sigma_p + c), sigma * sigma_p
+    C = sp.Poly(C_l, cd.z_inv)  # (40): 1 + a1 z^-1 + a0 z^-2, i.e. z^2 + a1 z + a0
+    a1, a0 = C.coeff_monomial(cd.z_inv), C.coeff_monomial(cd.z_inv**2)
     jury = sp.And(sp.Abs(a0) < 1, 1 + a1 + a0 > 0, 1 - a1 + a0 > 0)
-    st = Statement(hypotheses=(sigma < 1, sigma_p < 1, (1 - sigma) * (1 - sigma_p) - c > 0),
-                   conclusion=jury)
+    st = Statement(hypotheses=(sigma < 1, sigma_p < 1, EQ41), conclusion=jury)
     return lemma(st, what="C_l(1) > 0 implies the Jury conditions of (40)")
 
 
@@ -119,13 +137,13 @@ def _eq40(n: int, m: int, d: int) -> sp.Expr:
     """(40): the denominator of m̄/r* from (38), (39) is C_l up to the factor 1 - σ_p z^-1."""
     loop = 1 - (2 * K_p * d_0 * q / (1 - sigma_p * q)) / (1 - sigma * q)
     num = sp.numer(sp.together(loop))
-    C_l = (1 - sigma * q) * (1 - sigma_p * q) - 2 * K_p * d_0 * q
-    return sp.expand(num - C_l)
+    return sp.expand(num - C_l.subs(cd.z_inv, q))  # C_l of analysis.conditions
 
 
 def _eq52(n: int, m: int, d: int) -> sp.Expr:
     """(52): Φ solved from K = F2 + η0 (48) and λ = 1 - K/Φ (51)."""
-    (phi_sol,) = sp.solve(sp.Eq(lam, 1 - (F_2 + eta_0) / Phi), Phi)
+    (sol,) = sp.solve([lambda_def, eta_0_def], [Phi, K], dict=True)  # (51), (48)
+    phi_sol = sol[Phi]
     return sp.simplify(phi_sol - (F_2 + eta_0) / (1 - lam))
 
 

@@ -6,7 +6,13 @@ import sympy as sp
 
 from .claims import Outcome
 from .lemma import Statement, decide, lemma
-from .sec3_symbols import F_2, K, Phi, eta_0, eta_2, lam, s, sat
+from .sec3_symbols import F_2, K, Phi, condition, eta_0, eta_0_def, eta_2, lam, lambda_def, s, sat
+
+# the chain's conditions as analysis.conditions states them (the certificate evaluates these)
+K_ABOVE_F2 = condition("(47)")  # K > F2
+K_BELOW_2PHI = condition("(47) corrected")  # K < 2Φ - F2
+LAMBDA_STABLE = condition("(53)")  # |λ| < 1
+BAND_BELOW_PHI = condition("(58)")  # F2/(1-|λ|) < Φ
 
 __all__: list[str] = []
 
@@ -15,8 +21,8 @@ def _theorem_statement(extra: tuple[sp.Basic, ...]) -> Statement:
     """The Theorem for one step of (43): with (46), (48), (51), (53): |s| > Φ ⇒ |s'| < |s|
     and |s| <= Φ ⇒ |s'| <= Φ (the layer is invariant, so the steady |s| stays <= Φ)."""
     nxt = s + eta_2 - K * sat(s)
-    return Statement(hypotheses=(sp.Abs(eta_2) <= F_2, sp.Eq(K, F_2 + eta_0),
-                                 sp.Eq(lam, 1 - K / Phi), sp.Abs(lam) < 1, *extra),
+    return Statement(hypotheses=(sp.Abs(eta_2) <= F_2, eta_0_def, lambda_def, LAMBDA_STABLE,
+                                 *extra),
                      conclusion=sp.And(sp.Implies(sp.Abs(s) > Phi, sp.Abs(nxt) < sp.Abs(s)),
                                        sp.Implies(sp.Abs(s) <= Phi, sp.Abs(nxt) <= Phi)))
 
@@ -37,7 +43,7 @@ def _eq49() -> Outcome:
     |s| > F2 + η0/2.  The paper derives it from (45), whose sgn form holds only outside the
     layer; corrected: the region intersected with |s| >= Φ (what the Theorem uses)."""
     dV_sat = sp.Abs(s + eta_2 - K * sat(s)) - sp.Abs(s)
-    base = (sp.Eq(K, F_2 + eta_0), sp.Abs(eta_2) <= F_2, sp.Abs(s) > F_2 + eta_0 / 2)
+    base = (eta_0_def, sp.Abs(eta_2) <= F_2, sp.Abs(s) > F_2 + eta_0 / 2)
     out = lemma(Statement(hypotheses=base, conclusion=dV_sat < 0),
                 Statement(hypotheses=(*base, sp.Abs(s) >= Phi), conclusion=dV_sat < 0),
                 what="ΔV < 0 along (43) in the region (49)")
@@ -50,10 +56,10 @@ def _eq49() -> Outcome:
 def _eq58() -> Outcome:
     """(58): F2/(1-|λ|) < Φ from (57), (51), (53), K > F2; corrected with K < 2Φ - F2 (the
     corrected (47).2 at |s| = Φ, "the minimum value of 2|s| - F2 is 2Φ - F2")."""
-    base = (K > F_2, sp.Eq(lam, 1 - K / Phi), sp.Abs(lam) < 1)
-    concl = F_2 / (1 - sp.Abs(lam)) < Phi
+    base = (K_ABOVE_F2, lambda_def, LAMBDA_STABLE)
+    concl = BAND_BELOW_PHI
     out = lemma(Statement(hypotheses=base, conclusion=concl),
-                Statement(hypotheses=(*base, K < 2 * Phi - F_2), conclusion=concl),
+                Statement(hypotheses=(*base, K_BELOW_2PHI), conclusion=concl),
                 what="the bound F2/(1-|λ|) of (57) is below Φ")
     return _with_alternative(out, Statement(hypotheses=(*base, lam >= 0), conclusion=concl),
                              "λ >= 0 instead of K < 2Φ - F2")
@@ -61,7 +67,7 @@ def _eq58() -> Outcome:
 
 def _theorem() -> Outcome:
     """The Theorem, one step of (43); corrected with K < 2Φ - F2 (the corrected (47).2)."""
-    out = lemma(_theorem_statement(()), _theorem_statement((K < 2 * Phi - F_2,)),
+    out = lemma(_theorem_statement(()), _theorem_statement((K_BELOW_2PHI,)),
                 what="one step of (43) under the Theorem's hypotheses")
     return _with_alternative(out, _theorem_statement((lam >= 0,)),
                              "λ >= 0 instead of K < 2Φ - F2")
@@ -134,8 +140,9 @@ def _eq57() -> Outcome:
     j = sp.Symbol("j", integer=True, nonnegative=True)
     lp = sp.Symbol("l", positive=True)
     geo = sp.simplify(sp.summation(lp**j, (j, 0, sp.oo)).args[0][0] - 1 / (1 - lp))
-    st = Statement(hypotheses=(K > F_2, sp.Abs(lam) < 1),
-                   conclusion=F_2 / (1 - sp.Abs(lam)) < K / (1 - sp.Abs(lam)))
+    band = BAND_BELOW_PHI.lhs  # F2/(1-|λ|) of (57), as analysis.conditions has it
+    st = Statement(hypotheses=(K_ABOVE_F2, LAMBDA_STABLE),
+                   conclusion=band < band.subs(F_2, K))
     out = lemma(st, what="F2/(1-|λ|) < K/(1-|λ|)")
     if geo != 0:
         return Outcome(holds=False, method="sympy", reason="geometric series mismatch",
