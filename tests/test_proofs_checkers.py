@@ -9,12 +9,14 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+import pytest
 import sympy as sp
 from hypothesis import given
 from hypothesis import strategies as st
 
 from slidecert.analysis import bounds as bd
 from slidecert.analysis.zoh import zoh
+from slidecert.proofs import Verdict, audit
 from slidecert.proofs.checks import bound_claim, identity_claim, number_claim, well_formed
 from slidecert.proofs.lemma import Statement, decide, lemma
 from slidecert.proofs.seqbounds import Coefficients, eta_witness
@@ -215,3 +217,78 @@ def test_z3_region_49_needs_the_outside_of_the_layer() -> None:
     assert abs(sv) > v["F_2"] + v["eta_0"] / 2
     assert abs(sv + ev - Kv * satv) >= abs(sv)
     assert decide(Statement(hypotheses=(*base, sp.Abs(s) >= Phi), conclusion=dv < 0))[0] is True
+
+
+# ---------------------------------------------------------------- registered claims, mutated
+# The registry's own checkers fed a different statement must give a different verdict: the
+# verdict comes from the formula (analysis.bounds, analysis.conditions, the printed number),
+# not from the claim's reference.
+
+def _verdict(ref: str) -> Verdict:
+    (res,) = audit(only=ref).claims
+    return res.verdict
+
+
+def test_registered_22_holds_once_its_formula_is_the_corrected_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """(22) is refuted as printed; with bounds.nu_2_printed replaced by (A.15) line 1 the same
+    registered checker proves it."""
+    assert _verdict("(22)") is Verdict.INVALID
+    monkeypatch.setattr(bd, "nu_2_printed", bd.nu_2_derived)
+    assert _verdict("(22)") is Verdict.HOLDS
+
+
+def test_registered_5_follows_a_perturbed_coefficient(monkeypatch: pytest.MonkeyPatch) -> None:
+    """(5) (norm 2) is a typo; with the (A.4) form it holds; (A.4) with its factor n dropped
+    (a perturbed coefficient, i.e. the printed (5)) is refuted."""
+    assert _verdict("(5)") is Verdict.TYPO
+    assert _verdict("(A.4)") is Verdict.HOLDS
+    monkeypatch.setattr(bd, "nu_1_printed", bd.nu_1_derived)
+    assert _verdict("(5)") is Verdict.HOLDS
+    monkeypatch.setattr(bd, "nu_1_derived", 1 + bd.rho_1 * bd.sigma**-bd.n)
+    assert _verdict("(A.4)") is Verdict.INVALID  # no correction is registered for (A.4)
+
+
+def test_registered_section_4_number_follows_the_printed_value(monkeypatch: pytest.MonkeyPatch) -> None:
+    """b1 printed 0.00554 is a typo; printed as 0.00561 (the ZOH's 5 digits) it holds, and a
+    perturbed a1 (-1.81872) is refuted."""
+    from slidecert.proofs import sec4
+
+    assert _verdict("Section 4: b1") is Verdict.TYPO
+    assert _verdict("Section 4: a1") is Verdict.HOLDS
+    monkeypatch.setitem(sec4.PRINTED, "b1", Fraction("0.00561"))
+    monkeypatch.setitem(sec4.PRINTED, "a1", Fraction("-1.81872"))
+    assert _verdict("Section 4: b1") is Verdict.HOLDS
+    assert _verdict("Section 4: a1") is Verdict.TYPO
+
+
+def test_chain_conditions_the_audit_decides_are_the_certificates() -> None:
+    """(58) as analysis.conditions states it: proved with the corrected (47).2, refuted with
+    the printed direction (flipped inequality) and without it (dropped hypothesis)."""
+    from slidecert.proofs.sec3_sliding import (
+        BAND_BELOW_PHI,
+        K_ABOVE_F2,
+        K_BELOW_2PHI,
+        LAMBDA_STABLE,
+    )
+    from slidecert.proofs.sec3_symbols import condition, lambda_def
+
+    base = (K_ABOVE_F2, lambda_def, LAMBDA_STABLE)
+    printed_2 = condition("(47) printed")
+    assert decide(Statement(hypotheses=(*base, K_BELOW_2PHI), conclusion=BAND_BELOW_PHI))[0] is True
+    assert decide(Statement(hypotheses=(*base, printed_2), conclusion=BAND_BELOW_PHI))[0] is False
+    assert decide(Statement(hypotheses=base, conclusion=BAND_BELOW_PHI))[0] is False
+
+
+def test_41_42_equivalence_breaks_with_a_perturbed_coefficient() -> None:
+    """(42) <=> (41) is proved for the relations of analysis.conditions; with 3 K_p d0 for
+    2 K_p d0 in (42) the equivalence is refuted."""
+    from slidecert.proofs.sec3_symbols import EQ41, EQ42, K_p, d_0
+
+    def equiv(a: sp.Basic, b: sp.Basic) -> bool | None:
+        return decide(Statement(hypotheses=(), conclusion=sp.And(sp.Implies(a, b),
+                                                                 sp.Implies(b, a))))[0]
+
+    assert equiv(EQ41, EQ42) is True
+    perturbed = EQ42.func(EQ42.lhs * sp.Rational(3, 2), EQ42.rhs)
+    assert perturbed.lhs == 3 * K_p * d_0
+    assert equiv(EQ41, perturbed) is False
