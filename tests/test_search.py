@@ -169,7 +169,11 @@ def test_example_boundary_layer_satisfies_47_to_58(example_result):
 
 @given(st.floats(0.01, 10.0), st.floats(0.05, 0.99))
 def test_no_admissible_design_has_a_smaller_band(k_extra, lam):
-    """Every admissible (K, Φ) has steady band >= the search's infimum α/(1-β)."""
+    """Every admissible (K, Φ) has steady band >= the search's infimum α/(1-β).
+
+    With F2 = α + β K (46), K above the infimum α/(1-β) gives K > F2, and Φ = K/(1-λ),
+    0 < λ < 1, gives (47) corrected and (58): every drawn design is admissible, so the
+    check must certify it (a refutation here is a bug, not a reason to skip the claim)."""
     sigma, sigma_p, K_p, nu_2, Y = Fraction(1, 2), Fraction(19, 20), Fraction(3), sp.Integer(2), 1.5
     mu0 = (1 - sigma) * (1 - sigma_p) / (2 * K_p * 2)
     mu = sp.Rational(mu0.numerator, mu0.denominator) / 4
@@ -178,8 +182,8 @@ def test_no_admissible_design_has_a_smaller_band(k_extra, lam):
     Phi = K / (1 - lam)
     user = check_boundary_layer(sigma, sigma_p, K_p, nu_2, mu, Y, Fraction(K), Fraction(Phi),
                                 mu_source="test")
-    if user.status is Verdict.CERTIFIED:
-        assert float(user.steady_band) >= float(best.band_infimum)
+    assert user.status is Verdict.CERTIFIED, user.failure
+    assert float(user.steady_band) >= float(best.band_infimum)
 
 
 def test_nothing_admissible_names_the_failing_condition():
