@@ -138,3 +138,26 @@ def test_infeasible_lp_says_no_finite_mu():
     assert c.mu_needed is None
     assert c.status is Verdict.REFUTED
     assert "no finite mu" in c.reason
+
+
+def test_lp_stopped_early_is_inconclusive(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A HiGHS status other than optimal (1: iteration limit) is no answer, even with the
+    real optimum in res.x: covered is None and the status inconclusive, never certified."""
+    import scipy.optimize
+
+    u, y, eta_0 = _run(0.0, 0.0, 3)
+    assert coverage_of_run("p", NOMINAL, u, y, eta_0, 0.9, 1e-6).status is Verdict.CERTIFIED
+    real = scipy.optimize.linprog
+
+    def stopped(*args, **kwargs):  # type: ignore[no-untyped-def]
+        res = real(*args, **kwargs)
+        assert res.status == 0
+        res.status, res.message = 1, "Iteration limit reached (injected)"
+        return res
+
+    monkeypatch.setattr(scipy.optimize, "linprog", stopped)
+    c = coverage_of_run("p", NOMINAL, u, y, eta_0, 0.9, 1e-6)
+    assert c.status is Verdict.INCONCLUSIVE
+    assert c.covered is None
+    assert c.mu_needed is None
+    assert "status 1" in c.reason
