@@ -131,9 +131,13 @@ def test_cli_table_lists_ref_verdict_reason(capsys: pytest.CaptureFixture[str]) 
 
 
 def test_norm_of_A3_decides_5() -> None:
-    """(5) ν1 = 1 + ρ1 σ^-n holds for the 1-norm in A3 and fails for the 2- and ∞-norms."""
+    """(5) ν1 = 1 + ρ1 σ^-n holds for the 1-norm in A3 and fails for the 2- and ∞-norms; there
+    it is a typo, not invalid: ν1 of (A.4) is proved for every norm and is what the paper uses
+    (Σ|a_i| <= n ρ1 (A.3) for the 2- and ∞-norms, only Σ|a_i| <= ρ1 for the 1-norm)."""
     assert verdicts_for(["(5)"], norm=1)["(5)"] is Verdict.HOLDS
-    assert verdicts_for(["(5)"], norm="inf")["(5)"] in (Verdict.TYPO, Verdict.INVALID)
+    for norm in (2, "inf"):
+        assert verdicts_for(["(5)", "(A.4)"], norm=norm) == {"(5)": Verdict.TYPO,
+                                                             "(A.4)": Verdict.HOLDS}, norm
     with pytest.raises(SpecError):
         audit(norm=3)
 
