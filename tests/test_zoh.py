@@ -124,7 +124,7 @@ def test_paper_printed_61_against_recomputed():
     got = {"a1": tf.A[1], "a2": tf.A[2], "b0": tf.B[0], "b1": tf.B[1]}
     for key in ("a1", "a2", "b0"):
         assert abs(float(got[key] - PRINTED_61[key])) <= 0.5e-5, key  # half a printed digit
-    # 0.0056074: the closed form K1 (T1 (1-a) - Ts a), a = e^-0.2, by hand (= 0.00560735...),
+    # 0.0056074: the closed form K1 (T1 (1-a) - Ts a), a = e^-0.2, by hand (= 0.0056073908...),
     # not a value read off this code (test_paper_plant_60_closed_form checks all digits)
     assert abs(float(got["b1"]) - 0.0056074) < 1e-7
     assert float(got["b1"] - PRINTED_61["b1"]) > 6e-5  # the printed b1 is not a rounding
