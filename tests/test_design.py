@@ -44,8 +44,13 @@ def test_generated_designs_pass(design):
 
 @given(uncertainties(with_mu=True))
 def test_generated_uncertainties_pass(unc):
-    """slidecert.testing.uncertainties: 0 < σ < 1, norm 1/2/inf, μ >= 0."""
+    """slidecert.testing.uncertainties: 0 < σ < 1, norm 1/2/inf, μ >= 0 (checked here, not
+    only by check_uncertainty, which would pass a strategy and a checker that agree wrongly)."""
     check_uncertainty(unc)
+    assert 0 < unc.sigma < 1
+    assert unc.norm in (1, 2, "inf")
+    assert unc.mu is not None
+    assert unc.mu >= 0
 
 
 @pytest.mark.parametrize(("kw", "field"), [
