@@ -60,7 +60,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
     if not args.command:
-        parser.print_help(sys.stderr)
+        sys.stderr.write("slidecert: usage error: a SUBCOMMAND is required, one of "
+                         f"{', '.join(modules)} (`slidecert --help` describes them)\n")
         return 2
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
