@@ -178,6 +178,10 @@ def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
                 raise SpecError(f"{path}.continuous.{key}", f"missing required key {key!r}")
         num = _numbers(c["num"], f"{path}.continuous.num")
         den = _numbers(c["den"], f"{path}.continuous.den", min_len=2)
+        if den[0] == 0:
+            raise SpecError(f"{path}.continuous.den[0]", "the leading coefficient is 0: the "
+                            "denominator's degree is the plant's order (descending powers "
+                            "of s; drop leading zeros)")
         if Ts is None:
             raise SpecError(f"{path}.Ts" if nominal else "plant.Ts",
                             "a continuous plant needs the sampling period Ts (ZOH)")
@@ -261,7 +265,9 @@ def _read_reference(t: Mapping[str, Any]) -> Reference:
         raise SpecError("reference.semi_axes", "expected two positive semi-axes [a, b] in mm")
     unit = _string(t.get("unit", "um"), "reference.unit")
     if unit not in UNITS:
-        close = difflib.get_close_matches(unit, list(UNITS), n=1)
+        micro = unit.replace("\u00b5", "u").replace("\u03bc", "u")  # micro sign, Greek mu
+        close = ([micro] if micro in UNITS else
+                 difflib.get_close_matches(unit, list(UNITS), n=1))
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise SpecError("reference.unit", f"unit={unit!r} unknown{hint}; one of {', '.join(UNITS)}")
     N = _int(t.get("points_per_rev", 250), "reference.points_per_rev", lo=4, hi=10**6)
@@ -327,6 +333,12 @@ def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
                 raise SpecError(f"{path}.continuous.{key}", f"orders above {MAX_ORDER} are refused")
             lists[key] = tuple(_interval(v, f"{path}.continuous.{key}[{j}]")
                                for j, v in enumerate(c[key]))
+        lo, hi = lists["den"][0]
+        if lo <= 0 <= hi:
+            raise SpecError(f"{path}.continuous.den[0]",
+                            f"the leading coefficient's interval [{fmt_g(lo)}, {fmt_g(hi)}] "
+                            "contains 0: members near it lose an order and have unbounded poles "
+                            "(the family's plants must keep the degree of den)")
         if len(lists["num"]) >= len(lists["den"]):
             raise SpecError(f"{path}.continuous.num", "the family's plants must be strictly proper")
         out.append(Family(name=_string(t.get("name", f"family {i}"), f"{path}.name"),
