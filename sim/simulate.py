@@ -190,6 +190,12 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | s
         The certificate to compare with (default: ``certify(spec)``, the paper's chain;
         with ``design`` given, the certificate of the spec with that design).
     """
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise SpecError("seed", f"seed={seed!r} must be an integer >= 0")
+    if (isinstance(monte_carlo, bool) or not isinstance(monte_carlo, int | np.integer)
+            or monte_carlo < 0):
+        raise SpecError("monte_carlo", f"monte_carlo={monte_carlo!r} must be an integer >= 0 "
+                        "(0: no Monte-Carlo sweep)")
     ctrls = _controllers(controller)
     des = design or spec.design
     eta = _resolve_eta(spec, eta_mode, mu, seed)

@@ -3,13 +3,15 @@ nothing on stdout (also with --json), and no file or directory left behind."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from slidecert import cli
 from slidecert.errors import SpecError
-from slidecert.spec import loads
+from slidecert.spec import load, loads
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "cho_noncircular.toml"
 TEXT = EXAMPLE.read_text(encoding="utf-8")
@@ -154,3 +156,165 @@ def test_help_exits_0(command: list[str], capsys: pytest.CaptureFixture[str]) ->
     assert err == ""
     if command:
         assert "--json" in out
+
+
+@pytest.mark.parametrize(("argv", "field"), [
+    (["bogus"], "invalid choice"),
+    (["certify"], "required: spec"),
+    (["certify", str(EXAMPLE), "--sigma-p", "junk"], "--sigma-p"),
+    (["certify", str(EXAMPLE), "--sigma-p", "nan"], "--sigma-p"),
+    (["certify", str(EXAMPLE), "--sigma-p", "1.5"], "--sigma-p"),
+    (["certify", str(EXAMPLE), "--sigma-p", "1/0"], "--sigma-p"),
+    (["audit", "--only", "(999)"], "--only"),
+    (["audit", "--norm", "3"], "--norm"),
+    (["simulate", str(EXAMPLE), "--plant", "nosuch"], "plant"),
+    (["simulate", str(EXAMPLE), "--seed", "1.5"], "--seed"),
+    (["simulate", str(EXAMPLE), "--monte-carlo", "x"], "--monte-carlo"),
+    (["simulate", str(EXAMPLE), "--mu", "junk"], "--mu"),
+    (["report", str(EXAMPLE), "--timeout", "0"], "--timeout"),
+    # regressions: N = 0 was taken as "no sweep"; a negative seed was a numpy traceback;
+    # --mu without --eta was silently ignored; --timeout inf was accepted
+    (["simulate", str(EXAMPLE), "--monte-carlo", "0"], "--monte-carlo"),
+    (["simulate", str(EXAMPLE), "--monte-carlo", "-3"], "--monte-carlo"),
+    (["simulate", str(EXAMPLE), "--monte-carlo", str(10**7 + 1)], "--monte-carlo"),
+    (["simulate", str(EXAMPLE), "--monte-carlo", "3", "--seed", "-1"], "--seed"),
+    (["simulate", str(EXAMPLE), "--mu", "1e-9"], "--mu"),
+    (["report", str(EXAMPLE), "--timeout", "inf"], "--timeout"),
+])
+@pytest.mark.parametrize("json", [False, True], ids=["text", "json"])
+def test_bad_option(argv: list[str], field: str, json: bool, tmp_path: Path,
+                    capsys: pytest.CaptureFixture[str]) -> None:
+    extra = ["-o", str(tmp_path / "out")] if argv[0] == "report" else []
+    _bad(argv + extra + (["--json"] if json else []), field, capsys)
+    assert not (tmp_path / "out").exists()
+
+
+def test_monte_carlo_without_families(tmp_path: Path,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    p = tmp_path / "nofam.toml"
+    p.write_text(NO_FAMILIES, encoding="utf-8")
+    _bad(["simulate", str(p), "--monte-carlo", "5", "--json"], "families", capsys)
+
+
+def test_api_refuses_negative_seed() -> None:
+    """Regression: simulate(seed=-1) raised numpy's ValueError from inside the draw."""
+    from slidecert.sim import simulate
+
+    spec = load(EXAMPLE)
+    with pytest.raises(SpecError, match="seed"):
+        simulate(spec, monte_carlo=3, seed=-1)
+    with pytest.raises(SpecError, match="monte_carlo"):
+        simulate(spec, monte_carlo=-3)
+
+
+# --- output locations: an existing file, an impossible place, nothing left behind -------
+
+OUTPUT_OPTIONS = [(["simulate", str(EXAMPLE), "--trace-dir"], "--trace-dir"),
+                  (["simulate", str(EXAMPLE), "--figures"], "--figures"),
+                  (["report", str(EXAMPLE), "-o"], "-o")]
+
+
+@pytest.mark.parametrize("json", [False, True], ids=["text", "json"])
+@pytest.mark.parametrize(("argv", "option"), OUTPUT_OPTIONS, ids=[o for _, o in OUTPUT_OPTIONS])
+def test_output_is_an_existing_file(argv: list[str], option: str, json: bool, tmp_path: Path,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: a traceback (FileExistsError), after the whole computation had run."""
+    f = tmp_path / "afile"
+    f.write_text("keep me")
+    err = _bad(argv + [str(f)] + (["--json"] if json else []), option, capsys)
+    assert "not a directory" in err
+    assert f.read_text() == "keep me"
+    assert _leftovers(tmp_path) == ["afile"]
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs /proc (Linux)")
+@pytest.mark.parametrize(("argv", "option"), OUTPUT_OPTIONS, ids=[o for _, o in OUTPUT_OPTIONS])
+def test_output_cannot_be_created(argv: list[str], option: str,
+                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: a traceback (FileNotFoundError) under /proc."""
+    where = f"/proc/slidecert-test-{os.getpid()}/out"
+    err = _bad(argv + [where], option, capsys)
+    assert "cannot write into directory" in err
+
+
+@pytest.mark.parametrize(("argv", "option"), OUTPUT_OPTIONS[:2], ids=["--trace-dir", "--figures"])
+def test_empty_output_name(argv: list[str], option: str,
+                           capsys: pytest.CaptureFixture[str]) -> None:
+    _bad(argv + [""], option, capsys)
+
+
+def test_failed_simulate_leaves_no_directory(tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    """Output directories are created before the runs and removed again on an error."""
+    out = tmp_path / "new" / "traces"
+    _bad(["simulate", str(EXAMPLE), "--plant", "nosuch", "--trace-dir", str(out),
+          "--figures", str(tmp_path / "new" / "figs")], "plant", capsys)
+    assert _leftovers(tmp_path) == []
+
+
+def test_failed_report_leaves_no_directory(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(_sub("K = 0.5 ", "K = 0.0 "), encoding="utf-8")
+    _bad(["report", str(bad), "-o", str(tmp_path / "new" / "out")], "design.K", capsys)
+    assert _leftovers(tmp_path) == ["bad.toml"]
+
+
+def test_trace_write_failure_leaves_no_partial_file(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str],
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """A write that fails half-way (a full disk) is exit 2 naming --trace-dir, and none of
+    the CSVs of the run appears: they are staged and moved into place together."""
+    from slidecert.sim.run import Trace
+
+    real = Trace.to_csv
+    calls = {"n": 0}
+
+    def flaky(self: Trace, path: object) -> None:
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise OSError(28, "No space left on device")
+        real(self, path)
+
+    monkeypatch.setattr(Trace, "to_csv", flaky)
+    out = tmp_path / "traces"
+    out.mkdir()
+    (out / "old.csv").write_text("earlier run")
+    err = _bad(["simulate", str(EXAMPLE), "--plant", "nominal", "--no-crosscheck",
+                "--trace-dir", str(out)], "--trace-dir", capsys)
+    assert "No space left" in err
+    assert _leftovers(out) == ["old.csv"]
+
+
+def test_trace_names_are_distinct(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: plants 'a-b' and 'a b' both wrote a_b_ptc.csv, the second overwriting the
+    first; each run now has its own file with the documented columns."""
+    text = NO_FAMILIES.split("[[plants]]")[0] + """
+[[plants]]
+name = "a-b"
+[[plants]]
+name = "a b"
+[[plants]]
+name = "(( ))"
+"""
+    spec = tmp_path / "names.toml"
+    spec.write_text(text, encoding="utf-8")
+    out = tmp_path / "traces"
+    status, _, err = _cli(["simulate", str(spec), "--controller", "ptc", "--no-crosscheck",
+                           "--trace-dir", str(out)], capsys)
+    assert status == 0, err
+    assert _leftovers(out) == ["a_b_2_ptc.csv", "a_b_ptc.csv", "plant_ptc.csv"]
+    for f in out.iterdir():
+        lines = f.read_text().splitlines()
+        assert lines[0] == "k,y_m,y,u,s,e,m,eta_2"
+        assert len(lines) == 1 + 2500
+
+
+def test_trace_names_unit() -> None:
+    from slidecert.commands.simulate import _trace_names
+
+    runs = [SimpleNamespace(plant=p, controller=SimpleNamespace(value=c))
+            for p, c in [("A b", "ptc"), ("a-b", "ptc"), ("a-b", "robust"), ("x" * 300, "ptc")]]
+    names = _trace_names(runs)
+    assert names[:3] == ["A_b_ptc.csv", "a_b_2_ptc.csv", "a_b_robust.csv"]
+    assert len(names[3]) < 120

@@ -9,6 +9,7 @@ a refuted design still gives a report and exit 0.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 __all__ = ["add_arguments", "run"]
@@ -31,14 +32,18 @@ def run(args: argparse.Namespace) -> int:
     import slidecert
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
+    from slidecert.outputs import output_dir
     from slidecert.reports import build_report
 
-    if not args.timeout > 0:
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise SpecError("--timeout", f"timeout={args.timeout} must be > 0 seconds")
     spec = slidecert.load(args.spec)
-    result = build_report(spec, args.output, timeout=args.timeout,
-                          with_simulation=not args.no_simulation,
-                          with_search=not args.no_search, with_audit=not args.no_audit)
+    # checked (and created) before the components run; removed again if this command
+    # created it and the report fails before writing anything
+    with output_dir(args.output, "-o"):
+        result = build_report(spec, args.output, timeout=args.timeout,
+                              with_simulation=not args.no_simulation,
+                              with_search=not args.no_search, with_audit=not args.no_audit)
     if args.json:
         sys.stdout.write(dumps(result) + "\n")
     else:

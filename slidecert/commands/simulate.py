@@ -11,9 +11,11 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 
 __all__ = ["add_arguments", "format_result", "run"]
+
+MAX_MONTE_CARLO = 10**7
+"""Most Monte-Carlo members one local run draws (as for ``families.samples``)."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -23,9 +25,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="perfect tracking (24), the robust law (28), or both (default)")
     p.add_argument("--trace-dir", default=None, metavar="DIR",
                    help="write one CSV per run: k,y_m,y,u,s,e,m,eta_2")
-    p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
-                   help="draw N members in total from the spec's [[families]]")
-    p.add_argument("--seed", type=int, default=0, help="seed of the draw and of random eta")
+    p.add_argument("--monte-carlo", type=int, default=None, metavar="N",
+                   help="draw N members in total (1 <= N <= 10^7) from the spec's [[families]]")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed (an integer >= 0) of the draw and of random eta")
     p.add_argument("--eta", choices=["none", "random", "adversarial"], default="none",
                    help="additive modelling error |eta(k)| <= mu m(k) (A2) on every run")
     p.add_argument("--mu", type=float, default=None,
@@ -113,31 +116,60 @@ def _format_checks(res: object) -> list[str]:
     return lines
 
 
+def _trace_names(runs: object) -> list[str]:
+    """One distinct CSV file name per run: the plant's name made file-safe, then the law."""
+    names: list[str] = []
+    used: set[str] = set()
+    for r in runs:  # type: ignore[attr-defined]
+        safe = "".join(ch if ch.isalnum() else "_" for ch in r.plant).strip("_")[:100] or "plant"
+        name, i = f"{safe}_{r.controller.value}.csv", 1
+        while name.casefold() in used:  # "a-b" and "a b" both give "a_b"
+            i += 1
+            name = f"{safe}_{i}_{r.controller.value}.csv"
+        used.add(name.casefold())
+        names.append(name)
+    return names
+
+
 def run(args: argparse.Namespace) -> int:
+    from contextlib import ExitStack
+
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
+    from slidecert.outputs import output_dir, writing
     from slidecert.sim import simulate
     from slidecert.spec import load
 
     spec = load(args.spec)
-    if args.monte_carlo < 0:
-        raise SpecError("--monte-carlo", f"N={args.monte_carlo} must be >= 0")
+    if args.monte_carlo is not None and not 1 <= args.monte_carlo <= MAX_MONTE_CARLO:
+        raise SpecError("--monte-carlo", f"N={args.monte_carlo} must lie in [1, 10^7] (members drawn "
+                        "from [[families]]; leave the option out for no Monte-Carlo sweep)")
+    if args.seed < 0:
+        raise SpecError("--seed", f"seed={args.seed} must be an integer >= 0")
     if args.mu is not None and not (math.isfinite(args.mu) and args.mu >= 0):
         raise SpecError("--mu", f"mu={args.mu} must be a finite number >= 0 (A2)")
-    res = simulate(spec, plant=args.plant, controller=args.controller,
-                   monte_carlo=args.monte_carlo, seed=args.seed, eta_mode=args.eta, mu=args.mu,
-                   crosscheck=not args.no_crosscheck)
-    if args.trace_dir:
-        out = Path(args.trace_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        for r in res.runs:
-            if r.trace is not None:
-                safe = "".join(ch if ch.isalnum() else "_" for ch in r.plant).strip("_")
-                r.trace.to_csv(out / f"{safe}_{r.controller.value}.csv")
-    if args.figures:
-        from slidecert.sim.figures import make_figures
+    if args.mu is not None and args.eta == "none":
+        raise SpecError("--mu", f"mu={args.mu} is the bound of the additive eta: give it with "
+                        "--eta random or --eta adversarial (without, it would be ignored)")
+    with ExitStack() as stack:
+        # checked (and created) before the runs; the files appear only when all are written
+        traces = (stack.enter_context(output_dir(args.trace_dir, "--trace-dir"))
+                  if args.trace_dir is not None else None)
+        figures = (stack.enter_context(output_dir(args.figures, "--figures"))
+                   if args.figures is not None else None)
+        res = simulate(spec, plant=args.plant, controller=args.controller,
+                       monte_carlo=args.monte_carlo or 0, seed=args.seed, eta_mode=args.eta,
+                       mu=args.mu, crosscheck=not args.no_crosscheck)
+        if traces is not None:
+            with writing("--trace-dir", args.trace_dir):
+                for r, name in zip(res.runs, _trace_names(res.runs), strict=True):
+                    if r.trace is not None:
+                        r.trace.to_csv(traces / name)
+        if figures is not None:
+            from slidecert.sim.figures import make_figures
 
-        make_figures(spec, args.figures, fmt=args.figure_format)
+            with writing("--figures", args.figures):
+                make_figures(spec, figures, fmt=args.figure_format)
     print(dumps(res) if args.json else format_result(res))
     bad = res.violated_claims
     if bad:
