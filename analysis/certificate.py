@@ -3,10 +3,12 @@
 Every number comes from the sympy expressions of :mod:`.bounds` and :mod:`.conditions`,
 evaluated exactly (rationals and square roots) except Y* = sup|D1 y_m|, which is
 computed from the floating-point reference; margins are judged at 30 digits with a
-tolerance that accounts for that.  The verdict is ``certified`` only when every
-required condition holds by a margin the numbers resolve, ``refuted`` when one fails
-by such a margin, ``inconclusive`` otherwise.  What the certificate rests on (the
-paper's claims it uses) is recorded in ``rests_on``; the audit decides those.
+tolerance that accounts for that, and a decided sign is then proved by an interval
+enclosure of the exact margin (:mod:`.interval`), or the condition is left undecided.
+The verdict is ``certified`` only when every required condition holds by a margin the
+numbers resolve, ``refuted`` when one fails by such a margin, ``inconclusive`` otherwise.
+What the certificate rests on (the paper's claims it uses) is recorded in ``rests_on``;
+the audit decides those.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from . import bounds as bd
 from . import conditions as cd
 from .diophantine import Diophantine, norm, solve_diophantine
 from .exponential import ExponentialBound, max_pole_modulus, prop3_bounds
+from .interval import certain_sign
 from .plant import Plant
 from .poly import Poly, poly_apply, poly_mul
 from .reference import reference_signal
@@ -181,13 +184,20 @@ def _condition(ref: str, values: dict[sp.Symbol, sp.Expr], detail: str, *,
                required: bool = True, scale: float | None = None) -> cd.Condition:
     """Evaluate the relation ``cd.RELATIONS[ref]``; margin > 0 when it holds."""
     lhs_expr, op, rhs_expr = cd.RELATIONS[ref]
-    left, right = _num(lhs_expr.subs(values)), _num(rhs_expr.subs(values))
+    lhs_v, rhs_v = lhs_expr.subs(values), rhs_expr.subs(values)
+    left, right = _num(lhs_v), _num(rhs_v)
     margin = right - left if op == "<" else left - right
     if not np.isfinite(margin):
         holds: bool | None = bool(margin > 0)
     else:
         tol = REL_TOL * (scale if scale is not None else max(abs(left), abs(right), 1e-300))
         holds = None if abs(margin) <= tol else bool(margin > 0)
+        # the float decision stands only if an interval enclosure of the exact margin
+        # proves its sign (a 30-digit float is an estimate, not a proof)
+        if holds is not None:
+            exact = rhs_v - lhs_v if op == "<" else lhs_v - rhs_v
+            if certain_sign(exact) != (1 if holds else -1):
+                holds = None
     return cd.Condition(ref=ref, statement=cd.relation_latex(ref), holds=holds, margin=margin,
                         detail=detail, required=required)
 
