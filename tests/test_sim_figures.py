@@ -69,3 +69,25 @@ def test_smaller_layer_smaller_steady_error_inside_it(spec: Spec) -> None:
         assert r.inside_boundary_layer
         rms.append(r.rms_error)
     assert rms == sorted(rms)
+
+
+@pytest.mark.parametrize("K2", [80, 120, 160])
+@pytest.mark.parametrize("T2", ["0.005", "0.02"])
+def test_fig8b_not_reproduced_robust_worse_for_larger_perturbations(spec: Spec, K2: int,
+                                                                    T2: str) -> None:
+    """Sec. 4, Fig. 8(b) says the robust law wins under a larger parameter perturbation (no
+    parameters given). README: it does not reproduce; over K2 in 80-160, T2 in 0.005-0.02 the
+    robust law's steady RMS error is the larger (neither run diverges)."""
+    import dataclasses
+
+    from slidecert.analysis.plant import plant_from_continuous
+    from slidecert.spec import TruePlant
+
+    assert spec.plant.Ts is not None
+    p = plant_from_continuous([Fraction(K2)], [Fraction(T2), 1, 0], spec.plant.Ts)
+    one = dataclasses.replace(spec, plants=(TruePlant(name="big", plant=p, is_nominal=False),))
+    ptc = run_result(run(one, "big", Controller.PTC))
+    rob = run_result(run(one, "big", Controller.ROBUST))
+    assert not ptc.diverged
+    assert not rob.diverged
+    assert rob.rms_error > ptc.rms_error
