@@ -12,6 +12,8 @@ from fractions import Fraction
 
 from slidecert.errors import SpecError
 
+from . import bounds as bd
+from . import conditions as cd
 from .poly import Poly, fmt_g, poly_mul, schur_stable
 
 __all__ = ["Design", "Uncertainty", "check_design", "check_uncertainty", "d1_from_roots"]
@@ -28,8 +30,9 @@ class Design:
 
     @property
     def lambda_(self) -> Fraction:
-        """λ = 1 - K/Φ, (51)."""
-        return 1 - self.K / self.Phi  # (51)
+        """λ = 1 - K/Φ, (51): ``conditions.lambda_expr`` evaluated exactly (not retyped)."""
+        lam = cd.lambda_expr.subs({cd.K: bd.to_sympy(self.K), cd.Phi: bd.to_sympy(self.Phi)})
+        return Fraction(int(lam.p), int(lam.q))  # type: ignore[attr-defined]  # (51)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
