@@ -328,7 +328,8 @@ def certify(spec: Any, *, method: str = "paper", nu_2_form: str = "derived",
         exponential_inverse=e_inv, K_p=Kp, d0_max=d0_max, mu0=mu0, mu=mu_val,
         mu_source=mu_source, d0=d0_val, Y_star=Y_star, C_l1=C_l1, m_bar=m_bar, F2=F2,
         K=design.K, Phi=design.Phi, eta0=eta0, lambda_=lam,
-        s_decrease_region=(F2 + eta0 / 2) if stable_chain else sp.oo, steady_band=band,
+        s_decrease_region=cd.s_region_expr.subs(base) if stable_chain else sp.oo,
+        steady_band=band,
         mu_max_design=mu_design, conditions=tuple(conds), verdict=verdict, rests_on=rests_on,
         notes=tuple(notes))
 

@@ -21,6 +21,7 @@ S. H. Cho, Eqs. (36)-(58).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 
 import sympy as sp
 
@@ -42,11 +43,13 @@ __all__ = [
     "eta0_expr",
     "lambda_",
     "lambda_expr",
+    "lambda_value",
     "m_bar_expr",
     "mu",
     "mu0_expr",
     "nu_2",
     "relation_latex",
+    "s_region_expr",
     "sigma_p",
     "z_inv",
 ]
@@ -72,6 +75,7 @@ F2_expr = nu_2 * mu * m_bar_expr  # (46)
 eta0_expr = K - F2  # (48)
 lambda_expr = 1 - K / Phi  # (51)
 band_expr = F2 / (1 - sp.Abs(lambda_))  # (57)
+s_region_expr = F2 + eta0_expr / 2  # (49): |s| decreases where |s| > F2 + eta0/2
 
 RELATIONS: dict[str, tuple[sp.Expr, str, sp.Expr]] = {
     "(42)": (2 * K_p * d0, "<", (1 - sigma) * (1 - sigma_p)),  # (42)
@@ -84,6 +88,13 @@ RELATIONS: dict[str, tuple[sp.Expr, str, sp.Expr]] = {
     "(58)": (band_expr, "<", Phi),  # (57) -> (58)
 }
 """Each condition of the chain as (left side, '<' or '>', right side) over the symbols."""
+
+
+def lambda_value(K_value: Fraction, Phi_value: Fraction) -> Fraction:
+    """λ of (51) for exact K, Φ: :data:`lambda_expr` evaluated in rationals."""
+    lam = lambda_expr.subs({K: sp.Rational(K_value.numerator, K_value.denominator),
+                            Phi: sp.Rational(Phi_value.numerator, Phi_value.denominator)})
+    return Fraction(int(lam.p), int(lam.q))  # type: ignore[attr-defined]
 
 
 def relation_latex(ref: str) -> str:

@@ -12,7 +12,6 @@ from fractions import Fraction
 
 from slidecert.errors import SpecError
 
-from . import bounds as bd
 from . import conditions as cd
 from .poly import Poly, fmt_g, poly_mul, schur_stable
 
@@ -31,8 +30,7 @@ class Design:
     @property
     def lambda_(self) -> Fraction:
         """λ = 1 - K/Φ, (51): ``conditions.lambda_expr`` evaluated exactly (not retyped)."""
-        lam = cd.lambda_expr.subs({cd.K: bd.to_sympy(self.K), cd.Phi: bd.to_sympy(self.Phi)})
-        return Fraction(int(lam.p), int(lam.q))  # type: ignore[attr-defined]  # (51)
+        return cd.lambda_value(self.K, self.Phi)  # (51)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -39,6 +39,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from . import conditions as cd
 from .design import Design
 from .diophantine import solve_diophantine
 from .plant import Plant
@@ -82,7 +83,7 @@ class LureLoop:
 
     @property
     def lambda_(self) -> Fraction:
-        return 1 - self.K / self.Phi  # (51)
+        return cd.lambda_value(self.K, self.Phi)  # (51), from analysis.conditions
 
     @property
     def nx(self) -> int:

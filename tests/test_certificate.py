@@ -61,7 +61,8 @@ def test_kp_matches_brute_force(example_cert):
 
 
 def test_chain_numbers_match_hand_formulas(example_cert):
-    """d0_max, mu0, m_bar, F2, band match hand-typed (42), (36), (46), (57) with numpy norms."""
+    """d0_max, mu0, m_bar, F2, band, the (49) region match hand-typed (42), (36), (46), (57),
+    (48)-(49) with numpy norms."""
     c = example_cert
     sigma, sp_, Kp = float(c.sigma), float(c.sigma_p), float(c.K_p)
     A = [float(x) for x in c.plant.A]
@@ -89,6 +90,8 @@ def test_chain_numbers_match_hand_formulas(example_cert):
     np.testing.assert_allclose(float(c.m_bar), m_bar, rtol=REL)
     np.testing.assert_allclose(float(c.F2), F2, rtol=REL)
     np.testing.assert_allclose(float(c.steady_band), F2 / (1 - abs(lam)), rtol=REL)
+    eta0 = float(c.K) - F2  # (48)
+    np.testing.assert_allclose(float(c.s_decrease_region), F2 + eta0 / 2, rtol=REL)  # (49)
 
 
 def test_example_is_refuted_by_47(example_cert):
