@@ -6,6 +6,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+import sympy as sp
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -73,18 +74,23 @@ def test_definiteness_edge_cases(M, pd, psd):
 
 @given(square(), st.data())
 def test_solve_is_exact(M, data):
-    """solve(M, b) satisfies M x = b exactly for nonsingular M; singular M raises."""
+    """solve(M, b) satisfies M x = b exactly for nonsingular M; singular M raises (singularity
+    decided by sympy's exact determinant, not a float one)."""
     n = len(M)
     b = [data.draw(entries) for _ in range(n)]
-    if abs(np.linalg.det(_floats(M))) < 1e-9:
-        # may still be nonsingular exactly; then the identity must hold
-        try:
-            x = solve(M, b)
-        except ZeroDivisionError:
-            return
-    else:
-        x = solve(M, b)
+    det = sp.Matrix([[sp.Rational(x.numerator, x.denominator) for x in row] for row in M]).det()
+    if det == 0:
+        with pytest.raises(ZeroDivisionError):
+            solve(M, b)
+        return
+    x = solve(M, b)
     assert [sum((M[i][j] * x[j] for j in range(n)), F(0)) for i in range(n)] == b
+
+
+def test_solve_refuses_a_singular_matrix():
+    """A rank-1 matrix (rows proportional) has no unique solution: ZeroDivisionError."""
+    with pytest.raises(ZeroDivisionError):
+        solve([[F(1), F(2)], [F(2), F(4)]], [F(1), F(1)])
 
 
 @given(square(), st.data())
