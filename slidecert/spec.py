@@ -118,15 +118,33 @@ def _check_keys(table: Mapping[str, Any], kind: str, path: str) -> None:
             raise SpecError(where, f"missing required key {key!r}")
 
 
+def _toml_type(value: Any) -> str:
+    """The TOML name of a parsed value's type (floats are Decimals here)."""
+    names = {bool: "boolean", int: "integer", Decimal: "float", float: "float", str: "string",
+             list: "array", dict: "table"}
+    return next((n for t, n in names.items() if isinstance(value, t)), type(value).__name__)
+
+
+def _shown(value: Any) -> str:
+    """``value`` as the user wrote it, after its TOML type: ``float 250.5``, ``string '5'``."""
+    if isinstance(value, bool):
+        return f"boolean {str(value).lower()}"
+    if isinstance(value, Decimal | int | float):
+        return f"{_toml_type(value)} {value}"
+    if isinstance(value, str):
+        return f"string {value!r}"
+    return _toml_type(value)
+
+
 def _table(value: Any, path: str) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
-        raise SpecError(path, f"expected a table, got {type(value).__name__}")
+        raise SpecError(path, f"expected a table, got {_shown(value)}")
     return value
 
 
 def _number(value: Any, path: str) -> Fraction:
     if isinstance(value, bool) or not isinstance(value, int | Decimal | float):
-        raise SpecError(path, f"expected a number, got {type(value).__name__} {value!r}")
+        raise SpecError(path, f"expected a number, got {_shown(value)}")
     if isinstance(value, Decimal) and not value.is_finite():
         raise SpecError(path, f"{value} is not a finite number")
     if isinstance(value, float) and not math.isfinite(value):
@@ -140,7 +158,7 @@ def _number(value: Any, path: str) -> Fraction:
 
 def _int(value: Any, path: str, lo: int = 0, hi: int = 10**9) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
-        raise SpecError(path, f"expected an integer, got {type(value).__name__} {value!r}")
+        raise SpecError(path, f"expected an integer, got {_shown(value)}")
     if not lo <= value <= hi:
         raise SpecError(path, f"{value} outside the allowed range [{lo}, {hi}]")
     return value
@@ -148,7 +166,7 @@ def _int(value: Any, path: str, lo: int = 0, hi: int = 10**9) -> int:
 
 def _numbers(value: Any, path: str, *, min_len: int = 1) -> list[Fraction]:
     if not isinstance(value, list):
-        raise SpecError(path, f"expected a list of numbers, got {type(value).__name__}")
+        raise SpecError(path, f"expected a list of numbers, got {_shown(value)}")
     if len(value) < min_len:
         raise SpecError(path, f"expected at least {min_len} number(s), got {len(value)}")
     if len(value) > MAX_ORDER + 1:
@@ -158,7 +176,7 @@ def _numbers(value: Any, path: str, *, min_len: int = 1) -> list[Fraction]:
 
 def _string(value: Any, path: str) -> str:
     if not isinstance(value, str):
-        raise SpecError(path, f"expected a string, got {type(value).__name__}")
+        raise SpecError(path, f"expected a string, got {_shown(value)}")
     return value
 
 

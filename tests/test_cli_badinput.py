@@ -318,3 +318,19 @@ def test_trace_names_unit() -> None:
     names = _trace_names(runs)
     assert names[:3] == ["A_b_ptc.csv", "a_b_2_ptc.csv", "a_b_robust.csv"]
     assert len(names[3]) < 120
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ("points_per_rev = 250", "points_per_rev = 250.5",
+     "reference.points_per_rev: expected an integer, got float 250.5"),
+    ("Phi = 5.0", 'Phi = "5"', "design.Phi: expected a number, got string '5'"),
+    ("K = 0.5 ", "K = true ", "design.K: expected a number, got boolean true"),
+    ("D1 = [1.0, -0.4, 0.04]", "D1 = 1.0", "design.D1: expected a list of numbers, got float 1.0"),
+    ("revolutions = 10", "revolutions = 1979-05-27",
+     "reference.revolutions: expected an integer, got date"),
+])
+def test_wrong_type_is_named_in_toml_terms(old: str, new: str, message: str) -> None:
+    """Regression: 'expected an integer, got Decimal Decimal('250.5')' spoke Python."""
+    with pytest.raises(SpecError) as info:
+        loads(_sub(old, new))
+    assert str(info.value) == message
