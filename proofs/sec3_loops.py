@@ -4,16 +4,18 @@ runs.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from fractions import Fraction
 
 import sympy as sp
 
+from slidecert.analysis import bounds as bd
 from slidecert.analysis.exponential import exponential_bound
 from slidecert.analysis.plant import plant_from_discrete
 from slidecert.analysis.poly import poly_mul
 
-from .checks import identity_claim
+from .checks import bound_claim, identity_claim
 from .claims import Outcome
 from .lemma import Statement, lemma
 from .loop import LoopRun, run_loop
@@ -56,9 +58,18 @@ def _eq30() -> Outcome:
                           "η2 = 0 (s obeys (43), not s = η2)")
 
 
+@functools.lru_cache(maxsize=1)
+def _nu_2_line_1_bounds_eta_2() -> bool | None:
+    """|η2(k)| <= ν2 μ m(k) with ν2 of (A.15) line 1, decided as (21) is, under the ∞-norm
+    in A3/A4 (the weakest of the three, so a proof covers the 1- and 2-norms too)."""
+    return bound_claim(lambda c: [([c.A, c.S1], 0)], bd.nu_2_derived, None, None, "inf",
+                       what="|A S1 η| <= ν2 μ m").holds
+
+
 def _prop2() -> Outcome:
     """Proposition 2 for the robust loop: μ = 0 (allowed for every μ0) and a nonzero initial
-    state give |s(d)| > d0 m(d) for d0 = |s(d)|/(2 m(d))."""
+    state give |s(d)| > d0 m(d) for d0 = |s(d)|/(2 m(d)).  The correction (law (24)) needs
+    both s = η2 for (24) (the runs of (30)) and the bound on η2 with ν2 of (A.15) line 1."""
     rob = _sec4_loop(True)
     k = 1
     method = "exact closed-loop run (rationals), Section 4 plant, μ = 0, nonzero initial state"
@@ -66,7 +77,9 @@ def _prop2() -> Outcome:
         return Outcome(holds=None, method=method, reason="s(d) = 0 in the run")
     d0 = abs(rob.s[k]) / (2 * rob.m[k])
     ok = abs(rob.s[k]) > d0 * rob.m[k]
-    corr = _eq30().correction_holds
+    s_is_eta_2, eta_2_bounded = _eq30().correction_holds, _nu_2_line_1_bounds_eta_2()
+    corr = (True if s_is_eta_2 and eta_2_bounded else
+            False if s_is_eta_2 is False or eta_2_bounded is False else None)
     return Outcome(holds=not ok, method=method,
                    counterexample={"law": "(28)", "d_0": d0, "mu": 0, "k": k, "s(k)": rob.s[k],
                                    "m(k)": rob.m[k], "y(-1)": 1, "y(-2)": 1},
@@ -90,7 +103,7 @@ def _eq33() -> Outcome:
 
 def _eq31() -> Outcome:
     """(31) with zero initial conditions: y = (1/D1)(s + y*) exactly, and a convolution with
-    |h(j)| <= K_p σ_p^j is bounded by K_p Σ σ_p^j |x(k-1-j)| (z3, four terms)."""
+    |h(j)| <= K_p σ_p^j is bounded by K_p Σ σ_p^j |x(k-1-j)| (z3, three terms)."""
     hs = sp.symbols("h0:3", real=True)
     xs = sp.symbols("x0:3", real=True)
     cs = sp.symbols("c0:3", positive=True)  # c_j = K_p σ_p^j

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -50,3 +51,15 @@ def test_proposition_2_counterexample_rechecked() -> None:
     assert all(e == 0 for e in run.eta)  # μ = 0: A2 holds for every μ0
     assert abs(run.s[k]) > Fraction(cx["d_0"]) * run.m[k]
     assert Fraction(cx["s(k)"]) == run.s[k]
+
+
+def test_proposition_2_correction_needs_the_eta_2_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The correction of Proposition 2 (law (24), μ0 = d0/ν2) is proved only with both halves:
+    s = η2 for (24) and |η2| <= ν2 μ m with ν2 of (A.15) line 1; without the second it is not."""
+    from slidecert.proofs import sec3_loops
+
+    assert audit(only="Proposition 2").claims[0].correction_verdict is Verdict.HOLDS
+    monkeypatch.setattr(sec3_loops, "_nu_2_line_1_bounds_eta_2", lambda: False)
+    res = audit(only="Proposition 2").claims[0]
+    assert res.verdict is Verdict.INVALID
+    assert res.correction_verdict is Verdict.INVALID
