@@ -334,3 +334,24 @@ def test_wrong_type_is_named_in_toml_terms(old: str, new: str, message: str) -> 
     with pytest.raises(SpecError) as info:
         loads(_sub(old, new))
     assert str(info.value) == message
+
+
+@pytest.mark.parametrize(("argv", "option"), [
+    (["--controller", "ptc"], "--controller"),
+    (["--max-boxes", "3"], "--max-boxes"),
+    (["--method", "lmi", "--sigma-p", "0.97"], "--sigma-p"),
+    (["--method", "lmi", "--nu2-form", "printed"], "--nu2-form"),
+    (["--method", "lmi", "--no-audit"], "--no-audit"),
+])
+def test_certify_option_of_the_other_method(argv: list[str], option: str,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: an option the chosen --method does not use was silently ignored."""
+    err = _bad(["certify", str(EXAMPLE), *argv], option, capsys)
+    assert "applies to --method" in err
+
+
+def test_sigma_p_below_the_poles_names_the_option(capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: `--sigma-p 0.5` was blamed on uncertainty.sigma_p, a key the spec lacks."""
+    err = _bad(["certify", str(EXAMPLE), "--sigma-p", "0.5", "--no-audit"], "--sigma-p", capsys)
+    assert "uncertainty.sigma_p" not in err
+    assert "pole modulus" in err

@@ -14,9 +14,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=["paper", "lmi"], default="paper",
                    help="paper: the chain (41)-(58) of the paper; lmi: the sound certificate "
                         "for the spec's true plants and families (vertex LMIs, exact re-check)")
-    p.add_argument("--controller", choices=["ptc", "robust"], default="robust",
+    p.add_argument("--controller", choices=["ptc", "robust"], default=None,
                    help="for --method lmi: the law (24) (ptc) or (28) (robust, default)")
-    p.add_argument("--nu2-form", choices=["derived", "printed"], default="derived",
+    p.add_argument("--nu2-form", choices=["derived", "printed"], default=None,
                    help="nu_2 by the first line of (A.15) (derived, default) or by (22) (printed)")
     p.add_argument("--max-boxes", type=int, default=None,
                    help="for --method lmi: budget of boxes per family in the branch and bound "
@@ -118,16 +118,32 @@ def run(args: argparse.Namespace) -> int:
         if not 0 < sigma_p < 1:
             raise SpecError("--sigma-p", f"sigma_p={args.sigma_p} must lie in (0, 1) "
                             "(Proposition 3)")
+    # an option of the other method would be silently ignored: say so instead
+    wrong = ([("--controller", args.controller), ("--max-boxes", args.max_boxes)]
+             if args.method == "paper" else
+             [("--sigma-p", args.sigma_p), ("--nu2-form", args.nu2_form),
+              ("--no-audit", "" if args.no_audit else None)])
+    for option, value in wrong:
+        if value is not None:
+            other = "lmi" if args.method == "paper" else "paper"
+            raise SpecError(option, f"applies to --method {other} only (the {args.method} "
+                            f"method would ignore {option} {value}".rstrip() + ")")
     if args.method == "lmi":
         from slidecert.analysis.lmi_certificate import format_lmi
 
         if args.max_boxes is not None and args.max_boxes < 1:
             raise SpecError("--max-boxes", f"max_boxes={args.max_boxes} must be >= 1")
-        lmi = api.certify(spec, method="lmi", controller=args.controller,
+        lmi = api.certify(spec, method="lmi", controller=args.controller or "robust",
                           max_boxes=args.max_boxes)
         sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
         return 0 if lmi.verdict is Verdict.CERTIFIED else 1
-    cert = api.certify(spec, method=args.method, nu_2_form=args.nu2_form, sigma_p=sigma_p,
-                       with_audit=not args.no_audit)
+    try:
+        cert = api.certify(spec, method=args.method, nu_2_form=args.nu2_form or "derived",
+                           sigma_p=sigma_p,
+                           with_audit=not args.no_audit)
+    except SpecError as exc:
+        if sigma_p is not None and exc.field == "uncertainty.sigma_p":
+            raise SpecError("--sigma-p", exc.message) from None  # the user's value came from here
+        raise
     sys.stdout.write((dumps(cert) if args.json else format_certificate(cert)) + "\n")
     return 0 if cert.verdict is Verdict.CERTIFIED else 1
