@@ -355,3 +355,8 @@ def test_sigma_p_below_the_poles_names_the_option(capsys: pytest.CaptureFixture[
     err = _bad(["certify", str(EXAMPLE), "--sigma-p", "0.5", "--no-audit"], "--sigma-p", capsys)
     assert "uncertainty.sigma_p" not in err
     assert "pole modulus" in err
+
+
+def test_figure_format_without_figures(capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: --figure-format png without --figures drew nothing and said nothing."""
+    _bad(["simulate", str(EXAMPLE), "--figure-format", "png"], "--figure-format", capsys)

@@ -37,7 +37,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="skip the comparison with the certificate's bounds")
     p.add_argument("--figures", default=None, metavar="DIR",
                    help="draw Figs. 5-8 of the paper into DIR")
-    p.add_argument("--figure-format", choices=["pdf", "png", "svg"], default="pdf",
+    p.add_argument("--figure-format", choices=["pdf", "png", "svg"], default=None,
                    help="file format of --figures (default pdf)")
 
 
@@ -151,6 +151,9 @@ def run(args: argparse.Namespace) -> int:
     if args.mu is not None and args.eta == "none":
         raise SpecError("--mu", f"mu={args.mu} is the bound of the additive eta: give it with "
                         "--eta random or --eta adversarial (without, it would be ignored)")
+    if args.figure_format is not None and args.figures is None:
+        raise SpecError("--figure-format", "applies to --figures DIR only (without it no "
+                        "figure is drawn)")
     with ExitStack() as stack:
         # checked (and created) before the runs; the files appear only when all are written
         traces = (stack.enter_context(output_dir(args.trace_dir, "--trace-dir"))
@@ -169,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
             from slidecert.sim.figures import make_figures
 
             with writing("--figures", args.figures):
-                make_figures(spec, figures, fmt=args.figure_format)
+                make_figures(spec, figures, fmt=args.figure_format or "pdf")
     print(dumps(res) if args.json else format_result(res))
     bad = res.violated_claims
     if bad:
