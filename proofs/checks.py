@@ -54,8 +54,14 @@ def bound_claim(blocks_at: Callable[[Coefficients], Sequence[Block]],
     assert cx is not None
     params = ", ".join(f"{k}={v}" for k, v in cx.items() if k not in ("n", "m", "d", "sequences"))
     seq = cx.get("sequences")
-    shown = (f"; sequences u = 0, y = η, μ = {seq['mu']}: |P η(k)| = {seq['|P eta(k)|']} > "
-             f"ν μ m(k) = {seq['nu mu m(k)']}" if isinstance(seq, dict) else "")
+    shown = ""
+    if isinstance(seq, dict) and "mu" in seq:
+        shown = (f"; sequences u = 0, y = η, μ = {seq['mu']}: |P η(k)| = {seq['|P eta(k)|']} > "
+                 f"ν μ m(k) = {seq['nu mu m(k)']}")
+    elif isinstance(seq, dict):
+        shown = (f"; a unit pulse {seq['pulse at lag']} steps back in the signal of term "
+                 f"{seq['block'] + 1}, all else 0: |filtered(k)| = {seq['|filtered(k)|']} > "
+                 f"β m(k) = {seq['beta m(k)']}")
     return Outcome(holds=False, method=method, counterexample=cx, correction=correction_text,
                    correction_holds=corr,
                    reason=f"{what} fails at (n,m,d)=({cx['n']},{cx['m']},{cx['d']}), {params}"

@@ -222,11 +222,40 @@ def bound_decide(blocks_at: Callable[[Coefficients], Sequence[Block]],
                 if wit is None:
                     return None, None, "z3 refutation not realised as sequences"
                 cx["sequences"] = wit
+            else:
+                pulse = _pulse_witness(blocks, bound, point)
+                if pulse is None:
+                    return None, None, "z3 refutation not realised as a pulse sequence"
+                cx["sequences"] = pulse
             return False, cx, ""
         undecided.append((n, m, d))
     if undecided:
         return None, None, f"z3 could not decide at (n,m,d) = {undecided}"
     return True, None, ""
+
+
+def _pulse_witness(blocks: Sequence[Block], bound: sp.Expr,
+                   point: dict[str, Fraction]) -> dict[str, object] | None:
+    """A u/y refutation as sequences, re-checked exactly: one unit pulse in the signal of the
+    violating block at lag j = off + 1 + i, every other sample 0, m(k-j) = 0; then (2)
+    gives m(k) = σ^(j-1) and the filtered value is the single coefficient p_i, so the bound
+    fails iff |p_i| > β σ^(j-1).  (The other blocks filter the other signal, which is 0.)"""
+    sigma = 1 / point["w"]
+    vals = {sp.Symbol(k, real=True): sp.Rational(v.numerator, v.denominator)
+            for k, v in point.items()}
+    beta = Fraction(str(bound.xreplace(_byname(bound, vals))))
+    for b, (factors, off) in enumerate(blocks):
+        P: list[sp.Expr] = [sp.Integer(1)]
+        for f in factors:
+            P = poly_mul(P, list(f))
+        for i, p in enumerate(P):
+            p_i = Fraction(str(sp.nsimplify(p.xreplace(_byname(p, vals)))))
+            j = off + 1 + i
+            m_k = sigma ** (j - 1)
+            if abs(p_i) > beta * m_k:
+                return {"block": b, "pulse at lag": j, "sigma": sigma, "m(k)": m_k,
+                        "|filtered(k)|": abs(p_i), "beta m(k)": beta * m_k}
+    return None
 
 
 def _byname(expr: sp.Expr, vals: dict[sp.Symbol, sp.Expr]) -> dict[sp.Basic, sp.Expr]:

@@ -120,6 +120,23 @@ def test_u_bound_checker_perturbed_exponent() -> None:
                       None, None, 2, grid=grid, sequences="u")
     assert ok.holds is True
     assert bad.holds is False
+    # the witness, re-checked by hand: a unit pulse in u, m by (2), the filtered value of (13)
+    cx = bad.counterexample
+    assert cx is not None
+    n, m, d = int(cx["n"]), int(cx["m"]), int(cx["d"])
+    sigma, rho_1 = Fraction(cx["sigma"]), Fraction(cx["rho_1"])
+    b = [Fraction(cx[f"b_{i}"]) for i in range(m + 1)]
+    assert sum(x * x for x in [*(Fraction(cx[f"a_{i}"]) for i in range(1, n + 1)), *b]) \
+        <= rho_1**2  # A3, 2-norm
+    j = int(cx["sequences"]["pulse at lag"])
+    K = j + 1  # evaluate at k = K, pulse at K - j
+    u = [Fraction(int(t == K - j)) for t in range(K + 1)]
+    mm = [Fraction(0)]
+    for t in range(1, K + 1):
+        mm.append(sigma * mm[-1] + abs(u[t - 1]))  # (2), y = 0
+    filtered = abs(sum((b[i] * u[K - d - i] for i in range(m + 1)), Fraction(0)))
+    beta = (m + 1) * rho_1 * sigma ** (1 - d)  # the perturbed (13), typed here
+    assert filtered > beta * mm[K]
 
 
 @given(st.lists(st.fractions(min_value=-3, max_value=3, max_denominator=8), min_size=1,
