@@ -78,6 +78,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             status = 1
         except BrokenPipeError:  # pragma: no cover
             status = 0
+        except KeyboardInterrupt:
+            sys.stderr.write("slidecert: interrupted\n")
+            status = 130
     for w in caught:
         if issubclass(w.category, UserWarning) and w.category.__module__.startswith("slidecert"):
             sys.stderr.write(f"slidecert: warning: {w.message}\n")

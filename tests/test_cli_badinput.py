@@ -360,3 +360,19 @@ def test_sigma_p_below_the_poles_names_the_option(capsys: pytest.CaptureFixture[
 def test_figure_format_without_figures(capsys: pytest.CaptureFixture[str]) -> None:
     """Regression: --figure-format png without --figures drew nothing and said nothing."""
     _bad(["simulate", str(EXAMPLE), "--figure-format", "png"], "--figure-format", capsys)
+
+
+def test_interrupt_is_one_line(monkeypatch: pytest.MonkeyPatch,
+                               capsys: pytest.CaptureFixture[str]) -> None:
+    """Ctrl-C during a long run (an LMI search, a Monte-Carlo sweep): exit 130 and one line,
+    not a traceback from wherever the computation was."""
+    from slidecert.commands import audit
+
+    def interrupted(args: object) -> int:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(audit, "run", interrupted)
+    status, out, err = _cli(["audit"], capsys)
+    assert status == 130
+    assert err == "slidecert: interrupted\n"
+    assert out == ""
