@@ -21,8 +21,9 @@ DPS = 60
 def enclose(expr: sp.Basic) -> mpmath.ctx_iv.ivmpf:
     """An interval containing the real number ``expr`` (no free symbols).
 
-    Raises ``TypeError`` for anything but rationals, +, *, integer powers, square roots
-    and Abs (the vocabulary of :mod:`.bounds` and :mod:`.conditions`).
+    Raises ``TypeError`` for anything but rationals (and sympy Floats, exact binary
+    numbers), +, *, integer powers, square roots and Abs (the vocabulary of
+    :mod:`.bounds` and :mod:`.conditions`).
     """
     iv = mpmath.iv
     if expr.free_symbols:
@@ -30,6 +31,8 @@ def enclose(expr: sp.Basic) -> mpmath.ctx_iv.ivmpf:
     if expr.is_Rational:
         q = sp.Rational(expr)
         return iv.mpf(q.p) / iv.mpf(q.q)
+    if expr.is_Float:  # a binary number, taken as the exact value it is (outward if wider)
+        return iv.mpf(mpmath.mpf(expr._mpf_))  # type: ignore[attr-defined]
     if expr.is_Add:
         out = iv.mpf(0)
         for a in expr.args:

@@ -60,6 +60,8 @@ def test_sign_resolved_far_below_double_precision() -> None:
     assert certain_sign(sp.sqrt(8) - 2 * sp.sqrt(2)) is None  # exactly 0
     assert certain_sign(sp.pi - 3) is None  # outside the vocabulary: no proof
     assert certain_sign(sp.Symbol("x") - 1) is None
+    assert certain_sign(sp.Float(2.0**-200) * sp.sqrt(3)) == 1  # a Float is its exact binary value
+    assert certain_sign(-sp.Float(2.0**-200)) == -1
 
 
 def test_enclosure_contains_the_value_and_is_narrow() -> None:
