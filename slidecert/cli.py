@@ -38,6 +38,9 @@ class _Parser(argparse.ArgumentParser):
 def _build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
     parser = _Parser(prog="slidecert", description="Robustness analysis of Cho's discrete-time "
                      "sliding-mode tracking controller.")
+    from slidecert import __version__
+
+    parser.add_argument("--version", action="version", version=f"slidecert {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
     modules: dict[str, object] = {}
     for name, help_text in COMMANDS.items():

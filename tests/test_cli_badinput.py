@@ -376,3 +376,11 @@ def test_interrupt_is_one_line(monkeypatch: pytest.MonkeyPatch,
     assert status == 130
     assert err == "slidecert: interrupted\n"
     assert out == ""
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    import slidecert
+
+    status, out, _ = _cli(["--version"], capsys)
+    assert status == 0
+    assert out == f"slidecert {slidecert.__version__}\n"
