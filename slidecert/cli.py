@@ -10,11 +10,14 @@ Each subcommand lives in ``slidecert/commands/<name>.py`` and provides
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import importlib.util
+import os
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import Any, TextIO
 
 from slidecert.errors import SlidecertError, SolverFailure, SpecError
 
@@ -66,10 +69,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write("slidecert: usage error: a SUBCOMMAND is required, one of "
                          f"{', '.join(modules)} (`slidecert --help` describes them)\n")
         return 2
+    real_stdout = sys.stdout
+    sys.stdout = _Stdout(real_stdout)  # type: ignore[assignment]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             status = int(modules[args.command].run(args))  # type: ignore[attr-defined]
+            sys.stdout.flush()  # a full disk shows here, not in the interpreter's exit
+        except _OutputError as exc:
+            status = _output_failed(exc.error, real_stdout)
         except SpecError as exc:
             sys.stderr.write(f"slidecert: error: {exc}\n")
             status = 2
@@ -79,15 +87,61 @@ def main(argv: Sequence[str] | None = None) -> int:
         except SlidecertError as exc:
             sys.stderr.write(f"slidecert: error: {exc}\n")
             status = 1
-        except BrokenPipeError:  # pragma: no cover
-            status = 0
         except KeyboardInterrupt:
             sys.stderr.write("slidecert: interrupted\n")
             status = 130
-    for w in caught:
-        if issubclass(w.category, UserWarning) and w.category.__module__.startswith("slidecert"):
-            sys.stderr.write(f"slidecert: warning: {w.message}\n")
+        finally:
+            sys.stdout = real_stdout
+    if status != 2:  # bad input is exactly one line: the error, not the warnings before it
+        for w in caught:
+            if (issubclass(w.category, UserWarning)
+                    and w.category.__module__.startswith("slidecert")):
+                sys.stderr.write(f"slidecert: warning: {w.message}\n")
     return status
+
+
+class _OutputError(Exception):
+    """Writing the result to stdout failed (a closed pipe, a full disk)."""
+
+    def __init__(self, error: OSError) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
+class _Stdout:
+    """sys.stdout during a command: its write errors become :class:`_OutputError`, so they
+    are told apart from the OSErrors of the computation."""
+
+    def __init__(self, inner: TextIO) -> None:
+        self._inner = inner
+
+    def write(self, text: str) -> int:
+        try:
+            return self._inner.write(text)
+        except OSError as exc:
+            raise _OutputError(exc) from None
+
+    def flush(self) -> None:
+        try:
+            self._inner.flush()
+        except OSError as exc:
+            raise _OutputError(exc) from None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
+
+
+def _output_failed(error: OSError, stdout: TextIO) -> int:
+    """A closed pipe (``slidecert audit | head``) is the reader's choice: exit 0, silently.
+    Any other write error (``> /dev/full``) is one line and exit 2."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):  # nothing more reaches it
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, stdout.fileno())
+    if isinstance(error, BrokenPipeError):
+        return 0
+    sys.stderr.write(f"slidecert: error: stdout: cannot write the result: "
+                     f"{error.strerror or error}\n")
+    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

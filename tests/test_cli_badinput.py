@@ -384,3 +384,53 @@ def test_version(capsys: pytest.CaptureFixture[str]) -> None:
     status, out, _ = _cli(["--version"], capsys)
     assert status == 0
     assert out == f"slidecert {slidecert.__version__}\n"
+
+
+class _DeadStdout:
+    """A stdout whose every write fails like ``> /dev/full`` or a closed pipe."""
+
+    def __init__(self, error: OSError) -> None:
+        self.error = error
+
+    def write(self, text: str) -> int:
+        raise self.error
+
+    def flush(self) -> None:
+        raise self.error
+
+
+def test_full_disk_on_stdout_is_one_line(monkeypatch: pytest.MonkeyPatch,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: `slidecert audit --json > /dev/full` was a traceback (OSError ENOSPC)."""
+    import sys
+
+    monkeypatch.setattr(sys, "stdout", _DeadStdout(OSError(28, "No space left on device")))
+    status = cli.main(["audit", "--only", "(22)", "--json"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err == "slidecert: error: stdout: cannot write the result: No space left on device\n"
+
+
+def test_closed_pipe_on_stdout_is_silent(monkeypatch: pytest.MonkeyPatch,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """`slidecert audit | head -1`: the reader stopped reading; exit 0, nothing on stderr."""
+    import sys
+
+    monkeypatch.setattr(sys, "stdout", _DeadStdout(BrokenPipeError(32, "Broken pipe")))
+    assert cli.main(["audit", "--only", "(22)"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_bad_input_does_not_add_warning_lines(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """A plant whose zero nearly cancels a pole warns; with a later error in the same spec the
+    error is still the one stderr line (the warning was printed after it)."""
+    text = _sub("A = [1.0, -1.81873, 0.81873]\nB = [0.00599, 0.00554]",
+                "A = [1.0, -1.5, 0.5]\nB = [1.0, -0.5000001]", DISCRETE)
+    p = tmp_path / "near.toml"
+    p.write_text(_sub("sigma = 0.9", "sigma = 1.5", text), encoding="utf-8")
+    _bad(["certify", str(p)], "uncertainty.sigma", capsys)
+    p.write_text(text, encoding="utf-8")
+    status, _, err = _cli(["certify", str(p), "--no-audit"], capsys)
+    assert status in (0, 1)
+    assert "slidecert: warning: plant: a zero of B lies" in err
