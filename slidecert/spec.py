@@ -40,6 +40,8 @@ __all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "load", "loads",
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""
+SEMI_AXES_RANGE = (Fraction(1, 10**9), Fraction(10**9))
+"""Accepted semi-axes of the ellipse reference, in mm (a nanometre to a thousand km)."""
 MAX_ORDER = 40
 """Largest plant order accepted (keeps exact arithmetic and ZOH affordable)."""
 
@@ -281,6 +283,12 @@ def _read_reference(t: Mapping[str, Any]) -> Reference:
     axes = _numbers(t.get("semi_axes", []), "reference.semi_axes")
     if len(axes) != 2 or min(axes) <= 0:
         raise SpecError("reference.semi_axes", "expected two positive semi-axes [a, b] in mm")
+    lo, hi = SEMI_AXES_RANGE
+    if not all(lo <= x <= hi for x in axes):
+        raise SpecError("reference.semi_axes", f"semi-axes [{fmt_g(axes[0])}, {fmt_g(axes[1])}] "
+                        f"mm: each must lie in [{fmt_g(lo)}, {fmt_g(hi)}] mm (the reference "
+                        "y_m is computed in double precision, (b cos)^2 + (a sin)^2 must not "
+                        "overflow)")
     unit = _string(t.get("unit", "um"), "reference.unit")
     if unit not in UNITS:
         micro = unit.replace("\u00b5", "u").replace("\u03bc", "u")  # micro sign, Greek mu

@@ -434,3 +434,14 @@ def test_bad_input_does_not_add_warning_lines(tmp_path: Path,
     status, _, err = _cli(["certify", str(p), "--no-audit"], capsys)
     assert status in (0, 1)
     assert "slidecert: warning: plant: a zero of B lies" in err
+
+
+def test_semi_axes_beyond_double_range(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: semi_axes = [1e300, 1e-300] made y_m NaN and certify a traceback
+    (ValueError: cannot convert NaN to integer ratio)."""
+    p = tmp_path / "axes.toml"
+    p.write_text(_sub("semi_axes = [20.05, 19.95]", "semi_axes = [1e300, 1e-300]"),
+                 encoding="utf-8")
+    for command in ("certify", "simulate", "search"):
+        _bad([command, str(p), "--json"], "reference.semi_axes", capsys)
+    loads(_sub("semi_axes = [20.05, 19.95]", "semi_axes = [1e9, 1e-9]"))  # the range's ends
