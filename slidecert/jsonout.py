@@ -29,12 +29,14 @@ def to_data(obj: Any) -> Any:
     if isinstance(obj, int):
         return obj
     if isinstance(obj, Fraction):
-        return float(obj)
+        try:
+            return _float(float(obj))
+        except OverflowError:  # beyond the double range (e.g. a bound at Ts = 1e-12)
+            return "inf" if obj > 0 else "-inf"
     if isinstance(obj, float):
-        return obj if math.isfinite(obj) else (None if math.isnan(obj) else
-                                              ("inf" if obj > 0 else "-inf"))
+        return _float(obj)
     if isinstance(obj, complex):
-        return {"re": obj.real, "im": obj.imag}
+        return {"re": _float(obj.real), "im": _float(obj.imag)}
     if isinstance(obj, np.ndarray):
         return [to_data(x) for x in obj.tolist()]
     if isinstance(obj, np.generic):
@@ -49,13 +51,32 @@ def to_data(obj: Any) -> Any:
         if isinstance(obj, sympy.Basic):
             if obj.is_number:
                 val = complex(obj.evalf(30))
-                return val.real if val.imag == 0 else {"re": val.real, "im": val.imag}
+                return (_float(val.real) if val.imag == 0 else
+                        {"re": _float(val.real), "im": _float(val.imag)})
             return str(obj)
     except ImportError:  # pragma: no cover
         pass
     raise TypeError(f"cannot serialise {type(obj).__name__}")
 
 
+def _float(x: float) -> float | str | None:
+    """A JSON number; NaN is null and an infinity the string "inf" or "-inf"."""
+    return x if math.isfinite(x) else (None if math.isnan(x) else ("inf" if x > 0 else "-inf"))
+
+
+def _finite(data: Any) -> Any:
+    """``data`` with every non-finite float replaced as :func:`_float` does (the ``to_data``
+    methods of result classes return plain floats, and a bound may overflow a double)."""
+    if isinstance(data, float):
+        return _float(data)
+    if isinstance(data, dict):
+        return {k: _finite(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_finite(v) for v in data]
+    return data
+
+
 def dumps(obj: Any) -> str:
-    """One JSON document (sorted keys off: the result's own order)."""
-    return json.dumps(to_data(obj), indent=2, allow_nan=False)
+    """One JSON document (sorted keys off: the result's own order); standard JSON, so NaN is
+    null and an infinity the string "inf" or "-inf"."""
+    return json.dumps(_finite(to_data(obj)), indent=2, allow_nan=False)

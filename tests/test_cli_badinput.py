@@ -445,3 +445,27 @@ def test_semi_axes_beyond_double_range(tmp_path: Path, capsys: pytest.CaptureFix
     for command in ("certify", "simulate", "search"):
         _bad([command, str(p), "--json"], "reference.semi_axes", capsys)
     loads(_sub("semi_axes = [20.05, 19.95]", "semi_axes = [1e9, 1e-9]"))  # the range's ends
+
+
+def test_json_is_standard_beyond_the_double_range() -> None:
+    """Regression: a bound beyond the double range (a to_data method's float inf, a Fraction
+    of 10^400) made `--json` a traceback (ValueError: Out of range float values)."""
+    import json
+    from dataclasses import dataclass
+    from fractions import Fraction
+
+    from slidecert.jsonout import dumps
+
+    @dataclass(frozen=True)
+    class WithToData:
+        def to_data(self) -> dict[str, object]:
+            return {"m_bar": float("inf"), "eta0": -float("inf"), "x": [float("nan"), 1.5]}
+
+    def refuse(token: str) -> None:
+        raise AssertionError(f"non-standard JSON token {token}")
+
+    text = dumps({"a": WithToData(), "big": Fraction(10**400), "small": -Fraction(10**400),
+                  "z": complex(float("inf"), 0.0)})
+    assert json.loads(text, parse_constant=refuse) == {
+        "a": {"m_bar": "inf", "eta0": "-inf", "x": [None, 1.5]}, "big": "inf",
+        "small": "-inf", "z": {"re": "inf", "im": 0.0}}
