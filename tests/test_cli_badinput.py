@@ -469,3 +469,15 @@ def test_json_is_standard_beyond_the_double_range() -> None:
     assert json.loads(text, parse_constant=refuse) == {
         "a": {"m_bar": "inf", "eta0": "-inf", "x": [None, 1.5]}, "big": "inf",
         "small": "-inf", "z": {"re": "inf", "im": 0.0}}
+
+
+@pytest.mark.parametrize("name", ["report.pdf", "report.tex"])
+def test_report_target_is_a_directory(name: str, tmp_path: Path,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: a directory named report.pdf in -o DIR was an IsADirectoryError traceback
+    after report.tex and figures/ had been published (a partial report)."""
+    out = tmp_path / "out"
+    (out / name).mkdir(parents=True)
+    _bad(["report", str(EXAMPLE), "-o", str(out), "--no-simulation", "--no-search",
+          "--no-audit"], "-o", capsys)
+    assert _leftovers(out) == [name]

@@ -11,8 +11,12 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 
 __all__ = ["add_arguments", "run"]
+
+PUBLISHED = ("report.pdf", "report.tex", "report.log")
+"""The files ``report`` writes into ``-o DIR`` (besides ``figures/``)."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,6 +44,11 @@ def run(args: argparse.Namespace) -> int:
     spec = slidecert.load(args.spec)
     # checked (and created) before the components run; removed again if this command
     # created it and the report fails before writing anything
+    for name in PUBLISHED:
+        target = Path(args.output) / name
+        if target.is_dir() and not target.is_symlink():
+            raise SpecError("-o", f"{str(target)!r} is a directory: the report's {name} cannot "
+                            "be written there")
     with output_dir(args.output, "-o"):
         result = build_report(spec, args.output, timeout=args.timeout,
                               with_simulation=not args.no_simulation,
