@@ -167,7 +167,7 @@ def test_help_exits_0(command: list[str], capsys: pytest.CaptureFixture[str]) ->
     (["certify", str(EXAMPLE), "--sigma-p", "1/0"], "--sigma-p"),
     (["audit", "--only", "(999)"], "--only"),
     (["audit", "--norm", "3"], "--norm"),
-    (["simulate", str(EXAMPLE), "--plant", "nosuch"], "plant"),
+    (["simulate", str(EXAMPLE), "--plant", "nosuch"], "--plant: no true plant named 'nosuch'"),
     (["simulate", str(EXAMPLE), "--seed", "1.5"], "--seed"),
     (["simulate", str(EXAMPLE), "--monte-carlo", "x"], "--monte-carlo"),
     (["simulate", str(EXAMPLE), "--mu", "junk"], "--mu"),

@@ -160,9 +160,14 @@ def run(args: argparse.Namespace) -> int:
                   if args.trace_dir is not None else None)
         figures = (stack.enter_context(output_dir(args.figures, "--figures"))
                    if args.figures is not None else None)
-        res = simulate(spec, plant=args.plant, controller=args.controller,
-                       monte_carlo=args.monte_carlo or 0, seed=args.seed, eta_mode=args.eta,
-                       mu=args.mu, crosscheck=not args.no_crosscheck)
+        try:
+            res = simulate(spec, plant=args.plant, controller=args.controller,
+                           monte_carlo=args.monte_carlo or 0, seed=args.seed,
+                           eta_mode=args.eta, mu=args.mu, crosscheck=not args.no_crosscheck)
+        except SpecError as exc:
+            if args.plant is not None and exc.field == "plant":  # the name came from --plant
+                raise SpecError("--plant", exc.message) from None
+            raise
         if traces is not None:
             with writing("--trace-dir", args.trace_dir):
                 for r, name in zip(res.runs, _trace_names(res.runs), strict=True):
