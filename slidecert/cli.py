@@ -117,7 +117,11 @@ class _Stdout:
 
     def write(self, text: str) -> int:
         try:
-            return self._inner.write(text)
+            try:
+                return self._inner.write(text)
+            except UnicodeEncodeError:  # an ASCII stdout (PYTHONIOENCODING=ascii): ν -> \u03bd
+                enc = getattr(self._inner, "encoding", None) or "ascii"
+                return self._inner.write(text.encode(enc, "backslashreplace").decode(enc))
         except OSError as exc:
             raise _OutputError(exc) from None
 

@@ -481,3 +481,19 @@ def test_report_target_is_a_directory(name: str, tmp_path: Path,
     _bad(["report", str(EXAMPLE), "-o", str(out), "--no-simulation", "--no-search",
           "--no-audit"], "-o", capsys)
     assert _leftovers(out) == [name]
+
+
+def test_ascii_stdout_is_not_a_traceback(monkeypatch: pytest.MonkeyPatch,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """Regression: with an ASCII stdout (PYTHONIOENCODING=ascii) the audit's 'ν2' was a
+    UnicodeEncodeError traceback; non-ASCII characters are now backslash-escaped."""
+    import io
+    import sys
+
+    buf = io.BytesIO()
+    ascii_out = io.TextIOWrapper(buf, encoding="ascii", errors="strict")
+    monkeypatch.setattr(sys, "stdout", ascii_out)
+    assert cli.main(["audit", "--only", "(22)"]) == 0
+    ascii_out.flush()
+    assert "\\u03bd2 of (22)" in buf.getvalue().decode("ascii")
+    assert capsys.readouterr().err == ""
