@@ -195,6 +195,9 @@ def compile_report(tex_source: str, figures: dict[str, Path] | None, outdir: Pat
                     os.replace(stage / "report.log", outdir / "report.log")
                     kept_log = outdir / "report.log"
                 os.replace(stage / "report.tex", outdir / "report.tex")
+                # the kept report.tex goes with this run's figures, not a previous run's
+                shutil.copytree(figdir, stage / "figures")
+                _replace_dir(stage / "figures", outdir / "figures")
                 (outdir / "report.pdf").unlink(missing_ok=True)
                 raise LatexError(first, kept_log)
             shutil.copytree(figdir, stage / "figures")

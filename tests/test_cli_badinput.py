@@ -497,3 +497,22 @@ def test_ascii_stdout_is_not_a_traceback(monkeypatch: pytest.MonkeyPatch,
     ascii_out.flush()
     assert "\\u03bd2 of (22)" in buf.getvalue().decode("ascii")
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.usefixtures("tex_tools")
+def test_failed_tex_keeps_this_runs_figures(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """A TeX failure (here: the timeout) keeps report.tex and removes report.pdf; the
+    figures/ beside it are this run's, not a previous report's (they were left stale)."""
+    out = tmp_path / "out"
+    (out / "figures").mkdir(parents=True)
+    (out / "figures" / "stale.pdf").write_text("old")
+    (out / "report.pdf").write_text("old")
+    status, _, err = _cli(["report", str(EXAMPLE), "-o", str(out), "--timeout", "0.001",
+                           "--no-simulation", "--no-search", "--no-audit"], capsys)
+    assert status == 1
+    assert err.count("\n") == 1
+    assert "timed out" in err
+    assert (out / "report.tex").is_file()
+    assert not (out / "report.pdf").exists()
+    assert not (out / "figures" / "stale.pdf").exists()
