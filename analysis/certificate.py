@@ -28,6 +28,7 @@ from . import conditions as cd
 from .diophantine import Diophantine, norm, solve_diophantine
 from .exponential import ExponentialBound, max_pole_modulus, prop3_bounds
 from .interval import certain_sign
+from .paper_values import printed_beside
 from .plant import Plant
 from .poly import Poly, poly_apply, poly_mul
 from .reference import reference_signal
@@ -163,6 +164,8 @@ class Certificate:
                             "margin": c.margin, "detail": c.detail, "required": c.required}
                            for c in self.conditions],
             "verdict": self.verdict.value,
+            "paper_printed": [{"name": name, "printed": printed, "recomputed": value}
+                              for name, printed, value in printed_beside(self.plant)],
             "rests_on": list(self.rests_on),
             "rests_on_verdicts": [{"ref": r, "verdict": v} for r, v in self.rests_on_verdicts],
             "notes": list(self.notes),

@@ -16,6 +16,20 @@ import mpmath
 import sympy as sp
 
 from slidecert.analysis.diophantine import solve_diophantine
+from slidecert.analysis.paper_values import (
+    D1_CORRECTED,
+    D1_PRINTED,
+    K_1,
+    LAMBDA,
+    PHI,
+    PRINTED,
+    T_1,
+    ZERO_PRINTED,
+    K,
+    N,
+    Ts_PRINTED,
+    n_s,
+)
 from slidecert.analysis.plant import plant_from_continuous, plant_from_discrete
 from slidecert.analysis.poly import schur_stable
 from slidecert.analysis.zoh import ZOH_ERROR, zoh
@@ -27,15 +41,6 @@ from .zpoly import q
 
 __all__ = ["claims"]
 
-K_1, T_1 = Fraction(160), Fraction(2, 1000)  # Section 4: (K1, T1) = (160, 0.002)
-n_s, N = Fraction(600), Fraction(250)  # nominal spindle speed (rpm), points per revolution
-PRINTED = {"a1": Fraction("-1.81873"), "a2": Fraction("0.81873"), "b0": Fraction("0.00599"),
-           "b1": Fraction("0.00554")}
-ZERO_PRINTED = Fraction("0.9325")
-Ts_PRINTED = Fraction(4, 10000)  # "0.4 msec"
-D1_PRINTED = (Fraction(0), Fraction(0), Fraction(1, 25))  # (0 - 0.2 z^-1)^2
-D1_CORRECTED = (Fraction(1), Fraction(-2, 5), Fraction(1, 25))  # (1 - 0.2 z^-1)^2
-PHI, K, LAMBDA = Fraction(5), Fraction(1, 2), Fraction(9, 10)
 
 
 def Ts_59() -> Fraction:

@@ -16,6 +16,7 @@ from typing import Any
 import slidecert
 from slidecert.analysis import bounds as bd
 from slidecert.analysis import conditions as cd
+from slidecert.analysis.paper_values import PAPER_PLANT, is_paper_plant
 
 from .context_evidence import (
     audit_context,
@@ -27,7 +28,6 @@ from .context_evidence import (
 from .escape import Latex, fmt_num, latex_escape
 from .formulas import poly_latex, substituted, symbolic
 from .inputs import NOT_AVAILABLE, ReportInputs
-from .paper_values import PAPER_PLANT, is_paper_plant
 
 __all__ = ["FIGURE_CAPTIONS", "build_context"]
 

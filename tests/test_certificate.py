@@ -189,3 +189,15 @@ def test_y_star_is_sup_of_D1_ym(example_cert):
     y = reference_signal(loads(TEXT).reference)
     assert example_cert.Y_star == pytest.approx(np.max(np.abs(poly_apply(example_cert.D1, y))),
                                                 rel=1e-15)
+
+
+def test_section4_printed_numbers_beside_recomputed(example_cert):
+    """The paper's printed (61)/(62) numbers are shown beside the recomputed ones for its plant;
+    the recomputed values are the ZOH's (b1 = 0.0056074 by hand from (60), not the printed 0.00554)."""
+    rows = {r["name"]: r for r in to_data(example_cert)["paper_printed"]}
+    assert rows["b_1"]["printed"] == "0.00554"
+    assert rows["b_1"]["recomputed"] == pytest.approx(0.0056073908, rel=1e-8)
+    assert rows["closed loop zero"]["recomputed"] == pytest.approx(-0.93552546, rel=1e-7)
+    other = certify(loads(TEXT.replace("num = [160.0], den = [0.002, 1.0, 0.0] }   # K1",
+                                       "num = [150.0], den = [0.002, 1.0, 0.0] }   # K1")))
+    assert to_data(other)["paper_printed"] == []

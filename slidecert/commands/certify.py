@@ -82,6 +82,9 @@ def format_certificate(cert: object) -> str:
     else:
         lines.append("")
         lines.append("rests on claims of the paper: " + ", ".join(d["rests_on"]))
+    for row in d.get("paper_printed", []):
+        lines.append(f"Section 4:   {row['name']} printed {row['printed']}, "
+                     f"recomputed {row['recomputed']:.6g}")
     for note in d["notes"]:
         lines.append(f"note: {note}")
     lines.append("")
