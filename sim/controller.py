@@ -51,15 +51,11 @@ class ControllerCoefficients:
     d: int  # nominal delay
     K: float
     Phi: float
+    lambda_: float  # λ of (51), from Design.lambda_ (conditions.lambda_expr), not retyped
 
     @property
     def b0(self) -> float:
         return float(self.theta_u[0])
-
-    @property
-    def lambda_(self) -> float:
-        """λ = 1 - K/Φ, (51)."""
-        return 1.0 - self.K / self.Phi  # (51)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -86,7 +82,8 @@ def controller_coefficients(nominal: Plant, design: Design) -> ControllerCoeffic
     R1 = np.array([float(c) for c in dio.theta_2[nu:]])  # (8): R1
     return ControllerCoefficients(D1=_ro(np.array([float(c) for c in design.D1])),
                                   theta_u=_ro(theta_u), R1=_ro(R1), d=nominal.d,
-                                  K=float(design.K), Phi=float(design.Phi))
+                                  K=float(design.K), Phi=float(design.Phi),
+                                  lambda_=float(design.lambda_))
 
 
 def true_plant_arx(plant: Plant) -> TruePlantARX:
