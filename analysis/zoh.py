@@ -122,12 +122,40 @@ def _zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction,
         if cur is not None and _agree(prev, cur):
             # rounded back to DPS digits (relative 1e-60, far inside ZOH_ERROR): the
             # rationals stay as compact as a single DPS-digit evaluation's
-            return DiscreteTF(A=tuple(_round(c) for c in cur.A),
-                              B=tuple(gain * _round(c) for c in cur.B), d=cur.d)
+            A = _keep_integrators(tuple(_round(c) for c in cur.A), _zero_poles(den))
+            return DiscreteTF(A=A, B=tuple(gain * _round(c) for c in cur.B), d=cur.d)
         if dps >= MAX_DPS:
             raise ValueError(f"the ZOH did not settle to {float(ZOH_ERROR):g} relative within "
                              f"{MAX_DPS} digits (ill-conditioned plant)")
         prev = cur
+
+
+def _zero_poles(den: Sequence[Fraction]) -> int:
+    """How many poles of den(s) are exactly s = 0 (trailing zero coefficients)."""
+    r = 0
+    while r < len(den) - 1 and den[len(den) - 1 - r] == 0:
+        r += 1
+    return r
+
+
+def _keep_integrators(A: tuple[Fraction, ...], r: int) -> tuple[Fraction, ...]:
+    """A with its r exact factors (1 - z^-1) restored.
+
+    A pole at s = 0 is a pole at z = 1 exactly, but rounding each coefficient to DPS
+    digits leaves A(1) ~ 1e-60 instead of 0; the loops of (28) outside the boundary layer
+    rely on the exact factor (analysis/lmi_reaching.py).  Dividing by (1 - z^-1) and
+    dropping the remainder (of the rounding's size, checked) moves no coefficient by more
+    than that remainder.
+    """
+    for _ in range(r):
+        q = [A[0]]
+        for c in A[1:-1]:
+            q.append(c + q[-1])
+        rem = A[-1] + q[-1]
+        if abs(rem) > ZOH_ERROR * max(abs(c) for c in A):
+            return A  # not a factor after all: leave the coefficients as computed
+        A = tuple([q[0]] + [q[i] - q[i - 1] for i in range(1, len(q))] + [-q[-1]])
+    return A
 
 
 def _round(c: Fraction) -> Fraction:
