@@ -6,11 +6,14 @@ continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``
 1. the continuous box is mapped to a box of discrete ARX coefficients containing every
    member's ZOH (:func:`slidecert.analysis.interval_zoh.zoh_box`);
 2. the reference enters the deviation loop (:mod:`slidecert.analysis.lure`) through
-   v = A_t y_m - C_t u°, whose sup over the run and the box is V̄ (floating point from
-   the float reference, inflated by a relative 1e-6);
+   v = A_t y_m - C_t u°, whose sup over the run and the box is V̄, proved by
+   :mod:`slidecert.analysis.reference_bound` (u° in interval arithmetic);
 3. the vertex LMIs of :mod:`slidecert.analysis.lmi_box` give an invariant ellipsoid,
    re-checked exactly: the box is ``certified``, with rational bounds on |y - y_m| and |s|
-   valid at every step of the run from rest;
+   valid at every step of the run from rest.  For (28), a box whose runs may leave the
+   boundary layer (no such ellipsoid: the loop outside has an eigenvalue 1) gets the
+   reaching certificate of :mod:`slidecert.analysis.lmi_reaching` instead, also
+   re-checked exactly, with looser bounds;
 4. members of the box (the corners and the centre of the continuous box) whose loop
    around the ideal trajectory has spectral radius > 1 (for (28): both inside the
    boundary layer, (50), and far outside it), shown exactly by a Jury test on the scaled
@@ -36,23 +39,21 @@ from slidecert.errors import SpecError
 from .certificate import Verdict
 from .interval_zoh import Box, zoh_box
 from .lmi_box import solve_box, vertices
+from .lmi_reaching import integrator_vertices, solve_reaching
 from .lure import (
     Law,
     characteristic_polynomial,
-    ideal_input,
     lure_loop,
     rho_lower_bound,
-    v_signal,
 )
 from .plant import Plant
 from .poly import roots_z
 from .reference import reference_signal
+from .reference_bound import ReferenceEnclosure, reference_enclosure, v_cumsum_range, v_sup
 from .zoh import zoh
 
 __all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi", "format_lmi"]
 
-V_INFLATE = 1e-6
-"""Relative inflation of the float sup |v| (the reference is a float signal)."""
 V_FLOOR = 1e-4
 """Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
 MAX_BOXES = 64
@@ -89,6 +90,7 @@ class SetResult:
     V_bar: Fraction | None
     counterexample: Counterexample | None
     notes: tuple[str, ...] = ()
+    certified_by: dict[str, int] = field(default_factory=dict)  # boxes per certificate kind
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -145,6 +147,7 @@ class LmiCertificate:
                       "s_ultimate": to_data(s.s_ultimate),
                       "tracking_error": to_data(s.tracking_error),
                       "V_bar": to_data(s.V_bar),
+                      "certified_by": dict(s.certified_by),
                       "counterexample": None if s.counterexample is None
                       else _ce_data(s.counterexample),
                       "notes": list(s.notes)} for s in self.sets],
@@ -168,8 +171,51 @@ class _Context:
     law: Law
     Ts: Fraction
     y_m: np.ndarray
-    u0: np.ndarray
+    enc: ReferenceEnclosure
     y_max: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Outcome:
+    """One box's certificate: the vertex LMIs of lmi_box, else (28)'s reaching certificate."""
+
+    rechecked: bool
+    solved: bool
+    status: str
+    tracking_error: Fraction | None = None
+    s_bound: Fraction | None = None
+    method: str = ""  # "ellipsoid" (lmi_box) or "reaching" (lmi_reaching)
+
+
+def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
+                 counters: list[int]) -> tuple[_Outcome, Fraction]:
+    """The invariant ellipsoid of the whole loop; for (28), the reaching certificate when
+    that fails (runs leaving the boundary layer)."""
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    V = _v_bar(ctx, box, na)
+    res = solve_box(loop, box, V, _rho_max(ctx, box, na, L))
+    if res.rechecked:
+        counters[0] += 1
+        return _Outcome(rechecked=True, solved=True, status=res.status,
+                        tracking_error=res.tracking_error, s_bound=res.s_bound,
+                        method="ellipsoid"), V
+    if res.solved:
+        counters[1] += 1
+    if ctx.law is not Law.ROBUST:
+        return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
+    width = max((float(hi - lo) for lo, hi in box), default=0.0)
+    thetas = integrator_vertices(box, na) if integrator else vertices(box)
+    reach = solve_reaching(loop, thetas, V, _cumsum(ctx, box, na), integrator=integrator,
+                           tiny=width <= 1e-20)
+    if reach.rechecked:
+        counters[0] += 1
+        return _Outcome(rechecked=True, solved=True, status=reach.status,
+                        tracking_error=reach.tracking_error, s_bound=reach.s_bound,
+                        method="reaching"), V
+    if reach.solved:
+        counters[1] += 1
+    return _Outcome(rechecked=False, solved=res.solved or reach.solved,
+                    status=f"{res.status}; reaching: {reach.status}"), V
 
 
 def _theta_of(A: Sequence[Fraction], B: Sequence[Fraction], d: int, L: int) -> list[Fraction]:
@@ -214,10 +260,15 @@ def _member_check(ctx: _Context, name: str, theta: list[Fraction], na: int, L: i
 
 
 def _v_bar(ctx: _Context, box: Box, na: int) -> Fraction:
-    center = [float((lo + hi) / 2) for lo, hi in box]
-    radius = [float((hi - lo) / 2) for lo, hi in box]
-    v = v_signal(center, radius, na, ctx.y_m, ctx.u0)
-    return Fraction(max(v * (1 + V_INFLATE) + 1e-12 * ctx.y_max, V_FLOOR * ctx.y_max))
+    """A proved V̄ >= sup |v| over the run and the box (analysis/reference_bound.py)."""
+    floor = Fraction(V_FLOOR) * Fraction(ctx.y_max)
+    v = v_sup(ctx.enc, box, na)
+    return v if v > floor else floor
+
+
+def _cumsum(ctx: _Context, box: Box, na: int) -> tuple[Fraction, Fraction]:
+    """Proved (lo, hi) of Σ_{j<k} v(j) over the run and the box."""
+    return v_cumsum_range(ctx.enc, box, na)
 
 
 def _rho_max(ctx: _Context, box: Box, na: int, L: int) -> float:
@@ -266,7 +317,7 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     """Branch and bound over the continuous box; then refine the loosest certified boxes."""
     n = len(den) - 1
     na, L = n, n
-    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    integrator = den[-1] == (0, 0)  # every member has a pole at s = 0, so A_t(1) = 0
     Cbox = tuple[list[tuple[Fraction, Fraction]], list[tuple[Fraction, Fraction]]]
     processed = 0
     notes: list[str] = []
@@ -284,12 +335,7 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             if ce is not None:
                 return ce, None, Fraction(0)
         box = zoh_box(bnum, bden, ctx.Ts, field=name).theta
-        V = _v_bar(ctx, box, na)
-        res = solve_box(loop, box, V, _rho_max(ctx, box, na, L))
-        if res.rechecked:
-            counters[0] += 1
-        elif res.solved:
-            counters[1] += 1
+        res, V = _certify_box(ctx, box, na, L, integrator, counters)
         return None, res, V
 
     queue: list[Cbox] = [(num, den)]
@@ -329,7 +375,8 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             leaves[i] = ((bnum, bden), parent, Vp, False)
             continue
         kids = [(child, *process(*child)) for child in _split(bnum, bden)]
-        if all(ce is None and res.rechecked for _, ce, res, _ in kids):
+        if (all(ce is None and res.rechecked for _, ce, res, _ in kids)
+                and max(res.tracking_error for _, _, res, _ in kids) < parent.tracking_error):
             leaves[i:i + 1] = [(child, res, V, True) for child, _, res, V in kids]
         else:
             leaves[i] = ((bnum, bden), parent, Vp, False)
@@ -343,10 +390,16 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     s_max = max((leaf[1].s_bound for leaf in leaves), default=None)
     v_max = max((leaf[2] for leaf in leaves), default=None)
     ok = verdict is Verdict.CERTIFIED
+    by: dict[str, int] = {}
+    for leaf in leaves:
+        by[leaf[1].method] = by.get(leaf[1].method, 0) + 1
+    if by.get("reaching"):
+        notes.append(f"{by['reaching']} of {len(leaves)} certified boxes by the reaching "
+                     "certificate (runs may leave the boundary layer; looser bounds)")
     return SetResult(name=name, kind=kind, verdict=verdict, certified=len(leaves), refuted=0,
                      inconclusive=len(undecided), s_ultimate=s_max if ok else None,
                      tracking_error=e_max if ok else None, V_bar=v_max, counterexample=None,
-                     notes=tuple(dict.fromkeys(notes)))
+                     notes=tuple(dict.fromkeys(notes)), certified_by=by)
 
 
 def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int]) -> SetResult:
@@ -360,16 +413,12 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int])
                          refuted=1, inconclusive=0, s_ultimate=None, tracking_error=None,
                          V_bar=None, counterexample=ce)
     box = tuple((t, t) for t in theta)
-    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
-    V = _v_bar(ctx, box, na)
-    res = solve_box(loop, box, V, _rho_max(ctx, box, na, L))
+    res, V = _certify_box(ctx, box, na, L, sum(plant.A, Fraction(0)) == 0, counters)
     if res.rechecked:
-        counters[0] += 1
         return SetResult(name=name, kind="plant", verdict=Verdict.CERTIFIED, certified=1,
                          refuted=0, inconclusive=0, s_ultimate=res.s_bound,
-                         tracking_error=res.tracking_error, V_bar=V, counterexample=None)
-    if res.solved:
-        counters[1] += 1
+                         tracking_error=res.tracking_error, V_bar=V, counterexample=None,
+                         certified_by={res.method: 1})
     return SetResult(name=name, kind="plant", verdict=Verdict.INCONCLUSIVE, certified=0,
                      refuted=0, inconclusive=1, s_ultimate=None, tracking_error=None, V_bar=V,
                      counterexample=None, notes=(f"LMIs: {res.status}",))
@@ -388,10 +437,9 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
     if nominal.Ts is None and include_families and spec.families:
         raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
     y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
-    u0 = ideal_input(nominal, y_m)
     ctx = _Context(nominal=nominal, design=spec.design, law=law,
-                   Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m, u0=u0,
-                   y_max=float(np.max(np.abs(y_m))))
+                   Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
+                   enc=reference_enclosure(nominal, y_m), y_max=float(np.max(np.abs(y_m))))
     counters = [0, 0]
     sets: list[SetResult] = []
     if include_plants:
@@ -413,11 +461,13 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
     else:
         verdict = Verdict.INCONCLUSIVE
     notes = ["bounds hold at every step of the spec's run from rest (x(0) = 0), in "
-             f"{spec.reference.unit}; V̄ = sup |A_t y_m - C_t u°| is computed from the float "
-             "reference"]
+             f"{spec.reference.unit}; V̄ >= sup |A_t y_m - C_t u°| is proved (u° in interval "
+             "arithmetic, the float reference samples taken as exact)"]
     if law is Law.ROBUST:
         notes.append("(28) outside the boundary layer has an eigenvalue 1 (s(k+d) = s(k) - K "
-                     "sgn s, (43)): the global sector fails; the region |s - G x| <= Phi is used")
+                     "sgn s, (43)): the global sector fails; the region |s - G x| <= Phi is used, "
+                     "and a box it cannot certify gets the reaching certificate (an ellipsoid "
+                     "for the loop without its offset mode, and the pull K sgn s on the offset)")
     return LmiCertificate(method="lmi", controller=law.value, verdict=verdict,
                           unit=spec.reference.unit, sets=tuple(sets),
                           exact_rechecked=counters[0], exact_failed=counters[1],

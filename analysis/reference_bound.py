@@ -74,6 +74,7 @@ from mpmath import iv
 from .plant import Plant
 
 __all__ = ["START_DPS", "TARGET_REL_RADIUS", "ReferenceEnclosure", "reference_enclosure",
+           "v_cumsum_range",
            "v_cumsum_sup", "v_sup"]
 
 START_DPS = 50
@@ -304,9 +305,22 @@ def _sup(base_mid: np.ndarray, base_rad: np.ndarray,
 
     ``terms`` are (interval, sign ±1, padded mid, padded radius, lag).
     """
+    return _bounds(base_mid, base_rad, terms)[2]
+
+
+def _bounds(base_mid: np.ndarray, base_rad: np.ndarray,
+            terms: list[tuple[tuple[Fraction, Fraction], float, np.ndarray, np.ndarray, int]],
+            ) -> tuple[Fraction, Fraction, Fraction]:
+    """(lo, hi, sup): lo <= base(k) + Σ ... <= hi for every k and Δ, and sup >= |that|.
+
+    The signed ends: with S(k) = the float spread (every term of `total` below minus
+    |ĉ|) scaled by 1 + 2ku like the sup, the exact value lies in ĉ(k) ± S(k); the ends
+    are taken exactly in rationals at the k where the float ĉ ± S is extreme, plus a
+    slack of 4u max(|ĉ| + S) for the float ranking of k.
+    """
     n = len(base_mid)
     if n == 0:
-        return Fraction(0)
+        return Fraction(0), Fraction(0), Fraction(0)
     nt = len(terms)
     center = np.array(base_mid, dtype=float)  # ĉ, recursive float summation
     absterms = np.abs(base_mid)  # P
@@ -333,7 +347,15 @@ def _sup(base_mid: np.ndarray, base_rad: np.ndarray,
     k = 2 * nt + 8
     if k * _U > Fraction(1, 4):
         raise ValueError("too many coefficients for the rounding-error bound")
-    return Fraction(top) * (1 + 2 * k * _U) + _TINY
+    sup = Fraction(top) * (1 + 2 * k * _U) + _TINY
+    spread = (extra + g * absterms) * (1 + 4 * k * float(_U))
+    slack = Fraction(float(np.max(np.abs(center) + spread))) * 4 * _U + _TINY
+    i_hi = int(np.argmax(center + spread))
+    i_lo = int(np.argmin(center - spread))
+    scale = 1 + 2 * k * _U
+    hi = Fraction(float(center[i_hi])) + Fraction(float(spread[i_hi])) * scale + slack
+    lo = Fraction(float(center[i_lo])) - Fraction(float(spread[i_lo])) * scale - slack
+    return lo, hi, sup
 
 
 def v_sup(enc: ReferenceEnclosure, box: Sequence[tuple[Fraction, Fraction]], na: int) -> Fraction:
@@ -343,6 +365,17 @@ def v_sup(enc: ReferenceEnclosure, box: Sequence[tuple[Fraction, Fraction]], na:
     terms = [(iv_, 1.0, p["y_mid"], p["y_rad"], i) for i, iv_ in enumerate(da, start=1)]
     terms += [(iv_, -1.0, p["u_mid"], p["u_rad"], j) for j, iv_ in enumerate(dc, start=1)]
     return _sup(enc.r0_mid, enc.r0_rad, terms)
+
+
+def v_cumsum_range(enc: ReferenceEnclosure, box: Sequence[tuple[Fraction, Fraction]],
+                   na: int) -> tuple[Fraction, Fraction]:
+    """(lo, hi) with lo <= Σ_{j<k} v(j;θ) <= hi for 0 <= k <= N and θ in the box, proved."""
+    da, dc = _offsets(enc, box, na)
+    p = enc._pads
+    terms = [(iv_, 1.0, p["ycum_mid"], p["ycum_rad"], i) for i, iv_ in enumerate(da, start=1)]
+    terms += [(iv_, -1.0, p["ucum_mid"], p["ucum_rad"], j) for j, iv_ in enumerate(dc, start=1)]
+    lo, hi, _ = _bounds(enc.r0cum_mid, enc.r0cum_rad, terms)
+    return lo, hi
 
 
 def v_cumsum_sup(enc: ReferenceEnclosure, box: Sequence[tuple[Fraction, Fraction]],

@@ -182,7 +182,8 @@ def test_lag_family_refuted_for_ptc_and_counterexample_diverges() -> None:
 
 def test_robust_refutation_needs_both_loops_unstable_and_diverges() -> None:
     """(28) with K2 = 1000 is refuted (inside and outside loops unstable) and diverges; K2 = 735
-    (inside unstable, outside marginal) stays bounded in simulation and is not refuted."""
+    (inside unstable, outside marginal) stays bounded in simulation, is not refuted, and is
+    certified by the reaching certificate alone, with a bound its run respects."""
     head = HEAD + '[[plants]]\nname = "K1000"\ncontinuous = { num = [1000.0], den = [0.002, 1.0, 0.0] }\n'
     head += '[[plants]]\nname = "K735"\ncontinuous = { num = [735.0], den = [0.002, 1.0, 0.0] }\n'
     spec = loads(head)
@@ -192,8 +193,15 @@ def test_robust_refutation_needs_both_loops_unstable_and_diverges() -> None:
     assert k1000.counterexample is not None
     assert (k1000.counterexample.spectral_radius_outside or 0) > 1
     assert run(spec, "K1000", "robust").diverged
-    assert k735.verdict is Verdict.INCONCLUSIVE
-    assert not run(spec, "K735", "robust").diverged
+    trace = run(spec, "K735", "robust")
+    assert not trace.diverged
+    assert float(np.max(np.abs(trace.s))) > 5 * float(spec.design.Phi)  # far outside the layer
+    assert k735.verdict is Verdict.CERTIFIED
+    assert k735.certified_by == {"reaching": 1}
+    assert k735.tracking_error is not None
+    assert k735.s_ultimate is not None
+    assert float(np.max(np.abs(trace.e))) <= float(k735.tracking_error)
+    assert float(np.max(np.abs(trace.s))) <= float(k735.s_ultimate)
 
 
 def test_table_names_verdict_and_counterexample(certs: dict[str, LmiCertificate]) -> None:
