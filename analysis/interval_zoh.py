@@ -34,7 +34,7 @@ from mpmath import iv
 
 from slidecert.errors import SpecError
 
-__all__ = ["IV_DPS", "Box", "DiscreteBox", "zoh_box"]
+__all__ = ["IV_DPS", "Box", "DiscreteBox", "ZohPolytope", "zoh_box", "zoh_polytope"]
 
 IV_DPS = 40
 """Working precision (decimal digits) of the interval computation."""
@@ -239,13 +239,9 @@ def _dot(row: Sequence[_Dual], vec: Sequence[_Dual]) -> _Dual:
     return acc
 
 
-def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
-            field: str = "families") -> DiscreteBox:
-    """Box of ARX coefficients (a, c) containing the ZOH of every num(s)/den(s) in the box.
-
-    ``num`` and ``den`` are intervals on coefficients in descending powers of s (as in
-    :class:`slidecert.spec.Family`); degenerate intervals give a single plant.
-    """
+def _mean_value(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
+                field: str) -> tuple[list[Interval], list[int], list[_Dual], list[_Dual] | None, int]:
+    """(coeffs, free, f over the box with J(box), f at the centre with J(centre), n)."""
     den = list(den)
     num = list(num)
     while num and num[0] == (0, 0):
@@ -256,29 +252,40 @@ def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
     n = len(den) - 1
     if n < 1 or not num or len(num) > n:
         raise SpecError(f"{field}.continuous.num", "the members must be strictly proper, order >= 1")
+    coeffs = list(num) + den
+    free = [i for i, (lo, hi) in enumerate(coeffs) if lo != hi]
+    k = len(free)
+
+    def duals(point: bool) -> list[_Dual]:
+        out = []
+        for i, (lo, hi) in enumerate(coeffs):
+            g = [iv.mpf(0)] * k
+            if i in free:
+                g[free.index(i)] = iv.mpf(1)
+                val = _iv((lo + hi) / 2, (lo + hi) / 2) if point else _iv(lo, hi)
+            else:
+                val = _iv(lo, hi)
+            out.append(_Dual(val, g))
+        return out
+
+    whole = _zoh_duals(duals(False)[:len(num)], duals(False)[len(num):], Ts, k)
+    mid = _zoh_duals(duals(True)[:len(num)], duals(True)[len(num):], Ts, k) if k else None
+    return coeffs, free, whole, mid, n
+
+
+def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
+            field: str = "families") -> DiscreteBox:
+    """Box of ARX coefficients (a, c) containing the ZOH of every num(s)/den(s) in the box.
+
+    ``num`` and ``den`` are intervals on coefficients in descending powers of s (as in
+    :class:`slidecert.spec.Family`); degenerate intervals give a single plant.
+    """
     saved = iv.dps
     iv.dps = IV_DPS
     try:
-        coeffs = list(num) + den
-        free = [i for i, (lo, hi) in enumerate(coeffs) if lo != hi]
-        k = len(free)
-
-        def duals(point: bool) -> list[_Dual]:
-            out = []
-            for i, (lo, hi) in enumerate(coeffs):
-                g = [iv.mpf(0)] * k
-                if i in free:
-                    g[free.index(i)] = iv.mpf(1)
-                    val = _iv((lo + hi) / 2, (lo + hi) / 2) if point else _iv(lo, hi)
-                else:
-                    val = _iv(lo, hi)
-                out.append(_Dual(val, g))
-            return out
-
-        whole = _zoh_duals(duals(False)[:len(num)], duals(False)[len(num):], Ts, k)
+        coeffs, free, whole, mid, n = _mean_value(num, den, Ts, field)
         result = []
-        if k:  # mean-value form: f(mid) + J(box) (box - mid), intersected with f(box)
-            mid = _zoh_duals(duals(True)[:len(num)], duals(True)[len(num):], Ts, k)
+        if mid is not None:  # mean-value form: f(mid) + J(box) (box - mid), intersected with f(box)
             radius = [_iv(-(coeffs[i][1] - coeffs[i][0]) / 2, (coeffs[i][1] - coeffs[i][0]) / 2)
                       for i in free]
             for f_box, f_mid in zip(whole, mid, strict=True):
@@ -288,8 +295,86 @@ def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
                 result.append(iv.mpf([lo, hi]))
         else:
             result = [f.v for f in whole]
-        n = len(den) - 1
         return DiscreteBox(a=tuple(_endpoints(x) for x in result[:n]),
                            c=tuple(_endpoints(x) for x in result[n:]))
+    finally:
+        iv.dps = saved
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ZohPolytope:
+    """θ(p) ∈ centre + Σ_t G_t δ_t + R for every member p = centre_p + δ r, |δ_t| <= 1.
+
+    The first-order (mean-value) form keeps what a box loses, the correlation of the a_i
+    and c_j through the few physical parameters: by the mean value theorem, per
+    coefficient, θ_i(p) = θ_i(p_c) + J_i(ξ)(p - p_c) with J_i(ξ) in the interval Jacobian
+    J(box), so θ(p) - centre - J_m (p - p_c) lies in R = (θ(p_c) - centre) +
+    (J(box) - J_m)[-r, r], J_m the rational midpoint of J(p_c).  ``generators`` are the
+    columns J_m r.
+    """
+
+    n: int
+    centre: tuple[Fraction, ...]
+    generators: tuple[tuple[Fraction, ...], ...]
+    remainder: Box
+
+    def vertices(self, *, integrator: bool = False) -> list[list[Fraction]]:
+        """Vertices of the polytope (a superset of its extreme points).
+
+        ``integrator``: every member has A_t(1) = 0; a_n = -1 - Σ_{i<n} a_i is then not a
+        coordinate of its own (the polytope lives in the other coordinates).
+        """
+        import itertools
+
+        n = self.n
+        keep = [i for i in range(len(self.centre)) if not (integrator and i == n - 1)]
+        gens = [[g[i] for i in keep] for g in self.generators]
+        gens = [g for g in gens if any(g)]
+        rem = [self.remainder[i] for i in keep]
+        out = []
+        for signs in itertools.product((-1, 1), repeat=len(gens)):
+            base = [self.centre[i] for i in keep]
+            for sgn, g in zip(signs, gens, strict=True):
+                base = [b + sgn * x for b, x in zip(base, g, strict=True)]
+            for corner in itertools.product(*[(lo,) if lo == hi else (lo, hi) for lo, hi in rem]):
+                v = [b + c for b, c in zip(base, corner, strict=True)]
+                if integrator:
+                    a = v[:n - 1]
+                    v = a + [-1 - sum(a, Fraction(0))] + v[n - 1:]
+                out.append(v)
+        return out
+
+
+def zoh_polytope(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
+                 field: str = "families") -> ZohPolytope:
+    """The first-order polytope of :class:`ZohPolytope` for a box of continuous plants."""
+    saved = iv.dps
+    iv.dps = IV_DPS
+    try:
+        coeffs, free, whole, mid, n = _mean_value(num, den, Ts, field)
+        if mid is None:  # one plant: the centre of its tiny enclosure, and the rest
+            vals = [_endpoints(f.v) for f in whole]
+            centre = tuple((lo + hi) / 2 for lo, hi in vals)
+            rem = tuple((lo - c, hi - c) for (lo, hi), c in zip(vals, centre, strict=True))
+            return ZohPolytope(n=n, centre=centre, generators=(), remainder=rem)
+        radius = [(coeffs[i][1] - coeffs[i][0]) / 2 for i in free]
+        centre_l, rem_l = [], []
+        J_m = []
+        for f_box, f_mid in zip(whole, mid, strict=True):
+            lo, hi = _endpoints(f_mid.v)
+            c = (lo + hi) / 2
+            jm = []
+            acc = f_mid.v - _iv(c, c)
+            for J_box, J_mid, r in zip(f_box.g, f_mid.g, radius, strict=True):
+                jlo, jhi = _endpoints(J_mid)
+                j = (jlo + jhi) / 2
+                jm.append(j)
+                acc = acc + (J_box - _iv(j, j)) * _iv(-r, r)
+            centre_l.append(c)
+            rem_l.append(_endpoints(acc))
+            J_m.append(jm)
+        gens = tuple(tuple(J_m[i][t] * radius[t] for i in range(len(whole)))
+                     for t in range(len(free)))
+        return ZohPolytope(n=n, centre=tuple(centre_l), generators=gens, remainder=tuple(rem_l))
     finally:
         iv.dps = saved

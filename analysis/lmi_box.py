@@ -20,8 +20,8 @@ affine in θ, so the vertices suffice (convexity).  The law (24) has no ψ: its 
 the region LMI are dropped.  From x(0) = 0 (the run starts at rest, y_m(0) = 0) the
 state stays in E, so |y - y_m| <= sqrt(Q_11) and |s| <= sqrt(c Q c^T) at every step.
 
-Only an OPTIMAL solver status is used; the solution is rationalized and every LMI is
-re-checked in exact rational arithmetic (LDL^T).  Anything else is not a certificate.
+A solution the solver calls optimal or almost optimal is rationalized and every LMI is
+re-checked in exact rational arithmetic (LDL^T); only what passes is a certificate.
 """
 
 from __future__ import annotations
@@ -44,13 +44,19 @@ MARGIN = 1e-7
 """Strictness asked of the float LMIs (relative), so that rounding keeps them feasible."""
 _ALPHA_STEPS = 9
 _RECHECKS = 3
+_CANDIDATE = ("optimal", "optimal_inaccurate")
+"""Solver statuses whose solution is handed to the exact re-check.  The re-check decides,
+not the status: Clarabel often stops at "almost solved" on these ill-scaled SDPs (Q's
+entries span 1e4) with a solution that passes it, and the best bounds are among them."""
+_STRICTER = (10 * MARGIN, 100 * MARGIN, 1000 * MARGIN, 10000 * MARGIN)
+"""Margins tried, in turn, at an α whose solution did not survive the exact re-check."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BoxLmi:
     """Outcome of the vertex LMIs of one box."""
 
-    solved: bool  # an OPTIMAL solution was found
+    solved: bool  # a candidate (optimal or almost optimal) solution was found
     rechecked: bool  # ... and it passed the exact rational re-check
     status: str
     alpha: Fraction | None = None
@@ -84,14 +90,13 @@ def _blocks(loop: LureLoop, theta: Sequence[Fraction], V_bar: Fraction):  # type
 
 
 def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
-           scale: np.ndarray, margin: float = MARGIN):  # type: ignore[no-untyped-def]
-    """The float SDP (coordinates x = T z, T = diag(scale)) with α a parameter; min Q_11."""
+           T: np.ndarray, margin: float = MARGIN):  # type: ignore[no-untyped-def]
+    """The float SDP (coordinates x = T z) with α a parameter; min Q_11."""
     import cvxpy as cp
 
     nx = loop.nx
     robust = loop.law is Law.ROBUST
-    T = np.diag(scale)
-    Ti = np.diag(1 / scale)
+    Ti = np.linalg.inv(T)
     alpha = cp.Parameter(nonneg=True)
     Qz = cp.Variable((nx, nx), symmetric=True)
     cons = [Qz >> margin * np.eye(nx)]
@@ -130,12 +135,13 @@ def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
     if robust:
         assert S is not None
         cons.append(S >= eps)
-    prob = cp.Problem(cp.Minimize(Qz[0, 0] * float(scale[0]) ** 2), cons)
+    t0 = T[0, :]
+    prob = cp.Problem(cp.Minimize(t0 @ Qz @ t0), cons)
     return prob, alpha, Qz, Y, S, T
 
 
 def _solve(built, alpha_value: float):  # type: ignore[no-untyped-def]
-    """Solve the built SDP for one α; only an OPTIMAL status gives a solution."""
+    """Solve the built SDP for one α; an optimal or almost optimal status gives a candidate."""
     import cvxpy as cp
 
     prob, alpha, Qz, Y, S, T = built
@@ -146,12 +152,12 @@ def _solve(built, alpha_value: float):  # type: ignore[no-untyped-def]
             prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError:
         return "solver_error", None, None, None
-    if prob.status != cp.OPTIMAL or Qz.value is None:
+    if prob.status not in _CANDIDATE or Qz.value is None:
         return str(prob.status), None, None, None
-    Qx = T @ Qz.value @ T
-    Yx = (Y.value @ T) if Y is not None and Y.value is not None else None
+    Qx = T @ Qz.value @ T.T
+    Yx = (Y.value @ T.T) if Y is not None and Y.value is not None else None
     Sv = float(S.value) if S is not None and S.value is not None else None
-    return "optimal", Qx, Yx, Sv
+    return str(prob.status), Qx, Yx, Sv
 
 
 def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
@@ -202,15 +208,18 @@ def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
 
 
 def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: Fraction,
-              rho_max: float) -> BoxLmi:
+              rho_max: float, *, thetas: list[list[Fraction]] | None = None) -> BoxLmi:
     """Search α in (ρ_max², 1), solve the vertex SDP, rationalize and re-check exactly.
 
     ``rho_max`` is the largest spectral radius of A(θ) over the vertices (floats); the
-    S-procedure needs α > ρ(A(θ))² at every vertex.
+    S-procedure needs α > ρ(A(θ))² at every vertex.  ``thetas``: the vertices of a
+    polytope containing the members, used instead of the box's (e.g. with a_n eliminated
+    for plants with an integrator, :func:`slidecert.analysis.lmi_reaching.integrator_vertices`).
     """
-    exact_vertices = vertices(box)
+    exact_vertices = vertices(box) if thetas is None else thetas
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
-    float_vertices = exact_vertices if width > 1e-20 else [[(lo + hi) / 2 for lo, hi in box]]
+    centre = [sum(c, Fraction(0)) / len(exact_vertices) for c in zip(*exact_vertices, strict=True)]
+    float_vertices = exact_vertices if width > 1e-20 else [centre]
     if rho_max >= 1:
         return BoxLmi(solved=False, rechecked=False, status="a vertex loop has spectral radius >= 1")
     scale = np.ones(loop.nx)
@@ -219,28 +228,42 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     lo = rho_max ** 2
     status = "infeasible"
     found = None
-    for margin in (MARGIN, 100 * MARGIN):  # a larger margin when rounding breaks the first
-        built = _build(loop, float_vertices, V_bar, scale, margin)
-        candidates = []
-        for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
-            alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
-            st, Qx, Yx, Sv = _solve(built, alpha)
-            if st == "optimal" and Qx is not None:
-                candidates.append((float(Qx[0, 0]), alpha, Qx, Yx, Sv))
-            elif not candidates:
-                status = st
-        candidates.sort(key=lambda c: c[0])
-        for _, alpha_f, Qx, Yx, Sv in candidates[:_RECHECKS]:
-            alpha_r = Fraction(alpha_f)
-            Q = [[Fraction(float(x)) for x in row] for row in (Qx + Qx.T) / 2]
-            Y = [Fraction(float(x)) for x in np.ravel(Yx)] if Yx is not None else None
-            S = Fraction(Sv) if Sv is not None else None
-            if _exact_check(loop, exact_vertices, V_bar, alpha_r, Q, Y, S):
-                found = (alpha_r, Q)
+    built_at: dict[float, object] = {}
+
+    def built(margin: float):  # type: ignore[no-untyped-def]
+        if margin not in built_at:
+            built_at[margin] = _build(loop, float_vertices, V_bar, np.diag(scale), margin)
+        return built_at[margin]
+
+    def exact(alpha_f: float, Qx, Yx, Sv) -> tuple[Fraction, Matrix] | None:  # type: ignore[no-untyped-def]
+        alpha_r = Fraction(alpha_f)
+        Q = [[Fraction(float(x)) for x in row] for row in (Qx + Qx.T) / 2]
+        Y = [Fraction(float(x)) for x in np.ravel(Yx)] if Yx is not None else None
+        S = Fraction(Sv) if Sv is not None else None
+        return (alpha_r, Q) if _exact_check(loop, exact_vertices, V_bar, alpha_r, Q, Y, S) else None
+
+    candidates = []
+    for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
+        alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
+        st, Qx, Yx, Sv = _solve(built(MARGIN), alpha)
+        if st in _CANDIDATE and Qx is not None:
+            candidates.append((float(Qx[0, 0]), alpha, Qx, Yx, Sv))
+        elif not candidates:
+            status = st
+    candidates.sort(key=lambda c: c[0])
+    for _, alpha_f, Qx, Yx, Sv in candidates[:_RECHECKS]:
+        found = exact(alpha_f, Qx, Yx, Sv)
+        # rounding broke it: the same α with a stricter float LMI (the solver's tolerance is
+        # relative, Q's entries are not of one size)
+        for margin in _STRICTER:
+            if found is not None:
                 break
-            status = "exact re-check failed"
+            st, Qx, Yx, Sv = _solve(built(margin), alpha_f)
+            if st in _CANDIDATE and Qx is not None:
+                found = exact(alpha_f, Qx, Yx, Sv)
         if found is not None:
             break
+        status = "exact re-check failed"
     if found is None:
         return BoxLmi(solved=status == "exact re-check failed", rechecked=False, status=status,
                       V_bar=V_bar)

@@ -3,8 +3,9 @@
 For each explicit true plant (``[[plants]]``) and each family (``[[families]]``, a box of
 continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``):
 
-1. the continuous box is mapped to a box of discrete ARX coefficients containing every
-   member's ZOH (:func:`slidecert.analysis.interval_zoh.zoh_box`);
+1. the continuous box is mapped to a polytope of discrete ARX coefficients containing
+   every member's ZOH (:func:`slidecert.analysis.interval_zoh.zoh_polytope`, the first-order
+   form; a_n = -1 - Σ a_i eliminated when every member has an integrator);
 2. the reference enters the deviation loop (:mod:`slidecert.analysis.lure`) through
    v = A_t y_m - C_t u°, whose sup over the run and the box is V̄, proved by
    :mod:`slidecert.analysis.reference_bound` (u° in interval arithmetic);
@@ -37,7 +38,7 @@ import numpy as np
 from slidecert.errors import SpecError
 
 from .certificate import Verdict
-from .interval_zoh import Box, zoh_box
+from .interval_zoh import Box, zoh_box, zoh_polytope
 from .lmi_box import solve_box, vertices
 from .lmi_reaching import integrator_vertices, solve_reaching
 from .lure import (
@@ -188,12 +189,22 @@ class _Outcome:
 
 
 def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
-                 counters: list[int]) -> tuple[_Outcome, Fraction]:
+                 counters: list[int], thetas: list[list[Fraction]] | None = None,
+                 ) -> tuple[_Outcome, Fraction]:
     """The invariant ellipsoid of the whole loop; for (28), the reaching certificate when
-    that fails (runs leaving the boundary layer)."""
+    that fails (runs leaving the boundary layer).  ``thetas``: vertices of a polytope
+    inside ``box`` containing the members (default: the box's, a_n eliminated for an
+    integrator); v is affine in θ, so its bounds over the polytope are those at the vertices."""
     loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
-    V = _v_bar(ctx, box, na)
-    res = solve_box(loop, box, V, _rho_max(ctx, box, na, L))
+    if thetas is None:
+        thetas = integrator_vertices(box, na) if integrator else vertices(box)
+        V = _v_bar(ctx, box, na)
+        cumsum = _cumsum(ctx, box, na)
+    else:
+        V = max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas)
+        ends = [_cumsum(ctx, tuple((t, t) for t in th), na) for th in thetas]
+        cumsum = (min(e[0] for e in ends), max(e[1] for e in ends))
+    res = solve_box(loop, box, V, _rho_max(ctx, thetas, na, L), thetas=thetas)
     if res.rechecked:
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=res.status,
@@ -204,8 +215,7 @@ def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
     if ctx.law is not Law.ROBUST:
         return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
-    thetas = integrator_vertices(box, na) if integrator else vertices(box)
-    reach = solve_reaching(loop, thetas, V, _cumsum(ctx, box, na), integrator=integrator,
+    reach = solve_reaching(loop, thetas, V, cumsum, integrator=integrator,
                            tiny=width <= 1e-20)
     if reach.rechecked:
         counters[0] += 1
@@ -271,10 +281,10 @@ def _cumsum(ctx: _Context, box: Box, na: int) -> tuple[Fraction, Fraction]:
     return v_cumsum_range(ctx.enc, box, na)
 
 
-def _rho_max(ctx: _Context, box: Box, na: int, L: int) -> float:
+def _rho_max(ctx: _Context, thetas: list[list[Fraction]], na: int, L: int) -> float:
     loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
     best = 0.0
-    for v in vertices(box):
+    for v in thetas:
         A = np.array([[float(x) for x in row] for row in loop.matrices(v)[0]])
         best = max(best, float(np.max(np.abs(np.linalg.eigvals(A)))))
     return best
@@ -335,7 +345,12 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             if ce is not None:
                 return ce, None, Fraction(0)
         box = zoh_box(bnum, bden, ctx.Ts, field=name).theta
-        res, V = _certify_box(ctx, box, na, L, integrator, counters)
+        thetas = None
+        if any(lo != hi for lo, hi in bnum + bden):  # the first-order polytope keeps the
+            # correlation of the coefficients through the physical parameters: the box's
+            # corners are plants no member is near (e.g. a's from one T2, c's from another)
+            thetas = zoh_polytope(bnum, bden, ctx.Ts, field=name).vertices(integrator=integrator)
+        res, V = _certify_box(ctx, box, na, L, integrator, counters, thetas)
         return None, res, V
 
     queue: list[Cbox] = [(num, den)]

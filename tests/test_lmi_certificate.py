@@ -219,12 +219,14 @@ PLANT_63 = HEAD + ('[[plants]]\nname = "parameter (63)"\n'
                    "continuous = { num = [150.0], den = [0.005, 1.0, 0.0] }\n")
 
 
-@pytest.mark.parametrize("status", [cp.OPTIMAL_INACCURATE, cp.USER_LIMIT])
+@pytest.mark.parametrize("status", [cp.USER_LIMIT, cp.INFEASIBLE_INACCURATE, cp.SOLVER_ERROR])
 def test_non_optimal_box_sdp_is_never_certified(monkeypatch: pytest.MonkeyPatch,
                                                 certs: dict[str, LmiCertificate],
                                                 status: str) -> None:
     """(63) under (24) is certified (control, test_paper_plants_verdicts); when every SDP is
-    solved for real but reported as ``status``, the same plant is inconclusive."""
+    solved for real but reported as ``status``, the same plant is inconclusive.  (An
+    almost-optimal status does hand its solution to the exact re-check, which decides:
+    test_failed_exact_recheck_of_a_box_is_never_certified.)"""
     assert _set(certs["ptc"], "parameter (63)").verdict is Verdict.CERTIFIED
 
     def solve(self, *args, **kwargs):  # type: ignore[no-untyped-def]

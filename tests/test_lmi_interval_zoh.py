@@ -81,3 +81,58 @@ def test_leading_interval_through_zero_is_refused() -> None:
     with pytest.raises(SpecError, match="leading denominator"):
         zoh_box([(Fraction(1), Fraction(1))], [(Fraction(-1), Fraction(1)), (Fraction(1), Fraction(1))],
                 Ts)
+
+
+def _in_polytope(theta: list[Fraction], poly, p: list[Fraction]) -> bool:  # type: ignore[no-untyped-def]
+    """θ - centre - Σ δ_t G_t ∈ R, δ the member's normalized offset (the polytope's claim)."""
+    res = [t - c - sum((d * g[i] for d, g in zip(p, poly.generators, strict=True)), Fraction(0))
+           for i, (t, c) in enumerate(zip(theta, poly.centre, strict=True))]
+    return all(lo <= r <= hi for r, (lo, hi) in zip(res, poly.remainder, strict=True))
+
+
+FAMILY_NUM = [(Fraction(150), Fraction(160))]
+FAMILY_DEN = [(Fraction(2, 1000), Fraction(5, 1000)), (Fraction(1), Fraction(1)), (Fraction(0), Fraction(0))]
+
+
+@given(st.fractions(-1, 1), st.fractions(-1, 1))
+def test_polytope_encloses_members(dk: Fraction, dt: Fraction) -> None:
+    """Every member of the example's family lies in the first-order polytope."""
+    from slidecert.analysis.interval_zoh import zoh_polytope
+
+    poly = zoh_polytope(FAMILY_NUM, FAMILY_DEN, Ts)
+    K2 = Fraction(155) + 5 * dk
+    T2 = Fraction(35, 10000) + Fraction(15, 10000) * dt
+    assert _in_polytope(_theta([K2], [T2, Fraction(1), Fraction(0)]), poly, [dk, dt])
+
+
+@given(st.fractions(-1, 1), st.fractions(-1, 1), st.fractions(-1, 1))
+def test_polytope_encloses_third_order_members(dk: Fraction, dt: Fraction, dl: Fraction) -> None:
+    """Also for a third-order family with an unmodelled lag and two free coefficients."""
+    from slidecert.analysis.interval_zoh import zoh_polytope
+
+    num = [(Fraction(155), Fraction(160))]
+    den = [(Fraction(5, 10**6), Fraction(7, 10**6)), (Fraction(4, 1000), Fraction(5, 1000)),
+           (Fraction(1), Fraction(1)), (Fraction(0), Fraction(0))]
+    poly = zoh_polytope(num, den, Ts)
+    K2 = Fraction(315, 2) + Fraction(5, 2) * dk
+    a3 = Fraction(6, 10**6) + Fraction(1, 10**6) * dt
+    a2 = Fraction(45, 10000) + Fraction(5, 10000) * dl
+    assert _in_polytope(_theta([K2], [a3, a2, Fraction(1), Fraction(0)]), poly, [dk, dt, dl])
+
+
+def test_polytope_needs_its_remainder_and_vertices_keep_the_integrator() -> None:
+    """Without the remainder R (the first-order part alone) members fall outside, so R is
+    not decoration; with a_n eliminated every vertex has A_t(1) = 0 exactly."""
+    import dataclasses
+
+    from slidecert.analysis.interval_zoh import zoh_polytope
+
+    poly = zoh_polytope(FAMILY_NUM, FAMILY_DEN, Ts)
+    flat = dataclasses.replace(poly, remainder=tuple((Fraction(0), Fraction(0)) for _ in poly.remainder))
+    theta = _theta([Fraction(160)], [Fraction(2, 1000), Fraction(1), Fraction(0)])
+    assert _in_polytope(theta, poly, [Fraction(1), Fraction(-1)])
+    assert not _in_polytope(theta, flat, [Fraction(1), Fraction(-1)])
+    verts = poly.vertices(integrator=True)
+    assert len(verts) == 4 * 8  # 2 generators x a box in (a_1, c_1, c_2)
+    assert all(1 + v[0] + v[1] == 0 for v in verts)
+    assert len(poly.vertices()) == 4 * 16
