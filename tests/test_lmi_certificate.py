@@ -260,3 +260,32 @@ def test_failed_exact_recheck_of_a_box_is_never_certified(monkeypatch: pytest.Mo
     assert cert.verdict is Verdict.INCONCLUSIVE
     assert cert.exact_rechecked == 0
     assert cert.exact_failed == 1
+
+
+@pytest.mark.slow  # the example's family at the CLI default budget: ~35 s (24), ~75 s (28)
+@pytest.mark.parametrize("law", ["ptc", "robust"])
+def test_example_family_certified_at_default_budget_and_monte_carlo_within_bounds(law: str) -> None:
+    """The README's family K2 in [150,160], T2 in [0.002,0.005] is certified with the default
+    budget under both laws; 200 random members over the whole run never
+    exceed the certified |y - y_m| and |s|, and the worst member comes within 3x of them."""
+    spec = loads(EXAMPLE.read_text())
+    cert = certify_lmi(spec, controller=law, include_plants=False)
+    (res,) = cert.sets
+    assert res.verdict is Verdict.CERTIFIED, res.notes
+    assert res.tracking_error is not None
+    assert res.s_ultimate is not None
+    assert spec.plant.Ts is not None
+    draw = draw_members(spec.families, 200, float(spec.plant.Ts), seed=11)
+    ctrl = controller_coefficients(spec.plant, spec.design)
+    from slidecert.analysis.reference import reference_signal
+
+    T = spec.reference.steps
+    y_m = reference_signal(spec.reference, T + ctrl.d)
+    batch = run_batch(ctrl, draw.a, draw.c, Controller(law), y_m,
+                      sigma=float(spec.uncertainty.sigma), y_bound=1e9, steady_start=0, record=True)
+    e = batch.rec[0] - y_m[None, :T]
+    assert np.all(batch.diverged_at < 0)
+    e_max, s_max = float(np.max(np.abs(e))), float(np.max(np.abs(batch.rec[2])))
+    assert e_max <= float(res.tracking_error)
+    assert s_max <= float(res.s_ultimate)
+    assert float(res.tracking_error) <= 3 * e_max
