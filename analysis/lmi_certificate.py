@@ -321,61 +321,119 @@ def _volume(num: list[tuple[Fraction, Fraction]], den: list[tuple[Fraction, Frac
     return out
 
 
+def _process_box(ctx: _Context, name: str, na: int, L: int, integrator: bool,
+                 bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+                 ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
+    """One box of a family: its members' refutation check, then its certificate.
+
+    Returns (counterexample, outcome, V̄, [re-checks passed, failed]); module-level so
+    that a worker process can run it.
+    """
+    counters = [0, 0]
+    for pnum, pden in _corners(bnum, bden):
+        if pden[0] == 0:
+            continue
+        tf = zoh(list(pnum), list(pden), ctx.Ts)
+        theta = _theta_of(tf.A, tf.B, tf.d, L)
+        ce = _member_check(ctx, name, theta, na, L, tuple(pnum), tuple(pden))
+        if ce is not None:
+            return ce, None, Fraction(0), counters
+    box = zoh_box(bnum, bden, ctx.Ts, field=name).theta
+    thetas = None
+    if any(lo != hi for lo, hi in bnum + bden):  # the first-order polytope keeps the
+        # correlation of the coefficients through the physical parameters: the box's
+        # corners are plants no member is near (e.g. a's from one T2, c's from another)
+        thetas = zoh_polytope(bnum, bden, ctx.Ts, field=name).vertices(integrator=integrator)
+    res, V = _certify_box(ctx, box, na, L, integrator, counters, thetas)
+    return None, res, V, counters
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+
+
+class _Mapper:
+    """Boxes processed in worker processes (``SLIDECERT_WORKERS``, default the CPU count,
+    at most 4; 1 = in this process).  Each box is independent and deterministic, so the
+    results are those of a serial run, in the same order."""
+
+    def __init__(self) -> None:
+        import os
+
+        env = os.environ.get("SLIDECERT_WORKERS", "")
+        self.workers = int(env) if env.isdigit() and int(env) > 0 else min(4, os.cpu_count() or 1)
+        self._pool: Any = None
+
+    def map(self, fn: Any, items: list[tuple[Any, ...]]) -> list[Any]:
+        if self.workers <= 1 or len(items) < 2:
+            return [fn(*it) for it in items]
+        if self._pool is None:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(max_workers=self.workers,
+                                             mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_ignore_sigint)
+        futures = [self._pool.submit(fn, *it) for it in items]
+        return [f.result() for f in futures]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
 def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             den: list[tuple[Fraction, Fraction]], kind: str, max_boxes: int,
-            counters: list[int], refine: int = 0) -> SetResult:
-    """Branch and bound over the continuous box; then refine the loosest certified boxes."""
+            counters: list[int], refine: int = 0, mapper: _Mapper | None = None) -> SetResult:
+    """Branch and bound over the continuous box (breadth first, a level at a time); then
+    refine the loosest certified boxes."""
     n = len(den) - 1
     na, L = n, n
     integrator = den[-1] == (0, 0)  # every member has a pole at s = 0, so A_t(1) = 0
     Cbox = tuple[list[tuple[Fraction, Fraction]], list[tuple[Fraction, Fraction]]]
     processed = 0
     notes: list[str] = []
+    mapper = mapper if mapper is not None else _Mapper()
 
-    def process(bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
-                ) -> tuple[Counterexample | None, Any, Fraction]:
+    def process_all(boxes: list[Cbox]) -> list[tuple[Counterexample | None, Any, Fraction]]:
         nonlocal processed
-        processed += 1
-        for pnum, pden in _corners(bnum, bden):
-            if pden[0] == 0:
-                continue
-            tf = zoh(list(pnum), list(pden), ctx.Ts)
-            theta = _theta_of(tf.A, tf.B, tf.d, L)
-            ce = _member_check(ctx, name, theta, na, L, tuple(pnum), tuple(pden))
-            if ce is not None:
-                return ce, None, Fraction(0)
-        box = zoh_box(bnum, bden, ctx.Ts, field=name).theta
-        thetas = None
-        if any(lo != hi for lo, hi in bnum + bden):  # the first-order polytope keeps the
-            # correlation of the coefficients through the physical parameters: the box's
-            # corners are plants no member is near (e.g. a's from one T2, c's from another)
-            thetas = zoh_polytope(bnum, bden, ctx.Ts, field=name).vertices(integrator=integrator)
-        res, V = _certify_box(ctx, box, na, L, integrator, counters, thetas)
-        return None, res, V
+        processed += len(boxes)
+        out = []
+        for ce, res, V, cnt in mapper.map(_process_box, [(ctx, name, na, L, integrator, b, d)
+                                                         for b, d in boxes]):
+            counters[0] += cnt[0]
+            counters[1] += cnt[1]
+            out.append((ce, res, V))
+        return out
 
     queue: list[Cbox] = [(num, den)]
     leaves: list[tuple[Cbox, Any, Fraction, bool]] = []  # (box, result, V, refinable)
     undecided: list[Cbox] = []
     while queue:
-        bnum, bden = queue.pop(0)
-        ce, res, V = process(bnum, bden)
-        if ce is not None:
-            notes.append("the counterexample's coefficients are its 60-digit ZOH values "
-                         "(relative error <= 1e-45, far below its margin rho - 1)")
-            return SetResult(name=name, kind=kind, verdict=Verdict.REFUTED,
-                             certified=len(leaves), refuted=1,
-                             inconclusive=len(undecided) + len(queue), s_ultimate=None,
-                             tracking_error=None, V_bar=None, counterexample=ce,
-                             notes=tuple(notes))
-        if res.rechecked:
-            leaves.append(((bnum, bden), res, V, True))
-            continue
-        splittable = any(lo != hi for lo, hi in bnum + bden)
-        if splittable and processed + len(queue) + 2 <= max_boxes:
-            queue.extend(_split(bnum, bden))
-        else:
-            undecided.append((bnum, bden))
-            notes.append(f"a box was left undecided: {res.status}")
+        level, queue = queue, []
+        for k, ((bnum, bden), (ce, res, V)) in enumerate(zip(level, process_all(level), strict=True)):
+            if ce is not None:
+                notes.append("the counterexample's coefficients are its 60-digit ZOH values "
+                             "(relative error <= 1e-45, far below its margin rho - 1)")
+                return SetResult(name=name, kind=kind, verdict=Verdict.REFUTED,
+                                 certified=len(leaves), refuted=1,
+                                 inconclusive=len(undecided) + len(level) - k - 1 + len(queue),
+                                 s_ultimate=None, tracking_error=None, V_bar=None,
+                                 counterexample=ce, notes=tuple(notes))
+            if res.rechecked:
+                leaves.append(((bnum, bden), res, V, True))
+                continue
+            splittable = any(lo != hi for lo, hi in bnum + bden)
+            # the budget of a serial run: boxes processed (this whole level included) plus
+            # boxes waiting, plus the two children
+            if splittable and processed + len(queue) + 2 <= max_boxes:
+                queue.extend(_split(bnum, bden))
+            else:
+                undecided.append((bnum, bden))
+                notes.append(f"a box was left undecided: {res.status}")
     # refinement: split the certified box with the largest bound while the budget allows;
     # the parent's certificate stays valid if a child fails
     refined = 0
@@ -389,7 +447,8 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
         if not any(lo != hi for lo, hi in bnum + bden):
             leaves[i] = ((bnum, bden), parent, Vp, False)
             continue
-        kids = [(child, *process(*child)) for child in _split(bnum, bden)]
+        children = _split(bnum, bden)
+        kids = [(child, *r) for child, r in zip(children, process_all(children), strict=True)]
         if (all(ce is None and res.rechecked for _, ce, res, _ in kids)
                 and max(res.tracking_error for _, _, res, _ in kids) < parent.tracking_error):
             leaves[i:i + 1] = [(child, res, V, True) for child, _, res, V in kids]
@@ -466,9 +525,13 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
             else:
                 sets.append(_discrete_plant(ctx, tp.name, pl, counters))
     if include_families:
-        for fam in spec.families:
-            sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), "family",
-                                max_boxes, counters, refine))
+        mapper = _Mapper()
+        try:
+            for fam in spec.families:
+                sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), "family",
+                                    max_boxes, counters, refine, mapper))
+        finally:
+            mapper.close()
     if any(s.verdict is Verdict.REFUTED for s in sets):
         verdict = Verdict.REFUTED
     elif sets and all(s.verdict is Verdict.CERTIFIED for s in sets):
