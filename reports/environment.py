@@ -42,6 +42,21 @@ def _ljoin(items: Any, sep: str = ", ") -> Latex:
     return Latex(latex_escape(sep).join(_finalize(x) for x in items))
 
 
+_BREAK_AFTER = ("\\slcchar{95}", "-{}", "/", "(", ")", ".")  # escaped _, -, and / ( ) .
+
+
+def _wrap(value: Any) -> Latex:
+    """Escaped text that may break after _ - / ( ) . (a long name in a narrow p-column,
+    e.g. ``parameter_box_around_(63)``, would otherwise run into the next column).
+    LaTeX made by this package is left as it is."""
+    if isinstance(value, Latex):
+        return value
+    text = _finalize(value)
+    for mark in _BREAK_AFTER:
+        text = text.replace(mark, mark + "\\allowbreak{}")
+    return Latex(text)
+
+
 def make_environment() -> jinja2.Environment:
     """The environment loading ``reports/templates/*.tex.j2`` from the installed package."""
     env = jinja2.Environment(
@@ -58,4 +73,5 @@ def make_environment() -> jinja2.Environment:
     env.filters["mnum"] = _mnum
     env.filters["e"] = latex_escape
     env.filters["ljoin"] = _ljoin
+    env.filters["wrap"] = _wrap
     return env

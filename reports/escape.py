@@ -101,7 +101,12 @@ def latex_escape(text: object) -> Latex:
     if isinstance(text, Latex):
         return text
     out: list[str] = []
-    for ch in str(text):
+    accentable = False  # out[-1] is a letter a following combining mark may go on
+    for ch in unicodedata.normalize("NFC", str(text)):
+        if accentable and ch in _ACCENTS:  # a mark with no precomposed form: V̄ -> \\={V}
+            out[-1] = f"\\{_ACCENTS[ch]}{{{out[-1]}}}"
+            continue
+        accentable = ch.isascii() and ch.isalpha()
         if ch in _ASCII:
             out.append(_ASCII[ch])
         elif ch.isascii():
