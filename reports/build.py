@@ -47,7 +47,7 @@ def render(inputs: ReportInputs, *, math_statements: bool = True) -> str:
 
 def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIMEOUT,
                  with_simulation: bool = True, with_search: bool = True,
-                 with_audit: bool = True) -> ReportResult:
+                 with_audit: bool = True, with_lmi: bool = True) -> ReportResult:
     """Render and compile the report of ``spec`` into ``outdir``.
 
     Raises
@@ -61,7 +61,7 @@ def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIME
     out = Path(outdir)
     with tempfile.TemporaryDirectory(prefix="slidecert-fig-") as tmp:
         inputs = gather(spec, Path(tmp), with_simulation=with_simulation,
-                        with_search=with_search, with_audit=with_audit)
+                        with_search=with_search, with_audit=with_audit, with_lmi=with_lmi)
         try:
             done: CompiledReport = compile_report(render(inputs), inputs.figures, out,
                                                   timeout=timeout)
@@ -73,6 +73,6 @@ def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIME
             done = compile_report(render(inputs, math_statements=False), inputs.figures, out,
                                   timeout=timeout)
     missing = tuple(p.name for p in (inputs.certificate, inputs.audit, inputs.simulation,
-                                     inputs.search) if not p.ok)
+                                     inputs.search, inputs.lmi) if not p.ok)
     return ReportResult(pdf=done.pdf, tex=done.tex, figures=done.figures, seconds=done.seconds,
                         engine=done.engine, sections_missing=missing)

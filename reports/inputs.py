@@ -1,9 +1,12 @@
 """The frozen results a report is rendered from, gathered from whichever components exist.
 
-Each component (certificate, audit, simulation, design search) is looked up with
+Each component (certificate, audit, simulation, design search, the LMI certificate of
+``certify --method lmi``) is looked up with
 :func:`importlib.util.find_spec`; when it is not part of this installation the report
 says so ("not available in this version") instead of guessing.  A component that exists
-and fails is an error, not a missing section: its exception propagates.
+and fails is an error, not a missing section: its exception propagates (except a
+:class:`~slidecert.errors.SpecError` of the figures or the LMI certificate, which only says
+the spec lacks what that section needs; the section then says why).
 
 The report never recomputes what a component computes: it calls the component once and
 renders the frozen object it returns.
@@ -22,13 +25,19 @@ from typing import Any
 
 from slidecert.errors import SpecError
 
-__all__ = ["DEPENDENCIES", "NOT_AVAILABLE", "Part", "ReportInputs", "available", "gather", "versions"]
+__all__ = ["DEPENDENCIES", "LMI_LAWS", "NOT_AVAILABLE", "Part", "ReportInputs", "available",
+           "gather", "versions"]
 
 DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarabel",
                 "z3-solver", "jinja2", "matplotlib", "hypothesis")
 """Distributions whose versions the report lists."""
 
 NOT_AVAILABLE = "not available in this version"
+
+LMI_LAWS = ("ptc", "robust")
+"""The laws the LMI section certifies, in the order shown: (24) and (28)."""
+
+LMI_NOT_RUN = "the LMI certificate was not computed for this report"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -53,6 +62,7 @@ class ReportInputs:
     audit: Part
     simulation: Part
     search: Part
+    lmi: Part = field(default_factory=lambda: Part(name="lmi", missing=LMI_NOT_RUN))
     figures: dict[str, Path] = field(default_factory=dict)
     figures_missing: str = ""  # why Figures 5-8 are absent ("" when drawn)
     versions: tuple[tuple[str, str], ...] = ()
@@ -120,6 +130,19 @@ def _search(spec: Any) -> Part:
     return Part(name="search", missing=f"the design search is {NOT_AVAILABLE}")
 
 
+def _lmi(spec: Any) -> Part:
+    """``certify_lmi`` once per law; ``result`` is the tuple of LmiCertificates in the order
+    of :data:`LMI_LAWS` (each carries its ``controller``)."""
+    if not available("slidecert.analysis.lmi_certificate"):
+        return Part(name="lmi", missing=f"the LMI certificate for sets of plants is {NOT_AVAILABLE}")
+    certify_lmi = importlib.import_module("slidecert.analysis.lmi_certificate").certify_lmi
+    try:
+        certs = tuple(certify_lmi(spec, controller=law) for law in LMI_LAWS)
+    except SpecError as exc:  # the spec lacks what the method needs (as for Figures 5-8)
+        return Part(name="lmi", missing=f"the LMI certificate does not apply to this spec: {exc}")
+    return Part(name="lmi", result=certs)
+
+
 def _sim_figures(spec: Any, simulation: Part, outdir: Path) -> tuple[dict[str, Path], str]:
     """Figures 5-8 and, when there are none, why."""
     if not simulation.ok:
@@ -138,7 +161,8 @@ def _sim_figures(spec: Any, simulation: Part, outdir: Path) -> tuple[dict[str, P
 
 
 def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
-           with_search: bool = True, with_audit: bool = True) -> ReportInputs:
+           with_search: bool = True, with_audit: bool = True,
+           with_lmi: bool = True) -> ReportInputs:
     """Run each available component once on ``spec``; figures are written into ``figdir``."""
     from .compile import tex_version
     from .figures import search_figures
@@ -151,10 +175,12 @@ def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
            else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
     search = (_search(spec) if with_search
               else Part(name="search", missing="design search skipped (--no-search)"))
+    lmi = (_lmi(spec) if with_lmi
+           else Part(name="lmi", missing="LMI certificate skipped (--no-lmi)"))
     figures, figures_missing = _sim_figures(spec, sim, figdir)
     if search.ok:
         operating = ((float(cert.result.sigma), float(cert.result.mu0)) if cert.ok else None)
         figures.update(search_figures(search.result, figdir, operating=operating))
     return ReportInputs(spec=spec, certificate=cert, audit=audit, simulation=sim, search=search,
-                        figures=figures, figures_missing=figures_missing, versions=versions(),
+                        lmi=lmi, figures=figures, figures_missing=figures_missing, versions=versions(),
                         tex=tex_version())

@@ -30,6 +30,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="leave out the simulation section (faster)")
     p.add_argument("--no-search", action="store_true", help="leave out the design search")
     p.add_argument("--no-audit", action="store_true", help="leave out the audit of the claims")
+    p.add_argument("--no-lmi", action="store_true",
+                   help="leave out the LMI certificate of both laws (faster: it is most of "
+                        "the report's time on a spec with families)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
     with output_dir(args.output, "-o"):
         result = build_report(spec, args.output, timeout=args.timeout,
                               with_simulation=not args.no_simulation,
-                              with_search=not args.no_search, with_audit=not args.no_audit)
+                              with_search=not args.no_search, with_audit=not args.no_audit,
+                              with_lmi=not args.no_lmi)
     if args.json:
         sys.stdout.write(dumps(result) + "\n")
     else:
