@@ -25,6 +25,7 @@ from .context_evidence import (
     simulation_context,
     verdict_word,
 )
+from .context_lmi import lmi_context
 from .escape import Latex, fmt_num, latex_escape
 from .formulas import poly_latex, substituted, symbolic
 from .inputs import NOT_AVAILABLE, ReportInputs
@@ -245,7 +246,8 @@ def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict
         "toolkit_version": slidecert.__version__,
         "tex": inputs.tex,
         "missing": {p.name: p.missing for p in (inputs.certificate, inputs.audit,
-                                                inputs.simulation, inputs.search)},
+                                                inputs.simulation, inputs.search,
+                                                inputs.lmi)},
         "figures": {name: Latex(f"figures/{path.name}") for name, path in inputs.figures.items()
                     if _SAFE_NAME.fullmatch(path.name)},
         "figure_captions": [(key, Latex(cap)) for key, cap in FIGURE_CAPTIONS],
@@ -265,6 +267,10 @@ def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict
         ctx["sim"] = simulation_context(inputs.simulation.result)
     if inputs.search.ok:
         ctx["search"] = search_context(inputs.search.result)
+    if inputs.lmi.ok:
+        ctx["lmi"] = lmi_context(inputs.lmi.result,
+                                 inputs.certificate.result if inputs.certificate.ok else None,
+                                 inputs.search.result if inputs.search.ok else None)
     if inputs.audit.ok:
         ctx["audit"] = audit_context(inputs.audit.result,
                                      inputs.certificate.result if inputs.certificate.ok else None,
