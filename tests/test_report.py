@@ -6,13 +6,16 @@ import math
 import re
 import subprocess
 import unicodedata
+from fractions import Fraction
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 import slidecert
 from slidecert.analysis.certificate import certify
 from slidecert.cli import main
+from slidecert.reports.inputs import Part, ReportInputs, gather
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "cho_noncircular.toml"
@@ -26,12 +29,37 @@ def _text(pdf: Path) -> str:
     return raw.replace("\u2212", "-")  # math minus -> ASCII
 
 
+def _layout(pdf: Path) -> str:
+    """pdftotext -layout: a table row stays on one line."""
+    raw = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True,
+                         text=True, check=True).stdout
+    return raw.replace("\u2212", "-")
+
+
 @pytest.fixture(scope="module")
-def example_report(tmp_path_factory: pytest.TempPathFactory,
-                   tex_tools: None) -> tuple[Path, str]:
+def example_run(tmp_path_factory: pytest.TempPathFactory,
+                tex_tools: None) -> tuple[Path, str, ReportInputs]:
+    """The CLI's report of the example, once per module, with the ReportInputs it rendered
+    (caught on their way from gather to render, so tests compare against the very objects)."""
+    import slidecert.reports.build as build
+
     out = tmp_path_factory.mktemp("report")
-    assert main(["report", str(EXAMPLE), "-o", str(out)]) == 0
-    return out, _text(out / "report.pdf")
+    seen: list[ReportInputs] = []
+
+    def spy(*args: Any, **kwargs: Any) -> ReportInputs:
+        seen.append(gather(*args, **kwargs))
+        return seen[-1]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(build, "gather", spy)
+        assert main(["report", str(EXAMPLE), "-o", str(out)]) == 0
+    (inputs,) = seen
+    return out, _text(out / "report.pdf"), inputs
+
+
+@pytest.fixture(scope="module")
+def example_report(example_run: tuple[Path, str, ReportInputs]) -> tuple[Path, str]:
+    return example_run[0], example_run[1]
 
 
 def _g6(x: float) -> str:
@@ -39,7 +67,7 @@ def _g6(x: float) -> str:
     return s.split("e")[0]  # the mantissa; the exponent is typeset as x 10^k
 
 
-@pytest.mark.slow  # the fixture runs every component (~15-25 s)
+@pytest.mark.slow  # the fixture runs every component (~2.5 min)
 @needs_tex
 def test_example_writes_pdf_tex_and_figures(example_report: tuple[Path, str]) -> None:
     """report.pdf (several pages, text extractable), report.tex and figures/ exist."""
@@ -53,7 +81,7 @@ def test_example_writes_pdf_tex_and_figures(example_report: tuple[Path, str]) ->
     assert "Noncircular machining" in text
 
 
-@pytest.mark.slow  # the fixture runs every component (~15-25 s)
+@pytest.mark.slow  # the fixture runs every component (~2.5 min)
 @needs_tex
 def test_example_shows_paper_numbers_beside_recomputed(example_report: tuple[Path, str]) -> None:
     """The printed (a1, a2, b0, b1) of Section 4 and the ZOH of (60) recomputed independently."""
@@ -69,7 +97,7 @@ def test_example_shows_paper_numbers_beside_recomputed(example_report: tuple[Pat
         assert _g6(value) in text, value
 
 
-@pytest.mark.slow  # the fixture runs every component (~15-25 s)
+@pytest.mark.slow  # the fixture runs every component (~2.5 min)
 @needs_tex
 def test_example_shows_the_certificate(example_report: tuple[Path, str]) -> None:
     """Verdict, μ0, K_p, F2 and every condition's equation number match the certificate."""
@@ -84,7 +112,7 @@ def test_example_shows_the_certificate(example_report: tuple[Path, str]) -> None
         assert ref in text
 
 
-@pytest.mark.slow  # the fixture runs every component (~15-25 s)
+@pytest.mark.slow  # the fixture runs every component (~2.5 min)
 @needs_tex
 def test_example_lists_versions_and_spec_hash(example_report: tuple[Path, str]) -> None:
     """The provenance table carries the spec's sha256 and the dependencies' versions."""
@@ -110,7 +138,7 @@ def test_title_injection_is_printed_not_executed(tmp_path: Path) -> None:
     spec_path.write_text(spec_text, encoding="utf-8")
     out = tmp_path / "out"
     assert main(["report", str(spec_path), "-o", str(out), "--no-simulation",
-                 "--no-search", "--no-audit"]) == 0
+                 "--no-search", "--no-audit", "--no-lmi"]) == 0
     text = _text(out / "report.pdf")
     flat = text.replace(" ", "")
     assert r"\input{/etc/passwd}$x^2$&#1~50%_a_{b}" in flat
@@ -194,7 +222,7 @@ def test_audit_section_renders_claims_and_refuted_steps(tmp_path: Path) -> None:
     assert "(41)" in text  # the step (41) rests on the refuted (22)
 
 
-@pytest.mark.slow  # the fixture runs every component (~15-25 s)
+@pytest.mark.slow  # the fixture runs every component (~2.5 min)
 @needs_tex
 def test_example_fonts_are_vector_and_figures_are_vector(example_report: tuple[Path, str]
                                                          ) -> None:
@@ -267,7 +295,7 @@ def test_latex_failure_exit_1_first_error_line(tmp_path: Path, monkeypatch: pyte
         "\\documentclass{article}\\begin{document}\\nosuchmacro\\end{document}\n"))
     out = tmp_path / "out"
     status = main(["report", str(EXAMPLE), "-o", str(out), "--no-simulation", "--no-search",
-                   "--no-audit"])
+                   "--no-audit", "--no-lmi"])
     err = capsys.readouterr().err
     assert status == 1
     assert "report.tex:1: Undefined control sequence." in err  # file:line: message
@@ -277,7 +305,7 @@ def test_latex_failure_exit_1_first_error_line(tmp_path: Path, monkeypatch: pyte
     assert not (out / "report.pdf").exists()
 
 
-@pytest.mark.slow  # the fixture runs every component (~15-25 s)
+@pytest.mark.slow  # the fixture runs every component (~2.5 min)
 @needs_tex
 def test_example_formulas_are_the_analysis_expressions(example_report: tuple[Path, str]
                                                        ) -> None:
@@ -294,3 +322,126 @@ def test_example_formulas_are_the_analysis_expressions(example_report: tuple[Pat
         assert sp.latex(derived.expr) in tex
     for expr in (cd.d0_max, cd.mu0_expr, cd.C_l1, cd.m_bar_expr, cd.F2_expr, cd.band_expr):
         assert sp.latex(expr) in tex
+
+
+# --- the LMI certificate (Section "Beyond the paper") ----------------------------------
+
+def _up4(x: Fraction) -> Fraction:
+    """x rounded up to 4 significant digits (exact: the printed number must stay a bound)."""
+    e = math.floor(math.log10(float(x))) - 3
+    scale = Fraction(10) ** e
+    return math.ceil(x / scale) * scale
+
+
+def _shown(x: Fraction) -> str:
+    """How the report's 4-digit bound of x reads in pdftotext (mantissa only)."""
+    return f"{float(_up4(x)):.4g}".split("e")[0]
+
+
+@pytest.mark.slow  # the fixture runs every component (~2.5 min)
+@needs_tex
+def test_example_shows_the_lmi_certificate(example_run: tuple[Path, str, ReportInputs]) -> None:
+    """Each law's table row per plant set carries the verdict, boxes and bounds of the
+    LmiCertificate the report rendered; printed bounds are >= the proved ones."""
+    out, text, inputs = example_run
+    assert inputs.lmi.ok
+    certs = inputs.lmi.result
+    assert [c.controller for c in certs] == ["ptc", "robust"]
+    layout = _layout(out / "report.pdf")
+    section = layout[layout.index("Beyond the paper"):layout.index("Design search\n")]
+    parts = re.split(r"Law \((?:24|28)\) (?:ptc|robust): ", section)
+    assert len(parts) == 3  # intro, (24), (28)
+    for cert, part in zip(certs, parts[1:], strict=True):
+        assert part.startswith(cert.verdict.value)
+        for s in cert.sets:
+            row = next(ln for ln in part.splitlines() if ln.strip().startswith(s.name))
+            cells = row.split()
+            assert s.verdict.value in cells, row
+            assert f"{s.certified}/{s.refuted}/{s.inconclusive}" in cells, row
+            for bound in (s.tracking_error, s.s_ultimate, s.V_bar):
+                if bound is not None:
+                    assert _shown(bound) in cells, (row, bound)
+                    assert _up4(bound) >= bound  # the defining property of an outward bound
+            if s.counterexample is not None:
+                r = s.counterexample.rho_lower_bound
+                shown = re.search(r"proved ≥ ([0-9.]+) > 1", part.replace("\n", " "))
+                assert shown is not None
+                assert 1 < Fraction(shown.group(1)) <= r  # rounded down: still a lower bound
+    summary = text[:text.index("Components")]
+    for cert, label in zip(certs, ("(24) ptc", "(28) robust"), strict=True):
+        assert f"law {label} {cert.verdict.value}" in summary.replace("\n", " ")
+    assert "Comparison with the paper" in text
+
+
+@needs_tex
+def test_no_lmi_leaves_the_section_out(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                       ) -> None:
+    """--no-lmi: the section says it was skipped (like --no-search), the summary has no LMI
+    verdicts, and --json lists lmi among the missing sections."""
+    import json
+
+    out = tmp_path / "out"
+    assert main(["report", str(EXAMPLE), "-o", str(out), "--no-simulation", "--no-search",
+                 "--no-audit", "--no-lmi", "--json"]) == 0
+    assert "lmi" in json.loads(capsys.readouterr().out)["sections_missing"]
+    text = _text(out / "report.pdf")
+    flat = " ".join(text.split())
+    assert "Beyond the paper" in flat
+    assert "LMI certificate skipped (--no-lmi)" in flat
+    assert "design search skipped (--no-search)" in flat
+    assert "Law (24)" not in flat
+    assert "LMI certificate for the spec" not in flat
+    assert "LMI: no" in flat
+
+
+def _tiny_spec(name: str) -> slidecert.Spec:
+    """The example's nominal plant as the only true plant, named ``name`` (no family: the
+    LMI certificate takes about a second per law)."""
+    head = EXAMPLE.read_text().split("[[plants]]")[0]
+    return slidecert.loads(head + f"[[plants]]\nname = '{name}'\n")
+
+
+@needs_tex
+def test_lmi_table_escapes_tex_specials(tmp_path: Path) -> None:
+    """A plant-set name with TeX specials is escaped in the LMI tables and the comparison
+    and comes back verbatim from the PDF, beside the verdict certify_lmi gave."""
+    from slidecert.reports import compile_report, render
+
+    name = "a_b & 50% #1 {x} ~ ^ \\relax"
+    spec = _tiny_spec(name)
+    inputs = gather(spec, tmp_path / "fig", with_simulation=False, with_search=False,
+                    with_audit=False)
+    assert inputs.lmi.ok
+    tex = render(inputs)
+    section = tex[tex.index("\\section{Beyond the paper"):tex.index("\\section{Design search")]
+    escaped = "a\\slcchar{95}\\allowbreak{}b \\& 50\\% \\#1 \\{x\\} \\slcchar{126} \\slcchar{94} "
+    assert section.count(escaped) == 3  # the table of each law and the comparison
+    done = compile_report(tex, inputs.figures, tmp_path / "out", timeout=60)
+    layout = _layout(done.pdf)
+    for cert in inputs.lmi.result:
+        (s,) = cert.sets
+        rows = [ln for ln in layout.splitlines() if ln.strip().startswith("a_b & 50% #1 {x} ~ ^")]
+        assert any(s.verdict.value in ln.split() for ln in rows)
+    assert "\\relax" in _text(done.pdf)
+
+
+def test_missing_lmi_part_says_why() -> None:
+    """ReportInputs without an lmi Part (older callers) render the section as not computed."""
+    from slidecert.reports import render
+
+    spec = _tiny_spec("nominal")
+    inputs = ReportInputs(spec=spec, certificate=Part(name="certificate", missing="skipped"),
+                          audit=Part(name="audit", missing="skipped"),
+                          simulation=Part(name="simulation", missing="skipped"),
+                          search=Part(name="search", missing="skipped"))
+    tex = render(inputs)
+    assert "\\notavailable{the LMI certificate was not computed for this report}" in tex
+
+
+def test_combining_mark_goes_on_its_letter() -> None:
+    """'V̄' (V + U+0304, no precomposed form) is \\={V}, not V[U+0304]; NFC forms are kept."""
+    from slidecert.reports import latex_escape
+
+    assert latex_escape("V\u0304 >= 1") == "\\={V} \\slcchar{62}= 1"
+    assert latex_escape("e\u0301") == latex_escape("\u00e9") == "\\'{e}"
+    assert latex_escape("\u0304a") == "\\slcuni{0304}a"  # nothing to put it on
