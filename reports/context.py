@@ -55,6 +55,26 @@ def _poly(p: Sequence[Fraction]) -> Latex:
     return poly_latex(p)
 
 
+def _interval_poly(coeffs: Sequence[tuple[Fraction, Fraction]], var: str = "s") -> Latex:
+    """A polynomial with interval coefficients (descending powers of ``var``), e.g.
+    [0.002, 0.005] s^2 + s; a fixed coefficient (lo == hi) is printed as a number."""
+    n = len(coeffs) - 1
+    out = ""
+    for i, (lo, hi) in enumerate(coeffs):
+        if lo == hi == 0:
+            continue
+        power = n - i
+        x = "" if power == 0 else (var if power == 1 else f"{var}^{{{power}}}")
+        negative = lo == hi and lo < 0
+        if lo != hi:
+            body = f"[{fmt_num(lo)}, {fmt_num(hi)}]" + (f"\\,{x}" if x else "")
+        else:
+            body = ("" if abs(lo) == 1 and x else fmt_num(abs(lo))) + x
+        out += (("-" if negative else "") if not out
+                else (" - " if negative else " + ")) + body
+    return Latex(out or "0")
+
+
 def spec_context(spec: Any) -> dict[str, Any]:
     """Title, design, uncertainty, reference and true plants as the spec states them."""
     plant = spec.plant
@@ -93,6 +113,10 @@ def spec_context(spec: Any) -> dict[str, Any]:
         "reference": {"a": ref.semi_axes[0], "b": ref.semi_axes[1], "N": ref.points_per_rev,
                       "revs": ref.revolutions, "ramp": ref.ramp_revs, "unit": ref.unit},
         "plants": plants,
+        "families": [{"name": f.name, "samples": f.samples,
+                      "model": Latex(f"$\\frac{{{_interval_poly(f.num)}}}"
+                                     f"{{{_interval_poly(f.den)}}}$")}
+                     for f in getattr(spec, "families", ())],
     }
 
 

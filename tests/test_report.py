@@ -371,6 +371,12 @@ def test_example_shows_the_lmi_certificate(example_run: tuple[Path, str, ReportI
     for cert, label in zip(certs, ("(24) ptc", "(28) robust"), strict=True):
         assert f"law {label} {cert.verdict.value}" in summary.replace("\n", " ")
     assert "Comparison with the paper" in text
+    families = text[text.index("Plant families"):text.index("Plant and discretization")]
+    for fam in inputs.spec.families:  # the families the tables name are described in the spec
+        assert fam.name in " ".join(families.split())
+        for lo, hi in fam.num + fam.den:
+            if lo != hi:
+                assert f"[{float(lo):g},{float(hi):g}]" in "".join(families.split())
 
 
 @needs_tex
