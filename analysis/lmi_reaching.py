@@ -77,7 +77,7 @@ class ReachingResult:
     """Outcome of the reaching certificate of one box."""
 
     rechecked: bool  # a certificate: the LMIs passed the exact re-check, the pull is positive
-    solved: bool  # an OPTIMAL float solution existed (whether or not it survived)
+    solved: bool  # a candidate float solution existed (whether or not it survived)
     status: str
     mode: str = ""  # "integrator" (x_1 split off) or "stable" (A_o Schur, whole state)
     tracking_error: Fraction | None = None
@@ -359,7 +359,7 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
             except cp.error.SolverError:
                 status = "solver_error"
                 continue
-            if prob.status == cp.OPTIMAL and Qv.value is not None:
+            if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and Qv.value is not None:
                 cands.append((float(prob.value), a, Qv.value, beta.value))
             elif not cands:
                 status = str(prob.status)
