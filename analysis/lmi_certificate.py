@@ -356,8 +356,8 @@ def _ignore_sigint() -> None:
 
 class _Mapper:
     """Boxes processed in worker processes (``SLIDECERT_WORKERS``, default the CPU count,
-    at most 4; 1 = in this process).  Each box is independent and deterministic, so the
-    results are those of a serial run, in the same order."""
+    at most 4; 1 = in this process; forked where the platform can).  Each box is
+    independent and deterministic, so the results are those of a serial run, in order."""
 
     def __init__(self) -> None:
         import os
@@ -373,8 +373,11 @@ class _Mapper:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
 
-            self._pool = ProcessPoolExecutor(max_workers=self.workers,
-                                             mp_context=multiprocessing.get_context("spawn"),
+            # fork where there is one (Linux): a spawned worker re-imports the caller's
+            # __main__, which breaks any script that calls certify_lmi at top level
+            methods = multiprocessing.get_all_start_methods()
+            ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
                                              initializer=_ignore_sigint)
         futures = [self._pool.submit(fn, *it) for it in items]
         return [f.result() for f in futures]

@@ -509,7 +509,7 @@ def test_failed_tex_keeps_this_runs_figures(tmp_path: Path,
     (out / "figures" / "stale.pdf").write_text("old")
     (out / "report.pdf").write_text("old")
     status, _, err = _cli(["report", str(EXAMPLE), "-o", str(out), "--timeout", "0.001",
-                           "--no-simulation", "--no-search", "--no-audit"], capsys)
+                           "--no-simulation", "--no-search", "--no-audit", "--no-lmi"], capsys)
     assert status == 1
     assert err.count("\n") == 1
     assert "timed out" in err
