@@ -516,7 +516,7 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
     y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
     ctx = _Context(nominal=nominal, design=spec.design, law=law,
                    Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
-                   enc=reference_enclosure(nominal, y_m), y_max=float(np.max(np.abs(y_m))))
+                   enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))))
     counters = [0, 0]
     sets: list[SetResult] = []
     if include_plants:

@@ -33,8 +33,11 @@ and |ξ| decreases by at least c_b sgn(σ) K - Ē > 0 (required).  By induction 
 
 The ellipsoid's LMIs, Q, the multipliers and α are rationalized and re-checked exactly
 at every vertex (LDL^T), and every quantity above is an exact rational rounded up; only
-such a result is a certificate.  When A_o(θ) has no eigenvalue 1 at x_1, the same LMIs on
-the whole state (E = F = I, no ζ) give the certificate if A_o is Schur stable.
+such a result is a certificate.  For a nominal delay d >= 2 the outside loop has every d-th
+root of unity as an eigenvalue (s(k+d) = s(k) - K sgn s); only z = 1 is split off, so the
+certificate then never applies near the nominal plant (it says so, it does not certify).
+When A_o(θ) has no eigenvalue 1 at x_1, the same LMIs on the whole state (E = F = I, no
+ζ) give the certificate if A_o is Schur stable.
 
 The vertices must satisfy A_t(1) = 0 exactly: :func:`integrator_vertices` eliminates a_n
 = -1 - Σ_{i<n} a_i, so every member with an integrator lies in their convex hull.
@@ -195,7 +198,12 @@ def _balance(verts: list[_Vertex], V_bar: float, K: float) -> np.ndarray:
     Ab = np.array([[float(x) for x in row] for row in vt.Abar])
     Bs = np.column_stack([V_bar * np.array([float(x) for x in vt.Bv]),
                           K * np.array([float(x) for x in vt.Bphi])])
-    X = solve_discrete_lyapunov(Ab, Bs @ Bs.T)
+    try:
+        X = solve_discrete_lyapunov(Ab, Bs @ Bs.T)
+    except (np.linalg.LinAlgError, ValueError):  # (near-)unit-circle eigenvalues
+        return np.eye(len(Ab))
+    if not np.all(np.isfinite(X)):
+        return np.eye(len(Ab))
     X = (X + X.T) / 2
     X += 1e-9 * max(float(np.trace(X)), 1e-300) * np.eye(len(X))
     try:
@@ -337,7 +345,8 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     for vt in fverts:
         Ab = np.array([[float(x) for x in row] for row in vt.Abar])
         rho = max(rho, float(np.max(np.abs(np.linalg.eigvals(Ab)))) if m else 0.0)
-    if rho >= 1:
+    if rho >= 1 - 1e-9:  # (the exact re-check would refuse it anyway; d >= 2 puts every d-th
+        # root of unity on the circle, of which only z = 1 is split off)
         return ReachingResult(rechecked=False, solved=False, mode=mode,
                               status="the outside loop (minus the offset) has spectral radius >= 1")
     e0 = np.array([float(x) for x in sp.E[0]])

@@ -45,7 +45,8 @@ from .diophantine import solve_diophantine
 from .plant import Plant
 from .poly import Poly, poly_mul, poly_scale, poly_sub, schur_stable, trim
 
-__all__ = ["Law", "LureLoop", "characteristic_polynomial", "ideal_input", "lure_loop",
+__all__ = ["Law", "LureLoop", "characteristic_polynomial", "ideal_input", "ideal_input_data",
+           "lure_loop",
            "rho_lower_bound", "v_signal"]
 
 Matrix = list[list[Fraction]]
@@ -183,17 +184,35 @@ def rho_lower_bound(p: Poly, r: Fraction) -> bool:
     return not schur_stable(scaled)
 
 
-def ideal_input(nominal: Plant, y_m: np.ndarray) -> np.ndarray:
-    """u°(k) with B u°(k) = A y_m(k+d) (zero initial conditions), k = 0..len(y_m)-d-1."""
-    A = [float(c) for c in nominal.A]
-    B = [float(c) for c in nominal.B]
+def ideal_input_data(nominal: Plant, design: Design | None,
+                     ) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...], tuple[Fraction, ...]]:
+    """(P, F, G) of the ideal input's recursion P u°(k) = F y_m(k+d) - G y_m(k).
+
+    With the design: P = B S1, F = D1, G = R1, the law (24) itself with y = y_m, from rest
+    ((6), (8)): then b0 ũ = -R1 ỹ + ... holds at every step of the run.  Without it,
+    P = B, F = A, G = 0; the two agree when d = 1 (S1 = 1, D1 - z^-1 R1 = A), but for d >= 2
+    from rest they differ at the first d - 1 steps by S1's initial conditions, and only the
+    first is the loop the controller closes.
+    """
+    if design is None:
+        return tuple(nominal.B), tuple(nominal.A), ()
+    dio = solve_diophantine(nominal, design.D1)
+    nb = nominal.m + nominal.d
+    return tuple(dio.theta_2[:nb]), tuple(design.D1), tuple(dio.theta_2[nb:])
+
+
+def ideal_input(nominal: Plant, y_m: np.ndarray, design: Design | None = None) -> np.ndarray:
+    """u°(k), k = 0..len(y_m)-d-1, from P u°(k) = F y_m(k+d) - G y_m(k) at rest
+    (:func:`ideal_input_data`; floating point)."""
+    P, F, G = ([float(c) for c in poly] for poly in ideal_input_data(nominal, design))
     d = nominal.d
     N = len(y_m) - d
     u = np.zeros(N)
     for k in range(N):
-        acc = sum(A[i] * y_m[k + d - i] for i in range(len(A)) if k + d - i >= 0)
-        acc -= sum(B[j] * u[k - j] for j in range(1, len(B)) if k - j >= 0)
-        u[k] = acc / B[0]
+        acc = sum(F[i] * y_m[k + d - i] for i in range(len(F)) if k + d - i >= 0)
+        acc -= sum(G[i] * y_m[k - i] for i in range(len(G)) if k - i >= 0)
+        acc -= sum(P[j] * u[k - j] for j in range(1, len(P)) if k - j >= 0)
+        u[k] = acc / P[0]
     return u
 
 

@@ -122,27 +122,55 @@ def _iv_of(q: Fraction) -> Any:
     return iv.mpf(q.numerator) / q.denominator
 
 
-def _ideal_input_iv(A: Sequence[Fraction], B: Sequence[Fraction], d: int,
+def _ideal_input_iv(P: Sequence[Fraction], F: Sequence[Fraction], G: Sequence[Fraction], d: int,
                     y_m: Sequence[float], N: int, dps: int) -> list[Any]:
-    """Intervals containing u°(0..N-1) at ``dps`` digits."""
+    """Intervals containing u°(0..N-1), P u°(k) = F y_m(k+d) - G y_m(k), at ``dps`` digits."""
     saved = iv.dps
     iv.dps = dps
     try:
-        b0 = B[0]
-        alpha = [_iv_of(a / b0) for a in A]
-        beta = [_iv_of(b / b0) for b in B[1:]]
+        p0 = P[0]
+        f = [_iv_of(a / p0) for a in F]
+        g = [_iv_of(a / p0) for a in G]
+        beta = [_iv_of(b / p0) for b in P[1:]]
         ys = [iv.mpf(y) for y in y_m]  # exact: a float fits in dps >= 16 digits (53 bits)
         u: list[Any] = []
         for k in range(N):
             acc = iv.mpf(0)
-            for i, al in enumerate(alpha):
+            for i, al in enumerate(f):
                 if k + d - i >= 0:
                     acc += al * ys[k + d - i]
+            for i, gi in enumerate(g):
+                if k - i >= 0:
+                    acc -= gi * ys[k - i]
             for j, be in enumerate(beta, start=1):
                 if k - j >= 0:
                     acc -= be * u[k - j]
             u.append(acc)
         return u
+    finally:
+        iv.dps = saved
+
+
+def _residual_iv(A: Sequence[Fraction], B: Sequence[Fraction], d: int, y_m: Sequence[float],
+                 u: list[Any], N: int, dps: int) -> list[Any]:
+    """Intervals containing the nominal plant's v(k) = (A y)(k) - Σ_j B_j u°(k - d - j)."""
+    saved = iv.dps
+    iv.dps = dps
+    try:
+        a = [_iv_of(c) for c in A]
+        b = [_iv_of(c) for c in B]
+        ys = [iv.mpf(y) for y in y_m]
+        out = []
+        for k in range(N):
+            acc = iv.mpf(0)
+            for i, ai in enumerate(a):
+                if k - i >= 0:
+                    acc += ai * ys[k - i]
+            for j, bj in enumerate(b):
+                if k - d - j >= 0:
+                    acc -= bj * u[k - d - j]
+            out.append(acc)
+        return out
     finally:
         iv.dps = saved
 
@@ -233,11 +261,20 @@ class ReferenceEnclosure:
             arr.setflags(write=False)
 
 
-def reference_enclosure(nominal: Plant, y_m: np.ndarray) -> ReferenceEnclosure:
-    """Enclose u°, the running sums and the nominal residual for ``nominal`` and ``y_m``."""
+def reference_enclosure(nominal: Plant, y_m: np.ndarray,
+                        design: Any = None) -> ReferenceEnclosure:
+    """Enclose u°, the running sums and the nominal residual for ``nominal`` and ``y_m``.
+
+    With ``design``, u° is the law's own (B S1 u° = D1 y_m(k+d) - R1 y_m(k) from rest,
+    :func:`slidecert.analysis.lure.ideal_input_data`), which the deviation loop needs
+    when d >= 2; without it B u° = A y_m(k+d) (the same when d = 1).
+    """
+    from .lure import ideal_input_data
+
     A = tuple(Fraction(a) for a in nominal.A)
     B = tuple(Fraction(b) for b in nominal.B)
     d = nominal.d
+    P, F, G = (tuple(Fraction(c) for c in poly) for poly in ideal_input_data(nominal, design))
     if not B or B[0] == 0:
         raise ValueError("b0 = 0: the ideal input B u° = A y_m(k+d) is not defined")
     if not A or A[0] != 1:
@@ -246,9 +283,11 @@ def reference_enclosure(nominal: Plant, y_m: np.ndarray) -> ReferenceEnclosure:
     if not all(math.isfinite(x) for x in ym):
         raise ValueError("y_m has a non-finite sample")
     N = max(len(ym) - d, 0)
-    dps = max(START_DPS, _start_dps(B, N))
+    if not P or P[0] == 0:
+        raise ValueError("the ideal input's recursion has a zero leading coefficient")
+    dps = max(START_DPS, _start_dps(P, N))
     while True:
-        u_iv = _ideal_input_iv(A, B, d, ym, N, dps)
+        u_iv = _ideal_input_iv(P, F, G, d, ym, N, dps)
         u_lohi = [_endpoints(x) for x in u_iv]
         rel = _relative_radius(u_lohi)
         if rel <= TARGET_REL_RADIUS:
@@ -265,11 +304,14 @@ def reference_enclosure(nominal: Plant, y_m: np.ndarray) -> ReferenceEnclosure:
     ucum_lo = _cumsum([lo for lo, _ in u_lohi])
     ucum_hi = _cumsum([hi for _, hi in u_lohi])
     ucum_mid, ucum_rad = _stored(list(zip(ucum_lo, ucum_hi, strict=True)))
-    # v for the nominal plant: (A y)(k) for k < d, exactly 0 after (B u°(k-d) = (A y)(k))
-    r0 = [sum((A[i] * yq[k - i] for i in range(len(A)) if k - i >= 0), Fraction(0)) if k < d
-          else Fraction(0) for k in range(N)]
-    r0_mid, r0_rad = _stored([(x, x) for x in r0])
-    r0cum_mid, r0cum_rad = _stored([(x, x) for x in _cumsum(r0)])
+    # v for the nominal plant, (A y)(k) - (B u°)(k - d), enclosed from the same intervals:
+    # it is (A y)(k) for k < d and ~0 after when d = 1 (or without the design), but it
+    # carries S1's start-up when d >= 2; the offsets below are then relative to v, not y
+    r0_lohi = [_endpoints(x) for x in _residual_iv(A, B, d, ym, u_iv, N, dps)]
+    r0_mid, r0_rad = _stored(r0_lohi)
+    r0cum_lo = _cumsum([lo for lo, _ in r0_lohi])
+    r0cum_hi = _cumsum([hi for _, hi in r0_lohi])
+    r0cum_mid, r0cum_rad = _stored(list(zip(r0cum_lo, r0cum_hi, strict=True)))
     c0 = (Fraction(0),) * (d - 1) + B
     return ReferenceEnclosure(N=N, d=d, dps=dps, u_rel_radius=rel, a0=A[1:], c0=c0,
                               y=np.array(ym[:N], dtype=float), u_mid=u_mid, u_rad=u_rad,

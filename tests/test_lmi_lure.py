@@ -108,3 +108,92 @@ def test_rho_lower_bound_decides_root_moduli() -> None:
     assert rho_lower_bound(p, Fraction(11, 10))
     assert not rho_lower_bound(p, Fraction(13, 10))
     assert not rho_lower_bound((Fraction(1), Fraction(-1, 2)), Fraction(1))  # root 0.5
+
+
+def _delay_spec(d: int, ramp: int) -> Spec:
+    from slidecert.spec import loads
+
+    roots = {2: "[0.3, -0.9]", 3: "[0.05, -0.95, -0.95]"}[d]
+    return loads(f"""
+[plant]
+A = [1.0, -0.05]
+B = [0.1]
+d = {d}
+Ts = 0.0004
+[design]
+D1_roots = {roots}
+Phi = 5.0
+K = 0.5
+[uncertainty]
+sigma = 0.9
+[reference]
+semi_axes = [20.05, 19.95]
+points_per_rev = 50
+revolutions = 4
+ramp_revs = {ramp}
+unit = "um"
+[[plants]]
+name = "nominal"
+[[plants]]
+name = "slower"
+A = [1.0, -0.08]
+B = [0.11]
+d = {d}
+""")
+
+
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("ramp", [0, 1])
+@pytest.mark.parametrize("law", [Law.PTC, Law.ROBUST])
+def test_deviation_loop_with_a_longer_delay_reproduces_the_simulator(d: int, ramp: int,
+                                                                     law: Law) -> None:
+    """With d >= 2 the law's own u° (B S1 u° = D1 y_m(k+d) - R1 y_m(k) from rest) makes the
+    deviation loop the simulator's, from the first step; B u° = A y_m(k+d) does not (it
+    misses S1's start-up: up to 60 um here without a ramp), which is what made the LMI
+    bound of such a nominal plant smaller than its simulated error."""
+    spec = _delay_spec(d, ramp)
+    T = spec.reference.steps
+    y_m = reference_signal(spec.reference, T + d)
+    Phi = float(spec.design.Phi)
+    for name in ("nominal", "slower"):
+        trace = run(spec, name, law.value)
+        tp = next(p for p in spec.plants if p.name == name).plant
+        na, L = tp.n, tp.d + tp.m
+        theta = list(tp.A[1:]) + [Fraction(0)] * (tp.d - 1) + list(tp.B)
+        loop = lure_loop(spec.plant, spec.design, law, na, L)
+        A_q, B_v_q, B_psi_q, C_s_q, D_sv_q = loop.matrices(theta)
+        A = _f(A_q)
+        B_v, B_psi, C_s = (np.array([float(b) for b in vec]) for vec in (B_v_q, B_psi_q, C_s_q))
+        th = [float(t) for t in theta]
+        errs = {}
+        for label, u0 in (("law", ideal_input(spec.plant, y_m, spec.design)),
+                          ("plant", ideal_input(spec.plant, y_m))):
+            x = np.zeros(loop.nx)
+            e = np.zeros(T)
+            for k in range(T):
+                v = y_m[k] + sum(th[i - 1] * y_m[k - i] for i in range(1, na + 1) if k >= i)
+                v -= sum(th[na + j - 1] * u0[k - j] for j in range(1, L + 1) if k >= j)
+                s = float(np.dot(C_s, x)) + float(D_sv_q) * v
+                x = A @ x + B_v * v + B_psi * (s - Phi * np.clip(s / Phi, -1, 1))
+                e[k] = x[0]
+            errs[label] = float(np.max(np.abs(e - trace.e)))
+        scale = max(1.0, float(np.max(np.abs(trace.e))))
+        assert errs["law"] <= 1e-8 * scale, (name, errs)
+        if ramp == 0:
+            assert errs["plant"] > 1e-3 * scale, (name, errs)  # the old u° really was wrong
+
+
+@pytest.mark.parametrize("ramp", [0, 1])
+def test_lmi_bound_of_a_delay_three_plant_holds_in_simulation(ramp: int) -> None:
+    """The reviewer's counterexample (d = 3, law (24)): certified, and the run respects it."""
+    from slidecert.analysis.certificate import Verdict
+    from slidecert.analysis.lmi_certificate import certify_lmi
+
+    spec = _delay_spec(3, ramp)
+    sets = certify_lmi(spec, controller="ptc").sets
+    assert sets[0].verdict is Verdict.CERTIFIED  # the nominal plant: not a vacuous check
+    for res in sets:
+        trace = run(spec, res.name, "ptc")
+        if res.verdict is Verdict.CERTIFIED:
+            assert res.tracking_error is not None
+            assert float(np.max(np.abs(trace.e))) <= float(res.tracking_error), res.name
