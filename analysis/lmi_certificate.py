@@ -200,10 +200,12 @@ def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
         thetas = integrator_vertices(box, na) if integrator else vertices(box)
         V = _v_bar(ctx, box, na)
         cumsum = _cumsum(ctx, box, na)
-    else:
-        V = max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas)
+    else:  # the members lie in the polytope and in the box: either bound holds, keep the better
+        V = min(max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas),
+                _v_bar(ctx, box, na))
         ends = [_cumsum(ctx, tuple((t, t) for t in th), na) for th in thetas]
-        cumsum = (min(e[0] for e in ends), max(e[1] for e in ends))
+        box_lo, box_hi = _cumsum(ctx, box, na)
+        cumsum = (max(min(e[0] for e in ends), box_lo), min(max(e[1] for e in ends), box_hi))
     res = solve_box(loop, box, V, _rho_max(ctx, thetas, na, L), thetas=thetas)
     if res.rechecked:
         counters[0] += 1
