@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from fractions import Fraction
 
 import numpy as np
 
 __all__ = ["Matrix", "is_positive_definite", "is_positive_semidefinite", "mat_mul",
-           "quad_form", "rationalize", "solve", "transpose"]
+           "quad_form", "rationalize", "solve", "sqrt_upper", "transpose"]
 
 Matrix = list[list[Fraction]]
 
@@ -105,3 +106,13 @@ def quad_form(M: Matrix, x: Sequence[Fraction]) -> Fraction:
     """x^T M x, exactly."""
     return sum((x[i] * M[i][j] * x[j] for i in range(len(x)) for j in range(len(x))),
                Fraction(0))
+
+
+def sqrt_upper(x: Fraction) -> Fraction:
+    """A rational upper bound of sqrt(x), within 1e-15 relative (checked exactly); 0 for x <= 0."""
+    if x <= 0:
+        return Fraction(0)
+    y = Fraction(math.nextafter(math.sqrt(float(x)), math.inf))
+    while y * y < x:
+        y *= Fraction(1 + 2**-40)
+    return y

@@ -41,6 +41,7 @@ from .exact_linalg import (
     quad_form,
     rationalize,
     solve,
+    sqrt_upper,
     transpose,
 )
 from .poly import Poly, poly_mul, roots_z, schur_stable, trim
@@ -217,22 +218,12 @@ def exponential_bound(num: Poly, den: Poly, sigma_p: Fraction, *, name: str = "h
                                     tail_bound=math.nextafter(math.sqrt(float(T2)), math.inf),
                                     pole_modulus=r_max, lyapunov_checked=True)
         if 2 * N > max_horizon:
-            T_up = _sqrt_up(T2)
+            T_up = sqrt_upper(T2)
             K = max(M_N, T_up)
             return ExponentialBound(name=name, sigma_p=sigma_p, K_p=K, minimal=False,
                                     attained_at=best_k, horizon=N, tail_bound=float(T_up),
                                     pole_modulus=r_max, lyapunov_checked=True)
         N *= 2
-
-
-def _sqrt_up(x: Fraction) -> Fraction:
-    """A rational upper bound of sqrt(x), within 1e-15 relative."""
-    if x <= 0:
-        return Fraction(0)
-    y = Fraction(math.nextafter(math.sqrt(float(x)), math.inf))
-    while y * y < x:
-        y *= Fraction(1 + 2**-40)
-    return y
 
 
 def prop3_bounds(A: Poly, B: Poly, D1: Poly, sigma_p: Fraction) -> tuple[ExponentialBound,

@@ -35,10 +35,16 @@ from fractions import Fraction
 
 import numpy as np
 
-from .exact_linalg import Matrix, is_positive_definite, is_positive_semidefinite
+from .exact_linalg import (
+    Matrix,
+    is_positive_definite,
+    is_positive_semidefinite,
+    quad_form,
+    sqrt_upper,
+)
 from .lure import Law, LureLoop
 
-__all__ = ["MARGIN", "BoxLmi", "solve_box", "vertices"]
+__all__ = ["MARGIN", "BoxLmi", "solve_box", "state_scale", "vertices"]
 
 MARGIN = 1e-7
 """Strictness asked of the float LMIs (relative), so that rounding keeps them feasible."""
@@ -76,12 +82,10 @@ def _float(M: Sequence[Sequence[Fraction]]) -> np.ndarray:
     return np.array([[float(x) for x in row] for row in M])
 
 
-def _sqrt_upper(x: Fraction) -> Fraction:
-    """A rational r >= sqrt(x), checked exactly."""
-    r = Fraction(math.sqrt(float(x)) * (1 + 1e-12) + 1e-300)
-    while r * r < x:
-        r *= Fraction(1000001, 1000000)
-    return r
+def state_scale(loop: LureLoop) -> list[Fraction]:
+    """Diagonal D of x = D x' balancing the state: ũ ~ ỹ / b0 (a power of two, exact)."""
+    s_u = Fraction(2) ** round(math.log2(1 / abs(float(loop.beta[0]))))
+    return [Fraction(1) if i < loop.p else s_u for i in range(loop.nx)]
 
 
 def _blocks(loop: LureLoop, theta: Sequence[Fraction], V_bar: Fraction):  # type: ignore[no-untyped-def]
@@ -222,9 +226,7 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     float_vertices = exact_vertices if width > 1e-20 else [centre]
     if rho_max >= 1:
         return BoxLmi(solved=False, rechecked=False, status="a vertex loop has spectral radius >= 1")
-    scale = np.ones(loop.nx)
-    b0 = float(loop.beta[0])
-    scale[loop.p:] = 2.0 ** round(math.log2(1 / abs(b0)))  # ũ ~ ỹ / b0: balance the state
+    scale = np.array([float(x) for x in state_scale(loop)])
     lo = rho_max ** 2
     status = "infeasible"
     found = None
@@ -270,8 +272,7 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     alpha_r, Q = found
     e = loop.c_error()
     c = loop.c_s_past()
-    n = loop.nx
-    q_e = sum((e[i] * Q[i][j] * e[j] for i in range(n) for j in range(n)), Fraction(0))
-    q_s = sum((c[i] * Q[i][j] * c[j] for i in range(n) for j in range(n)), Fraction(0))
+    q_e = quad_form(Q, e)
+    q_s = quad_form(Q, c)
     return BoxLmi(solved=True, rechecked=True, status="optimal", alpha=alpha_r, V_bar=V_bar,
-                  tracking_error=_sqrt_upper(q_e), s_bound=_sqrt_upper(q_s), Q=Q)
+                  tracking_error=sqrt_upper(q_e), s_bound=sqrt_upper(q_s), Q=Q)

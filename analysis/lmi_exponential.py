@@ -53,12 +53,12 @@ from .exact_linalg import (
     quad_form,
     rationalize,
     solve,
+    sqrt_upper,
     transpose,
 )
 from .exponential import (
     ExponentialBound,
     _companion,
-    _sqrt_up,
     exponential_bound,
     impulse_response,
     max_pole_modulus,
@@ -239,7 +239,7 @@ def lmi_bound(num: Poly, den: Poly, sigma_p: Fraction, *, name: str = "h",
                                 P=None, detail="the rationalised P fails the exact re-check: "
                                 "the LMI margin is below the re-check's precision")
         T2 = c_term * quad_form(P_ok, x_N) / sigma_p ** (2 * N)
-        tail = _sqrt_up(T2)
+        tail = sqrt_upper(T2)
         if tail <= head or 2 * N > max_head:
             K = max(head, tail)
             return LmiBound(name=name, sigma_p=sigma_p, K_p=K, status=Verdict.CERTIFIED,

@@ -58,11 +58,19 @@ from fractions import Fraction
 
 import numpy as np
 
-from .exact_linalg import Matrix, is_positive_definite, is_positive_semidefinite, mat_mul
-from .lmi_box import MARGIN, _sqrt_upper, vertices
+from .exact_linalg import (
+    Matrix,
+    is_positive_definite,
+    is_positive_semidefinite,
+    mat_mul,
+    quad_form,
+    sqrt_upper,
+)
+from .lmi_box import MARGIN, state_scale, vertices
 from .lure import LureLoop
 
-__all__ = ["ReachingResult", "integrator_vertices", "outside_loop", "solve_reaching"]
+__all__ = ["ReachingResult", "integrator_vertices", "outside_loop", "reduced_vertices",
+           "solve_reaching"]
 
 _ALPHA_STEPS = 9
 _RECHECKS = 3
@@ -275,8 +283,39 @@ def _exact_check(verts: list[_Vertex], V_bar: Fraction, K: Fraction, alpha: Frac
 
 
 def _qf_sqrt(Q: Matrix, x: Sequence[Fraction]) -> Fraction:
-    n = len(x)
-    return _sqrt_upper(sum((x[i] * Q[i][j] * x[j] for i in range(n) for j in range(n)), Fraction(0)))
+    return sqrt_upper(quad_form(Q, x))
+
+
+def reduced_vertices(loop: LureLoop, thetas: list[list[Fraction]], *, integrator: bool,
+                     tiny: bool = False) -> tuple[_Split, list[_Vertex], list[_Vertex]] | str:
+    """The split x = x_1 ζ + E ρ (exact) and the ρ-system at every vertex, and at the
+    vertices the float SDP is posed on (their centre when ``tiny``); or why there is none.
+
+    ℓ is the float left eigenvector at eigenvalue 1 of A_o at the vertices' centre, taken
+    in the balanced coordinates of :func:`slidecert.analysis.lmi_box.state_scale` and mapped
+    back (E = D E', F = F' D^-1, ℓ = D^-1 ℓ'); without ``integrator``, E = F = I.
+    """
+    n = loop.nx
+    D = state_scale(loop)
+    centre = [sum(c, Fraction(0)) / len(thetas) for c in zip(*thetas, strict=True)]
+    ft = [centre] if tiny else thetas  # the centre keeps A_t(1) = 0: the constraint is affine
+    if integrator:
+        A_c = outside_loop(loop, centre)[0]
+        A_cf = np.array([[float(A_c[i][j] * D[j] / D[i]) for j in range(n)] for i in range(n)])
+        found = _split(loop, A_cf)
+        if found is None:
+            return "no left eigenvector at 1"
+        sp = _Split(ell=None if found.ell is None else [found.ell[i] / D[i] for i in range(n)],
+                    E=[[D[i] * found.E[i][j] for j in range(len(found.E[0]))] for i in range(n)],
+                    F=[[found.F[r][j] / D[j] for j in range(n)] for r in range(len(found.F))])
+    else:
+        eye = [[Fraction(int(i == j)) for j in range(n)] for i in range(n)]
+        sp = _Split(ell=None, E=eye, F=eye)
+    verts = _reduce(loop, thetas, sp)
+    fverts = _reduce(loop, ft, sp) if tiny else verts
+    if verts is None or fverts is None:
+        return "x_1 is not an eigenvector of the outside loop"
+    return sp, verts, fverts
 
 
 def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
@@ -291,34 +330,12 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     """
     import cvxpy as cp
 
-    n, p = loop.nx, loop.p
     K, Phi = loop.K, loop.Phi
-    # balance the state as lmi_box does: ũ ~ ỹ / b0 (an exact similarity, x = D x')
-    s_u = Fraction(2) ** round(float(np.log2(1 / abs(float(loop.beta[0])))))
-    D = [Fraction(1) if i < p else s_u for i in range(n)]
-    centre = [sum(c, Fraction(0)) / len(thetas) for c in zip(*thetas, strict=True)]
-    ft = [centre] if tiny else thetas  # the centre keeps A_t(1) = 0: the constraint is affine
-    A_c = outside_loop(loop, centre)[0]
-    A_cf = np.array([[float(A_c[i][j] * D[j] / D[i]) for j in range(n)] for i in range(n)])
-    sp: _Split | None
-    if integrator:
-        sp = _split(loop, A_cf)
-        if sp is None:
-            return ReachingResult(rechecked=False, solved=False, status="no left eigenvector at 1")
-        mode = "integrator"
-    else:
-        eye = [[Fraction(int(i == j)) for j in range(n)] for i in range(n)]
-        sp = _Split(ell=None, E=eye, F=eye)
-        mode = "stable"
-    # the split in scaled coordinates x' = D^{-1} x, mapped back: E_x = D E', F_x = F' D^{-1}
-    sp = _Split(ell=None if sp.ell is None else [sp.ell[i] / D[i] for i in range(n)],
-                E=[[D[i] * sp.E[i][j] for j in range(len(sp.E[0]))] for i in range(n)],
-                F=[[sp.F[r][j] / D[j] for j in range(n)] for r in range(len(sp.F))])
-    verts = _reduce(loop, thetas, sp)
-    fverts = _reduce(loop, ft, sp) if tiny else verts
-    if verts is None or fverts is None:
-        return ReachingResult(rechecked=False, solved=False, mode=mode,
-                              status="x_1 is not an eigenvector of the outside loop")
+    mode = "integrator" if integrator else "stable"
+    split = reduced_vertices(loop, thetas, integrator=integrator, tiny=tiny)
+    if isinstance(split, str):
+        return ReachingResult(rechecked=False, solved=False, mode=mode, status=split)
+    sp, verts, fverts = split
     sigmas = [vt.sigma for vt in verts]
     if sp.ell is not None:
         if not (all(s > 0 for s in sigmas) or all(s < 0 for s in sigmas)):

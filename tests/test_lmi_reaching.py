@@ -23,10 +23,8 @@ from slidecert.analysis.interval_zoh import zoh_box
 from slidecert.analysis.lmi_certificate import certify_lmi
 from slidecert.analysis.lmi_reaching import (
     _exact_check,
-    _reduce,
-    _split,
     integrator_vertices,
-    outside_loop,
+    reduced_vertices,
     solve_reaching,
 )
 from slidecert.analysis.lure import Law, lure_loop
@@ -127,21 +125,9 @@ def test_exact_recheck_rejects_a_perturbed_solution(far_out) -> None:  # type: i
     assert res.Q is not None
     assert res.alpha is not None
     assert res.beta is not None
-    p = loop.p
-    s_u = Fraction(2) ** round(float(np.log2(1 / abs(float(loop.beta[0])))))
-    D = [Fraction(1) if i < p else s_u for i in range(loop.nx)]
-    centre = [sum(c, Fraction(0)) / len(thetas) for c in zip(*thetas, strict=True)]
-    A_c = outside_loop(loop, centre)[0]
-    A_cf = np.array([[float(A_c[i][j] * D[j] / D[i]) for j in range(loop.nx)]
-                      for i in range(loop.nx)])
-    sp = _split(loop, A_cf)
-    assert sp is not None
-    # the same split as solve_reaching, in the original coordinates
-    sp = type(sp)(ell=[sp.ell[i] / D[i] for i in range(loop.nx)],
-                  E=[[D[i] * sp.E[i][j] for j in range(len(sp.E[0]))] for i in range(loop.nx)],
-                  F=[[sp.F[r][j] / D[j] for j in range(loop.nx)] for r in range(len(sp.F))])
-    verts = _reduce(loop, thetas, sp)
-    assert verts is not None
+    split = reduced_vertices(loop, thetas, integrator=True, tiny=True)  # as solve_reaching
+    assert not isinstance(split, str)
+    _, verts, _ = split
     assert _exact_check(verts, V, loop.K, res.alpha, res.Q, res.beta)
     assert not _exact_check(verts, V, loop.K, res.alpha / 2, res.Q, res.beta)
     assert not _exact_check(verts, V, loop.K, res.alpha, res.Q, (res.beta[0], res.beta[1] + 1))
