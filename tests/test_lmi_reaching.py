@@ -98,7 +98,7 @@ def test_the_drift_term_is_needed(far_out) -> None:  # type: ignore[no-untyped-d
     assert res.rechecked
     assert res.H_bar is not None
     assert res.tracking_error is not None
-    without = res.tracking_error - 3 * res.H_bar  # H̄ enters T, Ξ and |ζ| once each
+    without = res.tracking_error - 2 * res.H_bar  # H̄ enters T (so Ξ) and |ζ| = |ξ + H - H_c|
     trace = run(spec, "K10", "robust")
     assert float(np.max(np.abs(trace.e))) > float(without)
     assert float(np.max(np.abs(trace.e))) <= float(res.tracking_error)

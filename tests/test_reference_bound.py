@@ -306,3 +306,54 @@ def test_section4_example_speed_and_agreement() -> None:
             v[j:] -= cj * u0[:enc.N - j]
         hf = max(hf, float(np.max(np.abs(np.cumsum(v)))))
     assert hf * (1 - 1e-9) <= H <= hf * (1 + 1e-9)
+
+
+def test_law_ideal_input_is_enclosed_for_a_longer_delay() -> None:
+    """With the design (d = 3), u° is the law's own, B S1 u° = D1 y_m(k+d) - R1 y_m(k) from
+    rest: the enclosure contains it (an exact Fraction recursion here), differs from
+    B u° = A y_m(k+d) at the start, and v_sup bounds the nominal plant's own v, which that
+    start-up makes nonzero."""
+    from slidecert.analysis.lure import ideal_input_data
+
+    spec = loads("""
+[plant]
+A = [1.0, -0.05]
+B = [0.1]
+d = 3
+Ts = 0.0004
+[design]
+D1_roots = [0.05, -0.95, -0.95]
+Phi = 5.0
+K = 0.5
+[uncertainty]
+sigma = 0.9
+[reference]
+semi_axes = [20.05, 19.95]
+points_per_rev = 50
+revolutions = 4
+ramp_revs = 0
+unit = "um"
+""")
+    p, d = spec.plant, spec.plant.d
+    y_m = _reference(40, seed=3)
+    P, Fp, G = ideal_input_data(p, spec.design)
+    ys = [F(float(x)) for x in y_m]
+    N = len(ys) - d
+    u: list[Fraction] = []
+    for k in range(N):
+        acc = sum((Fp[i] * ys[k + d - i] for i in range(len(Fp)) if k + d - i >= 0), F(0))
+        acc -= sum((G[i] * ys[k - i] for i in range(len(G)) if k - i >= 0), F(0))
+        acc -= sum((P[j] * u[k - j] for j in range(1, len(P)) if k - j >= 0), F(0))
+        u.append(acc / P[0])
+    enc = reference_enclosure(p, y_m, spec.design)
+    for k, x in enumerate(u):
+        mid, rad = F(float(enc.u_mid[k])), F(float(enc.u_rad[k]))
+        assert mid - rad <= x <= mid + rad
+    old = _exact_u(p, y_m)
+    assert max(abs(a - b) for a, b in zip(u, old, strict=True)) > F(1, 100)
+    theta = tuple(list(p.A[1:]) + [F(0)] * (d - 1) + list(p.B))
+    box = [(t, t) for t in theta]
+    v_exact, h_exact = _sups(theta, len(p.A) - 1, y_m, u)
+    assert v_exact > F(1, 100)  # the nominal plant's v is not zero from rest
+    _check_tight(v_sup(enc, box, len(p.A) - 1), v_exact)
+    _check_tight(v_cumsum_sup(enc, box, len(p.A) - 1), h_exact)
