@@ -134,7 +134,7 @@ def main() -> int:
     t_js, _, _ = wall([slidecert, "certify", "--json", str(EXAMPLE)])
     print(f"certify --json example:           {t_js:6.3f} s")
     chain_only = ("import sys; from slidecert.spec import load; "
-                  "from slidecert.analysis.certificate import certify; "
+                  "from slidecert.analysis.chain.certificate import certify; "
                   "from slidecert.commands.certify import format_certificate; "
                   "print(format_certificate(certify(load(sys.argv[1]))))")
     t_chain, _, _ = wall([py, "-c", chain_only, str(EXAMPLE)])
@@ -158,7 +158,7 @@ def main() -> int:
         print(f"certify n=10, d=5, cold cache:    {t_n10c:6.3f} s")
 
         from slidecert import api
-        from slidecert.analysis.certificate import certify as chain
+        from slidecert.analysis.chain.certificate import certify as chain
         from slidecert.spec import load
 
         for name, path in (("example", EXAMPLE), ("n=10, d=5", spec_path)):
@@ -175,9 +175,9 @@ def main() -> int:
 
     import control
 
-    from slidecert.analysis.zoh import zoh
+    from slidecert.analysis.model.zoh import zoh
     num, den, Ts = [Fraction(160)], [Fraction(2, 1000), Fraction(1), Fraction(0)], Fraction(4, 10**4)
-    from slidecert.analysis import zoh as zoh_module
+    from slidecert.analysis.model import zoh as zoh_module
 
     t = time.perf_counter()
     for _ in range(20):

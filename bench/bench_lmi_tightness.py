@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from slidecert.analysis.certificate import Verdict
-from slidecert.analysis.lmi_certificate import certify_lmi
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.lmi.certificate import certify_lmi
 from slidecert.sim.controller import (
     Controller,
     controller_coefficients,

@@ -25,7 +25,7 @@ from pathlib import Path
 import control
 import numpy as np
 
-from slidecert.analysis.reference import reference_signal
+from slidecert.analysis.model.reference import reference_signal
 from slidecert.sim import Controller, controller_coefficients, run
 from slidecert.sim.batch import run_batch
 from slidecert.sim.controller import true_plant_arx

@@ -17,9 +17,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
-from slidecert.analysis.diophantine import solve_diophantine
-from slidecert.analysis.plant import Plant
-from slidecert.analysis.poly import Poly, poly_mul
+from slidecert.analysis.exact.poly import Poly, poly_mul
+from slidecert.analysis.model.diophantine import solve_diophantine
+from slidecert.analysis.model.plant import Plant
 
 __all__ = ["LoopRun", "run_loop", "sat"]
 

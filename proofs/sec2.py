@@ -12,7 +12,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from slidecert.analysis import bounds as bd
+from slidecert.analysis.chain import bounds as bd
 
 from .checks import GRID, GRID_U, bound_claim, identity_claim, well_formed
 from .claims import Claim, Kind, LaterUse, Outcome

@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 import sympy as sp
 
-from slidecert.analysis import conditions as cd
+from slidecert.analysis.chain import conditions as cd
 
 from .claims import Outcome
 from .lemma import Statement, lemma

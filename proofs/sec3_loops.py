@@ -10,10 +10,10 @@ from fractions import Fraction
 
 import sympy as sp
 
-from slidecert.analysis import bounds as bd
-from slidecert.analysis.exponential import exponential_bound
-from slidecert.analysis.plant import plant_from_discrete
-from slidecert.analysis.poly import poly_mul
+from slidecert.analysis.chain import bounds as bd
+from slidecert.analysis.chain.exponential import exponential_bound
+from slidecert.analysis.exact.poly import poly_mul
+from slidecert.analysis.model.plant import plant_from_discrete
 
 from .checks import bound_claim, identity_claim
 from .claims import Outcome

@@ -1,7 +1,7 @@
 """Symbols of Section 3 shared by its claims: s, η2, λ, K, Φ, F2, η0, σ, σ_p, K_p, d0, sat.
 
 The conditions of the chain ((40)-(42), (47), (48), (51), (53), (57), (58)) are not typed
-here: :func:`condition` takes them from :mod:`slidecert.analysis.conditions`, so the audit
+here: :func:`condition` takes them from :mod:`slidecert.analysis.chain.conditions`, so the audit
 decides the very expressions the certificate evaluates.
 """
 
@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from slidecert.analysis import bounds as bd
-from slidecert.analysis import conditions as cd
+from slidecert.analysis.chain import bounds as bd
+from slidecert.analysis.chain import conditions as cd
 
 __all__ = [
     "EQ41",

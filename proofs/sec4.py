@@ -1,6 +1,6 @@
 """Claims of Section 4: the example's printed numbers recomputed, (59)-(66).
 
-The plant (60) is discretized by the toolkit's 60-digit ZOH (:mod:`slidecert.analysis.zoh`,
+The plant (60) is discretized by the toolkit's 60-digit ZOH (:mod:`slidecert.analysis.model.zoh`,
 relative error <= ``ZOH_ERROR``) and compared with the printed decimals at their digits.
 
 References
@@ -15,8 +15,9 @@ from fractions import Fraction
 import mpmath
 import sympy as sp
 
-from slidecert.analysis.diophantine import solve_diophantine
-from slidecert.analysis.paper_values import (
+from slidecert.analysis.exact.poly import schur_stable
+from slidecert.analysis.model.diophantine import solve_diophantine
+from slidecert.analysis.model.paper_values import (
     D1_CORRECTED,
     D1_PRINTED,
     K_1,
@@ -30,9 +31,8 @@ from slidecert.analysis.paper_values import (
     Ts_PRINTED,
     n_s,
 )
-from slidecert.analysis.plant import plant_from_continuous, plant_from_discrete
-from slidecert.analysis.poly import schur_stable
-from slidecert.analysis.zoh import ZOH_ERROR, zoh
+from slidecert.analysis.model.plant import plant_from_continuous, plant_from_discrete
+from slidecert.analysis.model.zoh import ZOH_ERROR, zoh
 from slidecert.errors import SpecError
 
 from .checks import identity_claim, number_claim, well_formed

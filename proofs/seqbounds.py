@@ -21,7 +21,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from slidecert.analysis import bounds as bd
+from slidecert.analysis.chain import bounds as bd
 
 from .lemma import Statement, decide
 
@@ -78,7 +78,7 @@ def poly_mul(p: Sequence[sp.Expr], q: Sequence[sp.Expr]) -> list[sp.Expr]:
 
 
 def in_w(expr: sp.Expr, n: int, m: int, d: int) -> sp.Expr:
-    """A bound of :mod:`slidecert.analysis.bounds` at orders (n, m, d), with σ = 1/w."""
+    """A bound of :mod:`slidecert.analysis.chain.bounds` at orders (n, m, d), with σ = 1/w."""
     val = bd.evaluate(expr, n=n, m=m, d=d).subs(bd.sigma, 1 / w)
     return sp.expand(val)
 

@@ -14,9 +14,9 @@ from fractions import Fraction
 from typing import Any
 
 import slidecert
-from slidecert.analysis import bounds as bd
-from slidecert.analysis import conditions as cd
-from slidecert.analysis.paper_values import PAPER_PLANT, is_paper_plant
+from slidecert.analysis.chain import bounds as bd
+from slidecert.analysis.chain import conditions as cd
+from slidecert.analysis.model.paper_values import PAPER_PLANT, is_paper_plant
 
 from .context_evidence import (
     audit_context,

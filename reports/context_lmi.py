@@ -1,6 +1,6 @@
 """Template context of the LMI certificate (``certify --method lmi``) of both laws.
 
-Reads the frozen :class:`~slidecert.analysis.lmi_certificate.LmiCertificate` of each law
+Reads the frozen :class:`~slidecert.analysis.lmi.certificate.LmiCertificate` of each law
 and formats it; nothing is recomputed.  Proved upper bounds (|y - y_m|, |s|, V̄) are
 rounded *up* to 4 significant digits and the proved lower bound on a counterexample's
 spectral radius *down*, so every printed number is still a bound.  Plain strings are

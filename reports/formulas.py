@@ -1,7 +1,7 @@
 """LaTeX of the analysis' own sympy expressions, symbolic and with the plant's numbers.
 
-The formulas shown in a report are the expressions :mod:`slidecert.analysis.bounds` and
-:mod:`slidecert.analysis.conditions` evaluate, printed with :func:`sympy.latex`; the
+The formulas shown in a report are the expressions :mod:`slidecert.analysis.chain.bounds` and
+:mod:`slidecert.analysis.chain.conditions` evaluate, printed with :func:`sympy.latex`; the
 substituted form replaces the integer symbols (n, m, d) first, so exponents and
 ``max`` collapse, then the real symbols by rounded numbers without evaluating, so the
 reader sees the arithmetic.  The value itself is always the one the certificate holds.

@@ -93,8 +93,8 @@ def versions() -> tuple[tuple[str, str], ...]:
 def _certificate(spec: Any) -> Part:
     # the chain itself; the verdicts of what it rests on come from the report's own audit
     # run (one audit for both sections), not from slidecert.api.certify
-    if available("slidecert.analysis.certificate"):
-        mod = importlib.import_module("slidecert.analysis.certificate")
+    if available("slidecert.analysis.chain.certificate"):
+        mod = importlib.import_module("slidecert.analysis.chain.certificate")
         return Part(name="certificate", result=mod.certify(spec, method="paper"))
     return Part(name="certificate", missing=f"the certificate chain is {NOT_AVAILABLE}")
 
@@ -123,7 +123,7 @@ def _simulation(spec: Any, certificate: Part) -> Part:
 
 
 def _search(spec: Any) -> Part:
-    if available("slidecert.analysis.search"):
+    if available("slidecert.analysis.search.chain_search"):
         from slidecert.api import search
 
         return Part(name="search", result=search(spec))
@@ -133,9 +133,9 @@ def _search(spec: Any) -> Part:
 def _lmi(spec: Any) -> Part:
     """``certify_lmi`` once per law; ``result`` is the tuple of LmiCertificates in the order
     of :data:`LMI_LAWS` (each carries its ``controller``)."""
-    if not available("slidecert.analysis.lmi_certificate"):
+    if not available("slidecert.analysis.lmi.certificate"):
         return Part(name="lmi", missing=f"the LMI certificate for sets of plants is {NOT_AVAILABLE}")
-    certify_lmi = importlib.import_module("slidecert.analysis.lmi_certificate").certify_lmi
+    certify_lmi = importlib.import_module("slidecert.analysis.lmi.certificate").certify_lmi
     try:
         certs = tuple(certify_lmi(spec, controller=law) for law in LMI_LAWS)
     except SpecError as exc:  # the spec lacks what the method needs (as for Figures 5-8)

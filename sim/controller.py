@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slidecert.analysis.design import Design
-from slidecert.analysis.plant import Plant
+from slidecert.analysis.model.design import Design
+from slidecert.analysis.model.plant import Plant
 
 __all__ = ["Controller", "ControllerCoefficients", "TruePlantARX", "characteristic_polynomial",
            "controller_coefficients", "spectral_radius", "true_plant_arx"]
@@ -74,7 +74,7 @@ def _ro(x: np.ndarray) -> np.ndarray:
 
 def controller_coefficients(nominal: Plant, design: Design) -> ControllerCoefficients:
     """Coefficients of (24)/(28) from the nominal Diophantine solution (6), (8)."""
-    from slidecert.analysis.diophantine import solve_diophantine
+    from slidecert.analysis.model.diophantine import solve_diophantine
 
     dio = solve_diophantine(nominal, design.D1)
     nu = nominal.m + nominal.d

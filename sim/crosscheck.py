@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from slidecert.analysis.plant import Plant
+from slidecert.analysis.model.plant import Plant
 
 from .controller import Controller
 from .run import Trace, modelling_error
@@ -102,7 +102,7 @@ def _num(x: Any) -> float:
 def crosscheck(trace: Trace, certificate: Any, nominal: Plant) -> tuple[BoundCheck, ...]:
     """Compare every bound of ``certificate`` with the run ``trace``.
 
-    ``certificate`` is a :class:`slidecert.analysis.certificate.Certificate`.
+    ``certificate`` is a :class:`slidecert.analysis.chain.certificate.Certificate`.
     """
     certified = getattr(certificate.verdict, "value", certificate.verdict) == "certified"
     mu = _num(certificate.mu)

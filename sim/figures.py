@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from slidecert.analysis.design import Design
-from slidecert.analysis.plant import Plant, plant_from_continuous
-from slidecert.analysis.reference import UNITS, reference_signal
+from slidecert.analysis.model.design import Design
+from slidecert.analysis.model.plant import Plant, plant_from_continuous
+from slidecert.analysis.model.reference import UNITS, reference_signal
 from slidecert.errors import SpecError
 from slidecert.spec import Spec
 

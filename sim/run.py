@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slidecert.analysis.design import Design
-from slidecert.analysis.plant import Plant
-from slidecert.analysis.reference import reference_signal
+from slidecert.analysis.model.design import Design
+from slidecert.analysis.model.plant import Plant
+from slidecert.analysis.model.reference import reference_signal
 from slidecert.errors import SpecError
 from slidecert.spec import Spec, TruePlant
 

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from slidecert.analysis.design import Design
-from slidecert.analysis.reference import reference_signal
+from slidecert.analysis.model.design import Design
+from slidecert.analysis.model.reference import reference_signal
 from slidecert.errors import SpecError
 from slidecert.spec import Spec
 
@@ -212,7 +212,7 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | s
     verdict = None
     if crosscheck:
         if certificate is None:
-            from slidecert.analysis.certificate import certify
+            from slidecert.analysis.chain.certificate import certify
 
             certificate = certify(dataclasses.replace(spec, design=des))
         verdict = str(getattr(certificate.verdict, "value", certificate.verdict))

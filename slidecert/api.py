@@ -8,9 +8,9 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal, overload
 
 if TYPE_CHECKING:
-    from slidecert.analysis.certificate import Certificate
-    from slidecert.analysis.lmi_certificate import LmiCertificate
-    from slidecert.analysis.search import SearchResult
+    from slidecert.analysis.chain.certificate import Certificate
+    from slidecert.analysis.lmi.certificate import LmiCertificate
+    from slidecert.analysis.search.chain_search import SearchResult
     from slidecert.spec import Spec
 
 __all__ = ["certify", "search", "true_plant_runs"]
@@ -67,12 +67,12 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         For ``method="lmi"``: the branch-and-bound budget of boxes per family.
     """
     if method == "lmi":
-        from slidecert.analysis.lmi_certificate import certify_lmi
+        from slidecert.analysis.lmi.certificate import certify_lmi
 
         if max_boxes is None:
             return certify_lmi(spec, controller=controller)
         return certify_lmi(spec, controller=controller, max_boxes=max_boxes)
-    from slidecert.analysis.certificate import certify as _certify
+    from slidecert.analysis.chain.certificate import certify as _certify
 
     cert = _certify(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
     if with_audit and importlib.util.find_spec("slidecert.proofs.audit") is not None:
@@ -102,8 +102,8 @@ def true_plant_runs(spec: Spec) -> list[Any]:
 
 
 def search(spec: Spec, *, nu_2_form: str = "derived", **kwargs: Any) -> SearchResult:
-    """The design search (:func:`slidecert.analysis.search.search`) with the simulator's runs."""
-    from slidecert.analysis.search import search as _search
+    """The design search (:func:`slidecert.analysis.search.chain_search.search`) with the simulator's runs."""
+    from slidecert.analysis.search.chain_search import search as _search
 
     kwargs.setdefault("runs", true_plant_runs)
     return _search(spec, nu_2_form=nu_2_form, **kwargs)

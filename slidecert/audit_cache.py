@@ -35,8 +35,8 @@ def _source_digest() -> str:
         if spec is None or not spec.submodule_search_locations:
             continue
         for root in spec.submodule_search_locations:
-            for path in sorted(Path(root).glob("*.py")):
-                h.update(path.name.encode())
+            for path in sorted(Path(root).rglob("*.py")):  # subpackages too (analysis/lmi, ...)
+                h.update(path.relative_to(root).as_posix().encode())
                 h.update(path.read_bytes())
     return h.hexdigest()
 

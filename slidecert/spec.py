@@ -19,21 +19,21 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from slidecert.analysis.design import (
+from slidecert.analysis.exact.poly import fmt_g, poly
+from slidecert.analysis.model.design import (
     Design,
     Uncertainty,
     check_design,
     check_uncertainty,
     d1_from_roots,
 )
-from slidecert.analysis.plant import (
+from slidecert.analysis.model.plant import (
     Plant,
     check_nominal,
     plant_from_continuous,
     plant_from_discrete,
 )
-from slidecert.analysis.poly import fmt_g, poly
-from slidecert.analysis.reference import UNITS, Reference
+from slidecert.analysis.model.reference import UNITS, Reference
 from slidecert.errors import SpecError
 
 __all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "load", "loads", "parse"]

@@ -38,9 +38,9 @@ from fractions import Fraction
 
 from hypothesis import strategies as st
 
-from slidecert.analysis.design import Design, Uncertainty
-from slidecert.analysis.plant import Plant, plant_from_discrete
-from slidecert.analysis.poly import Poly, poly_mul
+from slidecert.analysis.exact.poly import Poly, poly_mul
+from slidecert.analysis.model.design import Design, Uncertainty
+from slidecert.analysis.model.plant import Plant, plant_from_discrete
 
 __all__ = ["designs", "plants", "roots_polynomial", "uncertainties"]
 

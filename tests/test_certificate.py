@@ -13,9 +13,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from slidecert import api, loads
-from slidecert.analysis.certificate import Verdict, certify
-from slidecert.analysis.poly import poly_apply
-from slidecert.analysis.reference import reference_signal
+from slidecert.analysis.chain.certificate import Verdict, certify
+from slidecert.analysis.exact.poly import poly_apply
+from slidecert.analysis.model.reference import reference_signal
 from slidecert.cli import main
 from slidecert.jsonout import to_data
 from slidecert.testing import designs, plants
@@ -119,7 +119,7 @@ def test_margin_below_precision_is_inconclusive(example_cert, factor):
     """A float margin within REL_TOL (1e-12) of zero is neither certified nor refuted: at
     mu = mu_max_design (1 -/+ 1e-14) the capping conditions hold/fail by ~1e-14, which the
     float Y* cannot resolve, so the verdict is inconclusive whatever the margin's sign."""
-    from slidecert.analysis.certificate import REL_TOL
+    from slidecert.analysis.chain.certificate import REL_TOL
 
     c = certify(loads(_with_mu(float(example_cert.mu_max_design) * factor)))
     assert c.verdict is Verdict.INCONCLUSIVE

@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from slidecert.analysis.design import (
+from slidecert.analysis.exact.poly import roots_z
+from slidecert.analysis.model.design import (
     Design,
     Uncertainty,
     check_design,
     check_uncertainty,
     d1_from_roots,
 )
-from slidecert.analysis.poly import roots_z
 from slidecert.errors import SpecError
 from slidecert.testing import designs, plants, uncertainties
 

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.diophantine import norm, solve_diophantine
-from slidecert.analysis.plant import plant_from_discrete
-from slidecert.analysis.poly import poly_add, poly_mul, trim
+from slidecert.analysis.exact.poly import poly_add, poly_mul, trim
+from slidecert.analysis.model.diophantine import norm, solve_diophantine
+from slidecert.analysis.model.plant import plant_from_discrete
 from slidecert.errors import SpecError
 from slidecert.testing import designs, plants
 

@@ -10,7 +10,7 @@ import sympy as sp
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.exact_linalg import (
+from slidecert.analysis.exact.linalg import (
     is_positive_definite,
     is_positive_semidefinite,
     mat_mul,

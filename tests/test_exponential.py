@@ -11,8 +11,8 @@ import scipy.signal
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.exponential import exponential_bound, poles_inside, prop3_bounds
-from slidecert.analysis.poly import Poly, poly_mul
+from slidecert.analysis.chain.exponential import exponential_bound, poles_inside, prop3_bounds
+from slidecert.analysis.exact.poly import Poly, poly_mul
 from slidecert.testing import designs, plants, roots_polynomial
 
 F = Fraction

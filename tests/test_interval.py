@@ -12,8 +12,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from slidecert import loads
-from slidecert.analysis import certificate
-from slidecert.analysis.interval import DPS, certain_sign, enclose
+from slidecert.analysis.chain import certificate
+from slidecert.analysis.exact.interval import DPS, certain_sign, enclose
 
 EXAMPLE = Path(__file__).parents[1] / "examples" / "cho_noncircular.toml"
 

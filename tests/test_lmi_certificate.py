@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from slidecert import api
-from slidecert.analysis import lmi_box
-from slidecert.analysis.certificate import Verdict
-from slidecert.analysis.lmi_box import _exact_check, solve_box, vertices
-from slidecert.analysis.lmi_certificate import LmiCertificate, certify_lmi
-from slidecert.analysis.lure import Law, lure_loop
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.lmi import box as lmi_box
+from slidecert.analysis.lmi.box import _exact_check, solve_box, vertices
+from slidecert.analysis.lmi.certificate import LmiCertificate, certify_lmi
+from slidecert.analysis.lmi.lure import Law, lure_loop
 from slidecert.cli import main
 from slidecert.jsonout import dumps
 from slidecert.sim.batch import pad_plants, run_batch
@@ -148,7 +148,7 @@ def test_small_family_certified_and_monte_carlo_within_bounds(law: str) -> None:
     draw = draw_members(fam.families, 6, float(fam.plant.Ts), seed=7)
     T = 4 * fam.reference.points_per_rev  # ramp and three steady revolutions (a prefix of the run)
     ctrl = controller_coefficients(fam.plant, fam.design)
-    from slidecert.analysis.reference import reference_signal
+    from slidecert.analysis.model.reference import reference_signal
 
     y_m = reference_signal(fam.reference, T + ctrl.d)
     batch = run_batch(ctrl, draw.a, draw.c, Controller(law), y_m,
@@ -172,7 +172,7 @@ def test_lag_family_refuted_for_ptc_and_counterexample_diverges() -> None:
                        c=np.array([float(t) for t in ce.theta[na:]]))
     ctrl = controller_coefficients(fam.plant, fam.design)
     a, c = pad_plants([arx])
-    from slidecert.analysis.reference import reference_signal
+    from slidecert.analysis.model.reference import reference_signal
 
     T = fam.reference.steps
     y_m = reference_signal(fam.reference, T + ctrl.d)
@@ -206,7 +206,7 @@ def test_robust_refutation_needs_both_loops_unstable_and_diverges() -> None:
 
 def test_table_names_verdict_and_counterexample(certs: dict[str, LmiCertificate]) -> None:
     """The human-readable table ends with the verdict and shows the proved spectral radius."""
-    from slidecert.analysis.lmi_certificate import format_lmi
+    from slidecert.analysis.lmi.certificate import format_lmi
 
     text = format_lmi(certs["ptc"])
     assert text.splitlines()[-1] == "verdict: refuted"
@@ -277,7 +277,7 @@ def test_example_family_certified_at_default_budget_and_monte_carlo_within_bound
     assert spec.plant.Ts is not None
     draw = draw_members(spec.families, 200, float(spec.plant.Ts), seed=11)
     ctrl = controller_coefficients(spec.plant, spec.design)
-    from slidecert.analysis.reference import reference_signal
+    from slidecert.analysis.model.reference import reference_signal
 
     T = spec.reference.steps
     y_m = reference_signal(spec.reference, T + ctrl.d)

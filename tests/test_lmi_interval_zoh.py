@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.interval_zoh import zoh_box
-from slidecert.analysis.zoh import zoh
+from slidecert.analysis.model.zoh import zoh
+from slidecert.analysis.plant_sets.interval_zoh import zoh_box
 from slidecert.errors import SpecError
 
 Ts = Fraction(4, 10000)  # (59)
@@ -97,7 +97,7 @@ FAMILY_DEN = [(Fraction(2, 1000), Fraction(5, 1000)), (Fraction(1), Fraction(1))
 @given(st.fractions(-1, 1), st.fractions(-1, 1))
 def test_polytope_encloses_members(dk: Fraction, dt: Fraction) -> None:
     """Every member of the example's family lies in the first-order polytope."""
-    from slidecert.analysis.interval_zoh import zoh_polytope
+    from slidecert.analysis.plant_sets.interval_zoh import zoh_polytope
 
     poly = zoh_polytope(FAMILY_NUM, FAMILY_DEN, Ts)
     K2 = Fraction(155) + 5 * dk
@@ -108,7 +108,7 @@ def test_polytope_encloses_members(dk: Fraction, dt: Fraction) -> None:
 @given(st.fractions(-1, 1), st.fractions(-1, 1), st.fractions(-1, 1))
 def test_polytope_encloses_third_order_members(dk: Fraction, dt: Fraction, dl: Fraction) -> None:
     """Also for a third-order family with an unmodelled lag and two free coefficients."""
-    from slidecert.analysis.interval_zoh import zoh_polytope
+    from slidecert.analysis.plant_sets.interval_zoh import zoh_polytope
 
     num = [(Fraction(155), Fraction(160))]
     den = [(Fraction(5, 10**6), Fraction(7, 10**6)), (Fraction(4, 1000), Fraction(5, 1000)),
@@ -125,7 +125,7 @@ def test_polytope_needs_its_remainder_and_vertices_keep_the_integrator() -> None
     not decoration; with a_n eliminated every vertex has A_t(1) = 0 exactly."""
     import dataclasses
 
-    from slidecert.analysis.interval_zoh import zoh_polytope
+    from slidecert.analysis.plant_sets.interval_zoh import zoh_polytope
 
     poly = zoh_polytope(FAMILY_NUM, FAMILY_DEN, Ts)
     flat = dataclasses.replace(poly, remainder=tuple((Fraction(0), Fraction(0)) for _ in poly.remainder))

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slidecert.analysis.lure import (
+from slidecert.analysis.lmi.lure import (
     Law,
     characteristic_polynomial,
     ideal_input,
@@ -16,7 +16,7 @@ from slidecert.analysis.lure import (
     rho_lower_bound,
     v_signal,
 )
-from slidecert.analysis.reference import reference_signal
+from slidecert.analysis.model.reference import reference_signal
 from slidecert.sim.controller import Controller, controller_coefficients, true_plant_arx
 from slidecert.sim.controller import characteristic_polynomial as sim_charpoly
 from slidecert.sim.run import run
@@ -186,8 +186,8 @@ def test_deviation_loop_with_a_longer_delay_reproduces_the_simulator(d: int, ram
 @pytest.mark.parametrize("ramp", [0, 1])
 def test_lmi_bound_of_a_delay_three_plant_holds_in_simulation(ramp: int) -> None:
     """The reviewer's counterexample (d = 3, law (24)): certified, and the run respects it."""
-    from slidecert.analysis.certificate import Verdict
-    from slidecert.analysis.lmi_certificate import certify_lmi
+    from slidecert.analysis.chain.certificate import Verdict
+    from slidecert.analysis.lmi.certificate import certify_lmi
 
     spec = _delay_spec(3, ramp)
     sets = certify_lmi(spec, controller="ptc").sets

@@ -18,19 +18,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from slidecert.analysis.certificate import Verdict
-from slidecert.analysis.interval_zoh import zoh_box
-from slidecert.analysis.lmi_certificate import certify_lmi
-from slidecert.analysis.lmi_reaching import (
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.lmi.certificate import certify_lmi
+from slidecert.analysis.lmi.lure import Law, lure_loop
+from slidecert.analysis.lmi.reaching import (
     _exact_check,
     integrator_vertices,
     reduced_vertices,
     solve_reaching,
 )
-from slidecert.analysis.lure import Law, lure_loop
-from slidecert.analysis.reference import reference_signal
-from slidecert.analysis.reference_bound import reference_enclosure, v_cumsum_range, v_sup
-from slidecert.analysis.zoh import zoh
+from slidecert.analysis.lmi.reference_bound import reference_enclosure, v_cumsum_range, v_sup
+from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.zoh import zoh
+from slidecert.analysis.plant_sets.interval_zoh import zoh_box
 from slidecert.sim.run import run
 from slidecert.spec import Spec, loads
 
@@ -168,7 +168,7 @@ def test_without_an_integrator_the_offset_split_is_refused() -> None:
     assert nominal.Ts is not None
     box = zoh_box([(Fraction(160), Fraction(160))],
                   [(Fraction(2, 1000),) * 2, (Fraction(1),) * 2, (Fraction(1, 2),) * 2], nominal.Ts).theta
-    from slidecert.analysis.lmi_box import vertices
+    from slidecert.analysis.lmi.box import vertices
 
     res = solve_reaching(loop, vertices(box), V, cs, integrator=True, tiny=True)
     assert not res.rechecked

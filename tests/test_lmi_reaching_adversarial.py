@@ -18,15 +18,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slidecert.analysis.certificate import Verdict
-from slidecert.analysis.exact_linalg import mat_mul
-from slidecert.analysis.interval_zoh import zoh_box, zoh_polytope
-from slidecert.analysis.lmi_certificate import certify_lmi
-from slidecert.analysis.lmi_reaching import _split, integrator_vertices, outside_loop
-from slidecert.analysis.lure import Law, ideal_input, lure_loop
-from slidecert.analysis.reference import reference_signal
-from slidecert.analysis.reference_bound import reference_enclosure, v_cumsum_range, v_sup
-from slidecert.analysis.zoh import zoh
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.exact.linalg import mat_mul
+from slidecert.analysis.lmi.certificate import certify_lmi
+from slidecert.analysis.lmi.lure import Law, ideal_input, lure_loop
+from slidecert.analysis.lmi.reaching import _split, integrator_vertices, outside_loop
+from slidecert.analysis.lmi.reference_bound import reference_enclosure, v_cumsum_range, v_sup
+from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.zoh import zoh
+from slidecert.analysis.plant_sets.interval_zoh import zoh_box, zoh_polytope
 from slidecert.sim.run import run
 from slidecert.spec import loads
 

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from slidecert.analysis.plant import (
+from slidecert.analysis.exact.poly import poly_mul
+from slidecert.analysis.model.plant import (
     Plant,
     SlidecertWarning,
     check_nominal,
@@ -18,7 +19,6 @@ from slidecert.analysis.plant import (
     plant_from_discrete,
     plant_from_transfer_function,
 )
-from slidecert.analysis.poly import poly_mul
 from slidecert.errors import SpecError
 from slidecert.testing import plants
 

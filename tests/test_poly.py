@@ -11,7 +11,7 @@ import scipy.signal
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.poly import (
+from slidecert.analysis.exact.poly import (
     as_fraction,
     degree,
     fmt_g,

@@ -14,8 +14,8 @@ import sympy as sp
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis import bounds as bd
-from slidecert.analysis.zoh import zoh
+from slidecert.analysis.chain import bounds as bd
+from slidecert.analysis.model.zoh import zoh
 from slidecert.proofs import Verdict, audit
 from slidecert.proofs.checks import bound_claim, identity_claim, number_claim, well_formed
 from slidecert.proofs.lemma import Statement, decide, lemma

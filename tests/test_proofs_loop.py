@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.plant import plant_from_discrete
+from slidecert.analysis.model.plant import plant_from_discrete
 from slidecert.proofs import Verdict, audit
 from slidecert.proofs.loop import run_loop, sat
 

@@ -8,7 +8,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from slidecert.analysis.reference import Reference, reference_signal
+from slidecert.analysis.model.reference import Reference, reference_signal
 
 F = Fraction
 A_MM, B_MM = F("20.05"), F("19.95")

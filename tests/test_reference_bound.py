@@ -1,7 +1,7 @@
 """Tests of the proved bounds on v and on its running sum (analysis/reference_bound.py).
 
 The reference values are computed exactly with Fractions from the definitions of
-:func:`slidecert.analysis.lure.v_signal`: u° by the recursion B u° = A y_m(k+d), v at the
+:func:`slidecert.analysis.lmi.lure.v_signal`: u° by the recursion B u° = A y_m(k+d), v at the
 box's vertices (v is affine in θ, so its sup over the box is a vertex value) and at
 random interior points.
 """
@@ -19,17 +19,17 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-import slidecert.analysis.reference_bound as rb
-from slidecert.analysis.interval_zoh import zoh_box
-from slidecert.analysis.lure import ideal_input, v_signal
-from slidecert.analysis.plant import Plant
-from slidecert.analysis.reference import reference_signal
-from slidecert.analysis.reference_bound import (
+import slidecert.analysis.lmi.reference_bound as rb
+from slidecert.analysis.lmi.lure import ideal_input, v_signal
+from slidecert.analysis.lmi.reference_bound import (
     ReferenceEnclosure,
     reference_enclosure,
     v_cumsum_sup,
     v_sup,
 )
+from slidecert.analysis.model.plant import Plant
+from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.plant_sets.interval_zoh import zoh_box
 from slidecert.spec import loads
 from slidecert.testing import plants
 
@@ -313,7 +313,7 @@ def test_law_ideal_input_is_enclosed_for_a_longer_delay() -> None:
     rest: the enclosure contains it (an exact Fraction recursion here), differs from
     B u° = A y_m(k+d) at the start, and v_sup bounds the nominal plant's own v, which that
     start-up makes nonzero."""
-    from slidecert.analysis.lure import ideal_input_data
+    from slidecert.analysis.lmi.lure import ideal_input_data
 
     spec = loads("""
 [plant]

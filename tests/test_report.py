@@ -13,7 +13,7 @@ from typing import Any
 import pytest
 
 import slidecert
-from slidecert.analysis.certificate import certify
+from slidecert.analysis.chain.certificate import certify
 from slidecert.cli import main
 from slidecert.reports.inputs import Part, ReportInputs, gather
 
@@ -312,8 +312,8 @@ def test_example_formulas_are_the_analysis_expressions(example_report: tuple[Pat
     """report.tex prints sympy.latex of the very expressions bounds.py and conditions.py hold."""
     import sympy as sp
 
-    from slidecert.analysis import bounds as bd
-    from slidecert.analysis import conditions as cd
+    from slidecert.analysis.chain import bounds as bd
+    from slidecert.analysis.chain import conditions as cd
 
     out, _ = example_report
     tex = (out / "report.tex").read_text()

@@ -12,13 +12,13 @@ import sympy as sp
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.boundary_layer import best_boundary_layer, check_boundary_layer
-from slidecert.analysis.certificate import Verdict
-from slidecert.analysis.design import Uncertainty
-from slidecert.analysis.diophantine import solve_diophantine
-from slidecert.analysis.exponential import prop3_bounds
-from slidecert.analysis.mu0_search import maximise_mu0
-from slidecert.analysis.plant import plant_from_discrete
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.chain.exponential import prop3_bounds
+from slidecert.analysis.model.design import Uncertainty
+from slidecert.analysis.model.diophantine import solve_diophantine
+from slidecert.analysis.model.plant import plant_from_discrete
+from slidecert.analysis.search.boundary_layer import best_boundary_layer, check_boundary_layer
+from slidecert.analysis.search.mu0_search import maximise_mu0
 from slidecert.api import search
 from slidecert.cli import main
 from slidecert.errors import SpecError
@@ -110,7 +110,7 @@ def test_example_best_pair_bounds_impulse_responses(example, example_result):
     """The best (K_p, σ_p) bounds both filters of Proposition 3 over 5000 steps (float)."""
     from scipy.signal import lfilter
 
-    from slidecert.analysis.lmi_exponential import prop3_filters
+    from slidecert.analysis.search.lmi_exponential import prop3_filters
 
     b = example_result.best
     for _, num, den in prop3_filters(example.plant.A, example.plant.B, example.design.D1):

@@ -12,11 +12,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.signal import lfilter
 
-from slidecert.analysis import lmi_exponential as lmi
-from slidecert.analysis.certificate import Verdict
-from slidecert.analysis.exponential import exponential_bound, max_pole_modulus
-from slidecert.analysis.lmi_exponential import frontier_point, lmi_bound, prop3_filters
-from slidecert.analysis.poly import poly_mul
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.chain.exponential import exponential_bound, max_pole_modulus
+from slidecert.analysis.exact.poly import poly_mul
+from slidecert.analysis.search import lmi_exponential as lmi
+from slidecert.analysis.search.lmi_exponential import frontier_point, lmi_bound, prop3_filters
 from slidecert.spec import load
 
 EXAMPLE = "examples/cho_noncircular.toml"
@@ -76,7 +76,7 @@ def test_lmi_bound_dominates_exact_impulse_response(filt, sigma_p):
     num, den = filt
     b = lmi_bound(num, den, sigma_p)
     assert b.status is Verdict.CERTIFIED
-    from slidecert.analysis.exponential import impulse_response
+    from slidecert.analysis.chain.exponential import impulse_response
 
     h = impulse_response(num, den, 400)
     assert all(abs(x) <= b.K_p * sigma_p**k for k, x in enumerate(h))

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slidecert.analysis.certificate import certify
+from slidecert.analysis.chain.certificate import certify
 from slidecert.cli import main
 from slidecert.jsonout import dumps
 from slidecert.sim import CheckStatus, Controller, Eta, EtaMode, crosscheck, observed_mu, run
@@ -84,7 +84,7 @@ def test_unclaimed_when_not_certified() -> None:
 def test_violated_claim_exits_1_loudly(certified_spec: Path, monkeypatch: pytest.MonkeyPatch,
                                        capsys: pytest.CaptureFixture[str]) -> None:
     """A certificate whose steady band is wrong (doctored here) is contradicted: exit 1, on stderr."""
-    import slidecert.analysis.certificate as cmod
+    import slidecert.analysis.chain.certificate as cmod
 
     real = cmod.certify
 

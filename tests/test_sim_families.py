@@ -81,7 +81,7 @@ def test_monte_carlo_without_families_is_a_spec_error() -> None:
 
 def test_monte_carlo_members_match_single_runs() -> None:
     """A member's Monte-Carlo statistics equal a single run on its ZOH model."""
-    from slidecert.analysis.plant import plant_from_continuous
+    from slidecert.analysis.model.plant import plant_from_continuous
     from slidecert.sim import Controller, run, run_result
 
     spec = load(EXAMPLE)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slidecert.analysis.design import Design
+from slidecert.analysis.model.design import Design
 from slidecert.sim import Controller, run, run_result
 from slidecert.sim.figures import fig8_plants, make_figures
 from slidecert.spec import Spec, load
@@ -80,7 +80,7 @@ def test_fig8b_not_reproduced_robust_worse_for_larger_perturbations(spec: Spec, 
     robust law's steady RMS error is the larger (neither run diverges)."""
     import dataclasses
 
-    from slidecert.analysis.plant import plant_from_continuous
+    from slidecert.analysis.model.plant import plant_from_continuous
     from slidecert.spec import TruePlant
 
     assert spec.plant.Ts is not None

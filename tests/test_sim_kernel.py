@@ -12,8 +12,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.design import Design
-from slidecert.analysis.reference import reference_signal
+from slidecert.analysis.model.design import Design
+from slidecert.analysis.model.reference import reference_signal
 from slidecert.sim import Controller, Eta, EtaMode, Trace, controller_coefficients, run
 from slidecert.sim.batch import pad_plants, run_batch
 from slidecert.sim.controller import true_plant_arx
@@ -91,7 +91,7 @@ def test_s_dynamics_any_order(data: st.DataObject) -> None:
 
 def test_eta_2_is_the_equation_error(spec: Spec) -> None:
     """η2(k) = D1 y(k) - θ2ᵀφ2(k-d) (7), recomputed from the trace with the exact θ2."""
-    from slidecert.analysis.diophantine import solve_diophantine
+    from slidecert.analysis.model.diophantine import solve_diophantine
 
     tr = run(spec, "parameter (63)", Controller.ROBUST)
     dio = solve_diophantine(spec.plant, spec.design.D1)

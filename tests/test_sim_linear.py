@@ -22,9 +22,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.diophantine import solve_diophantine
-from slidecert.analysis.plant import Plant, plant_from_discrete
-from slidecert.analysis.reference import reference_signal
+from slidecert.analysis.model.diophantine import solve_diophantine
+from slidecert.analysis.model.plant import Plant, plant_from_discrete
+from slidecert.analysis.model.reference import reference_signal
 from slidecert.sim import Controller, run
 from slidecert.spec import Spec, TruePlant, load
 from slidecert.testing import designs, plants

@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from slidecert import cli
-from slidecert.analysis.plant import SlidecertWarning
+from slidecert.analysis.model.plant import SlidecertWarning
 from slidecert.errors import SpecError
 from slidecert.spec import load, loads
 

@@ -17,9 +17,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.exponential import impulse_response
-from slidecert.analysis.plant import plant_from_continuous
-from slidecert.analysis.zoh import ZOH_ERROR, zoh
+from slidecert.analysis.chain.exponential import impulse_response
+from slidecert.analysis.model.plant import plant_from_continuous
+from slidecert.analysis.model.zoh import ZOH_ERROR, zoh
 
 RTOL_CONTROL = 1e-12
 """Issue #2: agree with control.c2d to 1e-12 relative.  A is compared coefficient by
@@ -213,7 +213,7 @@ def test_zoh_refuses_improper():
 
 def _ref_zoh(num, den, Ts, dps=300):
     """The same ZOH at ``dps`` starting digits: a reference for the precision claim."""
-    import slidecert.analysis.zoh as zoh_module
+    import slidecert.analysis.model.zoh as zoh_module
 
     saved = zoh_module.DPS
     zoh_module.DPS = dps

@@ -106,7 +106,7 @@ def _fmt_c(zs: list[dict[str, float]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from slidecert import api
-    from slidecert.analysis.certificate import Verdict
+    from slidecert.analysis.chain.certificate import Verdict
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
     from slidecert.spec import load
@@ -132,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
             raise SpecError(option, f"applies to --method {other} only (the {args.method} "
                             f"method would ignore {option} {value}".rstrip() + ")")
     if args.method == "lmi":
-        from slidecert.analysis.lmi_certificate import format_lmi
+        from slidecert.analysis.lmi.certificate import format_lmi
 
         if args.max_boxes is not None and args.max_boxes < 1:
             raise SpecError("--max-boxes", f"max_boxes={args.max_boxes} must be >= 1")

@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def render(result: object) -> str:
-    """Plain-text summary of a :class:`~slidecert.analysis.search.SearchResult`."""
+    """Plain-text summary of a :class:`~slidecert.analysis.search.chain_search.SearchResult`."""
     r = result  # typed loosely: heavy imports stay inside run()
     b = r.best  # type: ignore[attr-defined]
     lines = [f"status: {r.status.value}",  # type: ignore[attr-defined]

@@ -6,7 +6,7 @@ in K,
 .. math:: F_2(K) = \\nu_2 \\mu \\bar m = \\alpha + \\beta K,\\qquad
           \\bar m = K_p (2 Y^* + K)/C_l(1)                        \\tag{46}
 
-(α, β read off :data:`slidecert.analysis.conditions.F2_expr`).  The steady band
+(α, β read off :data:`slidecert.analysis.chain.conditions.F2_expr`).  The steady band
 F2/(1-|λ|) of (57) is smallest at λ = 0 for every K, and F2 grows with K; so the best
 design takes the smallest K that (48) allows, K = F2(K) + η0, and Φ = K (λ = 0 in (51)).
 Then (47) (K > F2), the corrected second condition of (47) (K < 2Φ - F2, i.e.
@@ -28,9 +28,9 @@ from typing import Any
 
 import sympy as sp
 
-from . import bounds as bd
-from . import conditions as cd
-from .certificate import Verdict, _condition, _num
+from slidecert.analysis.chain import bounds as bd
+from slidecert.analysis.chain import conditions as cd
+from slidecert.analysis.chain.certificate import Verdict, _condition, _num
 
 __all__ = ["BoundaryLayer", "best_boundary_layer", "check_boundary_layer", "unavailable"]
 

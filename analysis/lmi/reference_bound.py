@@ -1,6 +1,6 @@
 """Proved bounds on the reference signal v of the deviation loop and on its running sum.
 
-The reference enters the deviation loop (:mod:`slidecert.analysis.lure`) through
+The reference enters the deviation loop (:mod:`slidecert.analysis.lmi.lure`) through
 
 .. math::
 
@@ -71,7 +71,7 @@ from typing import Any
 import numpy as np
 from mpmath import iv
 
-from .plant import Plant
+from slidecert.analysis.model.plant import Plant
 
 __all__ = ["START_DPS", "TARGET_REL_RADIUS", "ReferenceEnclosure", "reference_enclosure",
            "v_cumsum_range",
@@ -266,10 +266,10 @@ def reference_enclosure(nominal: Plant, y_m: np.ndarray,
     """Enclose u°, the running sums and the nominal residual for ``nominal`` and ``y_m``.
 
     With ``design``, u° is the law's own (B S1 u° = D1 y_m(k+d) - R1 y_m(k) from rest,
-    :func:`slidecert.analysis.lure.ideal_input_data`), which the deviation loop needs
+    :func:`slidecert.analysis.lmi.lure.ideal_input_data`), which the deviation loop needs
     when d >= 2; without it B u° = A y_m(k+d) (the same when d = 1).
     """
-    from .lure import ideal_input_data
+    from slidecert.analysis.lmi.lure import ideal_input_data
 
     A = tuple(Fraction(a) for a in nominal.A)
     B = tuple(Fraction(b) for b in nominal.B)

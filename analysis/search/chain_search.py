@@ -33,18 +33,18 @@ from typing import Any
 
 import numpy as np
 
-from . import bounds as bd
-from .boundary_layer import (
+from slidecert.analysis.chain import bounds as bd
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.exact.poly import poly_apply
+from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.search.boundary_layer import (
     BoundaryLayer,
     best_boundary_layer,
     check_boundary_layer,
     unavailable,
 )
-from .certificate import Verdict
-from .coverage import Coverage, coverage_of_run
-from .mu0_search import Mu0Optimum, SigmaPoint, maximise_mu0
-from .poly import poly_apply
-from .reference import reference_signal
+from slidecert.analysis.search.coverage import Coverage, coverage_of_run
+from slidecert.analysis.search.mu0_search import Mu0Optimum, SigmaPoint, maximise_mu0
 
 __all__ = ["Run", "SearchResult", "search"]
 
@@ -121,9 +121,8 @@ def search(spec: Any, *, nu_2_form: str = "derived",
     (:func:`slidecert.api.search` supplies them from the simulator, which sits above
     ``analysis`` in the import order).
     """
+    from slidecert.analysis.chain.certificate import NU2_FORMS
     from slidecert.errors import SpecError
-
-    from .certificate import NU2_FORMS
 
     if nu_2_form not in NU2_FORMS:
         raise SpecError("nu_2_form", f"nu_2_form={nu_2_form!r}: one of {', '.join(NU2_FORMS)}")

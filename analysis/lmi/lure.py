@@ -39,11 +39,11 @@ from fractions import Fraction
 
 import numpy as np
 
-from . import conditions as cd
-from .design import Design
-from .diophantine import solve_diophantine
-from .plant import Plant
-from .poly import Poly, poly_mul, poly_scale, poly_sub, schur_stable, trim
+from slidecert.analysis.chain import conditions as cd
+from slidecert.analysis.exact.poly import Poly, poly_mul, poly_scale, poly_sub, schur_stable, trim
+from slidecert.analysis.model.design import Design
+from slidecert.analysis.model.diophantine import solve_diophantine
+from slidecert.analysis.model.plant import Plant
 
 __all__ = ["Law", "LureLoop", "characteristic_polynomial", "ideal_input", "ideal_input_data",
            "lure_loop",

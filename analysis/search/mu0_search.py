@@ -6,8 +6,8 @@ Proposition 3 and σ in (0, 1),
 .. math:: \\mu_0 = \\frac{d_{0,\\max}}{\\nu_2(\\sigma)}, \\qquad
           d_{0,\\max} = \\frac{(1-\\sigma)(1-\\sigma_p)}{2 K_p}      \\tag{42}
 
-(both from :mod:`slidecert.analysis.conditions`; ν2 in each form of
-:data:`slidecert.analysis.certificate.NU2_FORMS`).  The search runs over the certified
+(both from :mod:`slidecert.analysis.chain.conditions`; ν2 in each form of
+:data:`slidecert.analysis.chain.certificate.NU2_FORMS`).  The search runs over the certified
 frontier σ_p -> K_p(σ_p) of :mod:`.lmi_exponential` (a grid in log(σ_p - r) above the
 largest pole modulus r, refined by golden section) and over σ (a grid, refined by a
 bounded scalar search).  μ0 is a supremum, (42) being strict: every μ < μ0 passes.
@@ -32,16 +32,15 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from slidecert.analysis.chain import bounds as bd
+from slidecert.analysis.chain import conditions as cd
+from slidecert.analysis.chain.certificate import NU2_FORMS, Verdict
+from slidecert.analysis.chain.exponential import max_pole_modulus
+from slidecert.analysis.exact.poly import Poly
+from slidecert.analysis.model.diophantine import norm, solve_diophantine
+from slidecert.analysis.model.plant import Plant
+from slidecert.analysis.search.lmi_exponential import FrontierPoint, frontier_point, prop3_filters
 from slidecert.errors import SolverFailure
-
-from . import bounds as bd
-from . import conditions as cd
-from .certificate import NU2_FORMS, Verdict
-from .diophantine import norm, solve_diophantine
-from .exponential import max_pole_modulus
-from .lmi_exponential import FrontierPoint, frontier_point, prop3_filters
-from .plant import Plant
-from .poly import Poly
 
 __all__ = ["Mu0Optimum", "Mu0Search", "SigmaPoint", "maximise_mu0", "nu_2_of_sigma",
            "rho_values"]

@@ -21,17 +21,16 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from slidecert.analysis.chain import bounds as bd
+from slidecert.analysis.chain import conditions as cd
+from slidecert.analysis.chain.exponential import ExponentialBound, max_pole_modulus, prop3_bounds
+from slidecert.analysis.exact.interval import certain_sign
+from slidecert.analysis.exact.poly import Poly, poly_apply, poly_mul
+from slidecert.analysis.model.diophantine import Diophantine, norm, solve_diophantine
+from slidecert.analysis.model.paper_values import printed_beside
+from slidecert.analysis.model.plant import Plant
+from slidecert.analysis.model.reference import reference_signal
 from slidecert.errors import SpecError
-
-from . import bounds as bd
-from . import conditions as cd
-from .diophantine import Diophantine, norm, solve_diophantine
-from .exponential import ExponentialBound, max_pole_modulus, prop3_bounds
-from .interval import certain_sign
-from .paper_values import printed_beside
-from .plant import Plant
-from .poly import Poly, poly_apply, poly_mul
-from .reference import reference_signal
 
 __all__ = ["NU2_FORMS", "Certificate", "Verdict", "certify"]
 

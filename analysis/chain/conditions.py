@@ -25,7 +25,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from .bounds import sigma
+from slidecert.analysis.chain.bounds import sigma
 
 __all__ = [
     "RELATIONS",

@@ -10,10 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
+from slidecert.analysis.chain import conditions as cd
+from slidecert.analysis.exact.poly import Poly, fmt_g, poly_mul, schur_stable
 from slidecert.errors import SpecError
-
-from . import conditions as cd
-from .poly import Poly, fmt_g, poly_mul, schur_stable
 
 __all__ = ["Design", "Uncertainty", "check_design", "check_uncertainty", "d1_from_roots"]
 

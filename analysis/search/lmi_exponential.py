@@ -26,7 +26,7 @@ it tight when the sup is attained early.
 Only an OPTIMAL solver status counts.  ``optimal_inaccurate``, ``user_limit``,
 ``SolverError`` or a failed exact re-check make the LMI bound ``inconclusive``.
 :func:`frontier_point` computes this bound and the exact modal bound of
-:func:`~slidecert.analysis.exponential.exponential_bound`, keeps the tighter certified
+:func:`~slidecert.analysis.chain.exponential.exponential_bound`, keeps the tighter certified
 one for each of the two filters of Proposition 3, and takes K_p as their maximum.
 
 References
@@ -45,8 +45,16 @@ from typing import Any
 
 import numpy as np
 
-from .certificate import Verdict
-from .exact_linalg import (
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.chain.exponential import (
+    ExponentialBound,
+    _companion,
+    exponential_bound,
+    impulse_response,
+    max_pole_modulus,
+    poles_inside,
+)
+from slidecert.analysis.exact.linalg import (
     is_positive_definite,
     is_positive_semidefinite,
     mat_mul,
@@ -56,15 +64,7 @@ from .exact_linalg import (
     sqrt_upper,
     transpose,
 )
-from .exponential import (
-    ExponentialBound,
-    _companion,
-    exponential_bound,
-    impulse_response,
-    max_pole_modulus,
-    poles_inside,
-)
-from .poly import Poly, poly_mul, trim
+from slidecert.analysis.exact.poly import Poly, poly_mul, trim
 
 __all__ = ["FilterBound", "FrontierPoint", "LmiBound", "frontier_point", "lmi_bound",
            "prop3_filters"]

@@ -33,7 +33,7 @@ from fractions import Fraction
 import numpy as np
 import scipy.linalg
 
-from .exact_linalg import (
+from slidecert.analysis.exact.linalg import (
     Matrix,
     is_positive_definite,
     is_positive_semidefinite,
@@ -44,7 +44,7 @@ from .exact_linalg import (
     sqrt_upper,
     transpose,
 )
-from .poly import Poly, poly_mul, roots_z, schur_stable, trim
+from slidecert.analysis.exact.poly import Poly, poly_mul, roots_z, schur_stable, trim
 
 __all__ = ["ExponentialBound", "exponential_bound", "impulse_response", "max_pole_modulus",
            "poles_inside", "prop3_bounds"]

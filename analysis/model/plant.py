@@ -2,7 +2,7 @@
 
 A :class:`Plant` holds exact rational coefficients.  From discrete data they are the
 spec's decimals exactly; from a continuous transfer function they are the 60-digit ZOH
-values (:mod:`slidecert.analysis.zoh`), with ``coefficient_error`` their relative error
+values (:mod:`slidecert.analysis.model.zoh`), with ``coefficient_error`` their relative error
 bound.  :func:`check_nominal` refuses a nominal model that breaks an assumption of the
 paper, naming the field and the assumption.
 """
@@ -16,10 +16,18 @@ from fractions import Fraction
 
 import numpy as np
 
+from slidecert.analysis.exact.poly import (
+    Poly,
+    as_fraction,
+    fmt_g,
+    poly,
+    poly_gcd,
+    roots_z,
+    schur_stable,
+    trim,
+)
+from slidecert.analysis.model.zoh import ZOH_ERROR, zoh
 from slidecert.errors import SpecError
-
-from .poly import Poly, as_fraction, fmt_g, poly, poly_gcd, roots_z, schur_stable, trim
-from .zoh import ZOH_ERROR, zoh
 
 __all__ = ["Plant", "SlidecertWarning", "check_nominal", "plant_from_continuous",
            "plant_from_discrete", "plant_from_transfer_function"]

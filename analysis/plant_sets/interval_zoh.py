@@ -8,13 +8,13 @@ ZOH equivalent at T_s is written in the ARX form the LMI certificate uses,
 i.e. A_t(z^{-1}) = 1 + a_1 z^{-1} + ... and C_t(z^{-1}) = z^{-d} B(z^{-1}) of (1) with the
 delay folded into leading zero c_j.  :func:`zoh_box` returns intervals [lo, hi] (exact
 rationals) with every member's a_i, c_j inside.  The computation mirrors
-:mod:`slidecert.analysis.zoh` in outward-rounded interval arithmetic (``mpmath.iv``):
+:mod:`slidecert.analysis.model.zoh` in outward-rounded interval arithmetic (``mpmath.iv``):
 controllable canonical form, the augmented exponential by a Taylor polynomial plus a
 rigorous bound on its remainder (after scaling, squared back), and the characteristic
 polynomials det(zI - Φ) and det(zI - Φ + Γ C) by Faddeev-LeVerrier.  Interval arithmetic
 overestimates (each parameter is used several times); splitting the continuous box
 shrinks the enclosure, which is what the branch and bound of
-:mod:`slidecert.analysis.lmi_certificate` does.
+:mod:`slidecert.analysis.lmi.certificate` does.
 
 References
 ----------

@@ -18,10 +18,9 @@ from fractions import Fraction
 
 import sympy as sp
 
+from slidecert.analysis.exact.poly import Poly, poly_mul, poly_sub, series_div
+from slidecert.analysis.model.plant import Plant
 from slidecert.errors import SpecError
-
-from .plant import Plant
-from .poly import Poly, poly_mul, poly_sub, series_div
 
 __all__ = ["Diophantine", "norm", "solve_diophantine"]
 

@@ -1,6 +1,6 @@
 """Vertex LMIs for one box of true plants: an invariant ellipsoid, solved and re-checked exactly.
 
-For the deviation loop of :mod:`slidecert.analysis.lure`,
+For the deviation loop of :mod:`slidecert.analysis.lmi.lure`,
 x+ = A(θ) x + B_v v + B_ψ ψ(s), s = C_s(θ) x + D_sv v, |v| <= V̄, the ellipsoid
 E = {x : x^T Q^{-1} x <= 1} is invariant and the origin exponentially stable (rate α
 for v = 0) if, at every vertex θ of the box (Boyd et al. 1994, Sec. 6.1.3, invariant
@@ -35,14 +35,14 @@ from fractions import Fraction
 
 import numpy as np
 
-from .exact_linalg import (
+from slidecert.analysis.exact.linalg import (
     Matrix,
     is_positive_definite,
     is_positive_semidefinite,
     quad_form,
     sqrt_upper,
 )
-from .lure import Law, LureLoop
+from slidecert.analysis.lmi.lure import Law, LureLoop
 
 __all__ = ["MARGIN", "BoxLmi", "solve_box", "state_scale", "vertices"]
 
@@ -218,7 +218,7 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     ``rho_max`` is the largest spectral radius of A(θ) over the vertices (floats); the
     S-procedure needs α > ρ(A(θ))² at every vertex.  ``thetas``: the vertices of a
     polytope containing the members, used instead of the box's (e.g. with a_n eliminated
-    for plants with an integrator, :func:`slidecert.analysis.lmi_reaching.integrator_vertices`).
+    for plants with an integrator, :func:`slidecert.analysis.lmi.reaching.integrator_vertices`).
     """
     exact_vertices = vertices(box) if thetas is None else thetas
     width = max((float(hi - lo) for lo, hi in box), default=0.0)

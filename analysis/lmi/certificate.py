@@ -4,16 +4,16 @@ For each explicit true plant (``[[plants]]``) and each family (``[[families]]``,
 continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``):
 
 1. the continuous box is mapped to a polytope of discrete ARX coefficients containing
-   every member's ZOH (:func:`slidecert.analysis.interval_zoh.zoh_polytope`, the first-order
+   every member's ZOH (:func:`slidecert.analysis.plant_sets.interval_zoh.zoh_polytope`, the first-order
    form; a_n = -1 - Σ a_i eliminated when every member has an integrator);
-2. the reference enters the deviation loop (:mod:`slidecert.analysis.lure`) through
+2. the reference enters the deviation loop (:mod:`slidecert.analysis.lmi.lure`) through
    v = A_t y_m - C_t u°, whose sup over the run and the box is V̄, proved by
-   :mod:`slidecert.analysis.reference_bound` (u° in interval arithmetic);
-3. the vertex LMIs of :mod:`slidecert.analysis.lmi_box` give an invariant ellipsoid,
+   :mod:`slidecert.analysis.lmi.reference_bound` (u° in interval arithmetic);
+3. the vertex LMIs of :mod:`slidecert.analysis.lmi.box` give an invariant ellipsoid,
    re-checked exactly: the box is ``certified``, with rational bounds on |y - y_m| and |s|
    valid at every step of the run from rest.  For (28), a box whose runs may leave the
    boundary layer (no such ellipsoid: the loop outside has an eigenvalue 1) gets the
-   reaching certificate of :mod:`slidecert.analysis.lmi_reaching` instead, also
+   reaching certificate of :mod:`slidecert.analysis.lmi.reaching` instead, also
    re-checked exactly, with looser bounds;
 4. members of the box (the corners and the centre of the continuous box) whose loop
    around the ideal trajectory has spectral radius > 1 (for (28): both inside the
@@ -35,23 +35,27 @@ from typing import Any
 
 import numpy as np
 
-from slidecert.errors import SpecError
-
-from .certificate import Verdict
-from .interval_zoh import Box, zoh_box, zoh_polytope
-from .lmi_box import solve_box, vertices
-from .lmi_reaching import integrator_vertices, solve_reaching
-from .lure import (
+from slidecert.analysis.chain.certificate import Verdict
+from slidecert.analysis.exact.poly import roots_z
+from slidecert.analysis.lmi.box import solve_box, vertices
+from slidecert.analysis.lmi.lure import (
     Law,
     characteristic_polynomial,
     lure_loop,
     rho_lower_bound,
 )
-from .plant import Plant
-from .poly import roots_z
-from .reference import reference_signal
-from .reference_bound import ReferenceEnclosure, reference_enclosure, v_cumsum_range, v_sup
-from .zoh import zoh
+from slidecert.analysis.lmi.reaching import integrator_vertices, solve_reaching
+from slidecert.analysis.lmi.reference_bound import (
+    ReferenceEnclosure,
+    reference_enclosure,
+    v_cumsum_range,
+    v_sup,
+)
+from slidecert.analysis.model.plant import Plant
+from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.zoh import zoh
+from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_box, zoh_polytope
+from slidecert.errors import SpecError
 
 __all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi", "format_lmi"]
 

@@ -2,7 +2,7 @@
 
 Write the law (28) as the loop "far outside the layer" plus a bounded input.  With
 φ(s) = K sat(s/Φ) (|φ| <= K always), s - K sat(s/Φ) = s - φ, so the deviation loop of
-:mod:`slidecert.analysis.lure` is, exactly and for every s,
+:mod:`slidecert.analysis.lmi.lure` is, exactly and for every s,
 
 .. math:: x^+ = A_o(θ) x + B_o v + b_φ φ(s), \\qquad s = C_s(θ) x + D_{sv} v,
 
@@ -11,7 +11,7 @@ integrator (A_t(1) = 0) and R_1(1) = D_1(1) (the nominal one has it too, (6) at 
 the constant offset x_1 = (1, ..., 1, 0, ..., 0) (every past ỹ equal, ũ = 0) is an
 eigenvector of A_o(θ) with eigenvalue 1 for *every* θ: outside the layer the position
 error is not fed back except through K sgn s, which is why no quadratic Lyapunov function
-covers runs that leave the layer (:mod:`slidecert.analysis.lmi_box`).  Split
+covers runs that leave the layer (:mod:`slidecert.analysis.lmi.box`).  Split
 x = x_1 ζ + E ρ with ζ = ℓ^T x, ℓ^T x_1 = 1, ℓ^T E = 0, ρ = F x (I = x_1 ℓ^T + E F):
 
 .. math::
@@ -58,7 +58,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .exact_linalg import (
+from slidecert.analysis.exact.linalg import (
     Matrix,
     is_positive_definite,
     is_positive_semidefinite,
@@ -66,8 +66,8 @@ from .exact_linalg import (
     quad_form,
     sqrt_upper,
 )
-from .lmi_box import MARGIN, state_scale, vertices
-from .lure import LureLoop
+from slidecert.analysis.lmi.box import MARGIN, state_scale, vertices
+from slidecert.analysis.lmi.lure import LureLoop
 
 __all__ = ["ReachingResult", "integrator_vertices", "outside_loop", "reduced_vertices",
            "solve_reaching"]
@@ -292,7 +292,7 @@ def reduced_vertices(loop: LureLoop, thetas: list[list[Fraction]], *, integrator
     vertices the float SDP is posed on (their centre when ``tiny``); or why there is none.
 
     ℓ is the float left eigenvector at eigenvalue 1 of A_o at the vertices' centre, taken
-    in the balanced coordinates of :func:`slidecert.analysis.lmi_box.state_scale` and mapped
+    in the balanced coordinates of :func:`slidecert.analysis.lmi.box.state_scale` and mapped
     back (E = D E', F = F' D^-1, ℓ = D^-1 ℓ'); without ``integrator``, E = F = I.
     """
     n = loop.nx

@@ -1,0 +1,1 @@
+"""Exact and rigorous arithmetic: z^-1 polynomials, rational linear algebra, interval signs."""

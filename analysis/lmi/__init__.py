@@ -1,0 +1,1 @@
+"""The sound certificate for sets of true plants (``certify --method lmi``)."""

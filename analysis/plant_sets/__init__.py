@@ -1,0 +1,2 @@
+"""Sets of true plants: sound enclosures of their discrete coefficients (the seam for new
+uncertainty descriptions)."""
