@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TEX_PACKAGES := texlive-latex-base texlive-latex-recommended latexmk poppler-utils
 
-.PHONY: test demo venv tex lint types bench clean
+.PHONY: test check demo venv tex lint types bench clean
 
 venv: $(STAMP)
 
@@ -31,14 +31,24 @@ tex:
 	  echo "       install these Debian packages: $(TEX_PACKAGES)"; exit 2; \
 	fi
 
+# ruff, then the import layers of pyproject's [tool.importlinter] contract.
 lint: venv
 	$(BIN)/ruff check .
+	$(BIN)/python tools/lint_layers.py
+
 
 types: venv
 	$(BIN)/mypy slidecert analysis proofs sim reports
 
+# Everything, slow tests included (what CI runs). pytest-xdist spreads the files over the
+# cores; --dist loadfile keeps a file's module fixtures in one worker.
+PYTEST := $(BIN)/python -m pytest -q -p no:cacheprovider -n $(or $(JOBS),auto) --dist loadfile
 test: venv tex lint types
-	$(BIN)/python -m pytest -q -p no:cacheprovider
+	$(PYTEST)
+
+# The fast lane for developers: lint, types and the tests not marked slow.
+check: venv tex lint types
+	$(PYTEST) -m "not slow"
 
 # certify and simulate exit 1 when the design is not certified or a bound fails (the
 # paper's example is refuted by its own chain): that is a result, so the demo goes on.
