@@ -135,6 +135,7 @@ def test_bad_controller_is_a_spec_error(spec: Spec) -> None:
         certify_lmi(spec, controller="pid")
 
 
+@pytest.mark.slow  # a branch and bound and a Monte-Carlo run per law (~15 s each)
 @pytest.mark.parametrize("law", ["ptc", "robust"])
 def test_small_family_certified_and_monte_carlo_within_bounds(law: str) -> None:
     """K2 in [159,160], T2 in [0.002,0.00205] is certified; random members stay within the bounds."""
@@ -291,6 +292,7 @@ def test_example_family_certified_at_default_budget_and_monte_carlo_within_bound
     assert float(res.tracking_error) <= 3 * e_max
 
 
+@pytest.mark.slow  # two forked pools of the example's family (~40 s)
 def test_worker_processes_give_the_serial_result(monkeypatch: pytest.MonkeyPatch) -> None:
     """Boxes of a family processed in two worker processes give exactly the serial run's
     certificate (every box is independent and deterministic)."""

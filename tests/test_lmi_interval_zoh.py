@@ -105,6 +105,7 @@ def test_polytope_encloses_members(dk: Fraction, dt: Fraction) -> None:
     assert _in_polytope(_theta([K2], [T2, Fraction(1), Fraction(0)]), poly, [dk, dt])
 
 
+@pytest.mark.slow  # 25 third-order polytopes in interval arithmetic (~20 s)
 @given(st.fractions(-1, 1), st.fractions(-1, 1), st.fractions(-1, 1))
 def test_polytope_encloses_third_order_members(dk: Fraction, dt: Fraction, dl: Fraction) -> None:
     """Also for a third-order family with an unmodelled lag and two free coefficients."""

@@ -181,6 +181,7 @@ def test_without_an_integrator_the_offset_split_is_refused() -> None:
         assert float(np.max(np.abs(trace.e))) <= float(leak.tracking_error)
 
 
+@pytest.mark.slow  # six reaching certificates and their runs (~12 s)
 @settings(max_examples=6, deadline=None)
 @given(gain=st.floats(10, 700), tau=st.floats(0.001, 0.04))
 def test_hypothesis_servos_certified_bounds_hold_in_simulation(gain: float, tau: float) -> None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import itertools
 import random
-import time
 from fractions import Fraction
 from pathlib import Path
 
@@ -268,15 +267,13 @@ def test_hypothesis_boxes(p: Plant, seed: int, centres: list[Fraction], radii: l
     assert h <= v_cumsum_sup(enc, box, na)
 
 
-def test_section4_example_speed_and_agreement() -> None:
-    """The spec's run: the enclosure well under 2 s, a box's two bounds in a few ms."""
+def test_section4_example_agreement() -> None:
+    """The spec's run: the enclosure meets its radius target and contains the float u°; a box's
+    bounds agree with the vertex evaluation (speed: bench/bench_reference_bound.py)."""
     spec = loads(EXAMPLE.read_text())
     nominal = spec.plant
     y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)
-    t0 = time.perf_counter()
     enc = reference_enclosure(nominal, y_m)
-    t_enc = time.perf_counter() - t0
-    assert t_enc < 2.0
     assert enc.N == spec.reference.steps
     assert enc.u_rel_radius <= rb.TARGET_REL_RADIUS
     u0 = ideal_input(nominal, y_m)
@@ -284,12 +281,7 @@ def test_section4_example_speed_and_agreement() -> None:
     fam = spec.families[0]
     box = zoh_box(list(fam.num), list(fam.den), nominal.Ts, field=fam.name).theta
     na = len(fam.den) - 1
-    t0 = time.perf_counter()
-    reps = 10
-    for _ in range(reps):
-        V, H = v_sup(enc, box, na), v_cumsum_sup(enc, box, na)
-    t_box = (time.perf_counter() - t0) / reps
-    assert t_box < 0.05  # measured well below 1 ms; generous for a loaded machine
+    V, H = v_sup(enc, box, na), v_cumsum_sup(enc, box, na)
     center = [float((lo + hi) / 2) for lo, hi in box]
     radius = [float((hi - lo) / 2) for lo, hi in box]
     vf = v_signal(center, radius, na, y_m, u0)
