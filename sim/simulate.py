@@ -182,6 +182,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | s
         Seed of the Monte-Carlo draw and of random η.
     eta_mode : "none", "random", "adversarial" or EtaMode, optional
         Additive η(k) with |η(k)| <= μ m(k) (A2) on every run; μ from ``mu`` or the spec.
+    mu : float, optional
+        The μ of that η (default: ``uncertainty.mu`` of the spec).
     design : Design, optional
         Overrides ``spec.design``.
     crosscheck : bool
