@@ -9,9 +9,12 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
+
+from slidecert.spec import Spec, load
 
 # deadline=None: exact rational arithmetic has a long-tailed run time per example, which
 # is not a bug; too_slow: generating exact plants is slower than hypothesis expects.
@@ -38,3 +41,12 @@ def tex_tools() -> None:
     if missing:
         pytest.fail(f"{', '.join(missing)} not found on PATH: `make tex` installs TeX Live and "
                     "poppler; the report tests are not optional", pytrace=False)
+
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
+
+
+@pytest.fixture(scope="session")
+def example_spec() -> Spec:
+    """The paper's Section 4 example, loaded once per session (a frozen Spec, safe to share)."""
+    return load(EXAMPLE)

@@ -20,14 +20,14 @@ from slidecert.analysis.model.reference import reference_signal
 from slidecert.sim.controller import Controller, controller_coefficients, true_plant_arx
 from slidecert.sim.controller import characteristic_polynomial as sim_charpoly
 from slidecert.sim.run import run
-from slidecert.spec import Spec, load
+from slidecert.spec import Spec
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
 
 @pytest.fixture(scope="module")
-def spec() -> Spec:
-    return load(EXAMPLE)
+def spec(example_spec) -> Spec:
+    return example_spec  # conftest: loaded once per session
 
 
 def _theta(spec: Spec, name: str) -> tuple[list[Fraction], int, int]:

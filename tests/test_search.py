@@ -90,8 +90,8 @@ def test_mu0_frontier_never_above_optimum(small_search):
 
 
 @pytest.fixture(scope="module")
-def example():
-    return load(EXAMPLE)
+def example(example_spec):
+    return example_spec  # conftest: loaded once per session
 
 
 @pytest.fixture(scope="module")

@@ -17,15 +17,14 @@ from slidecert.analysis.chain.exponential import exponential_bound, max_pole_mod
 from slidecert.analysis.exact.poly import poly_mul
 from slidecert.analysis.search import lmi_exponential as lmi
 from slidecert.analysis.search.lmi_exponential import frontier_point, lmi_bound, prop3_filters
-from slidecert.spec import load
 
 EXAMPLE = "examples/cho_noncircular.toml"
 FLOAT_REL = 1e-9  # float64 impulse response of a stable 3rd-order filter: error << 1e-9
 
 
 @pytest.fixture(scope="module")
-def example():
-    return load(EXAMPLE)
+def example(example_spec):
+    return example_spec  # conftest: loaded once per session
 
 
 def _float_impulse(num, den, steps):

@@ -11,14 +11,14 @@ import pytest
 from slidecert.analysis.model.design import Design
 from slidecert.sim import Controller, run, run_result
 from slidecert.sim.figures import fig8_plants, make_figures
-from slidecert.spec import Spec, load
+from slidecert.spec import Spec
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
 
 @pytest.fixture(scope="module")
-def spec() -> Spec:
-    return load(EXAMPLE)
+def spec(example_spec) -> Spec:
+    return example_spec  # conftest: loaded once per session
 
 
 def test_make_figures_writes_four_pdfs(spec: Spec, tmp_path: Path) -> None:

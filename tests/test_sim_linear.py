@@ -92,8 +92,8 @@ def _compare(spec: Spec, true: Plant, controller: Controller, steps: int) -> int
 
 
 @pytest.fixture(scope="module")
-def spec() -> Spec:
-    return load(EXAMPLE)
+def spec(example_spec) -> Spec:
+    return example_spec  # conftest: loaded once per session
 
 
 @pytest.mark.parametrize("name", ["nominal", "parameter (63)"])
