@@ -28,16 +28,15 @@ from pathlib import Path
 
 import numpy as np
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.lmi.certificate import certify_lmi
 from slidecert.sim.controller import (
-    Controller,
     controller_coefficients,
     spectral_radius,
     true_plant_arx,
 )
 from slidecert.sim.run import run
 from slidecert.spec import loads
+from slidecert.vocabulary import Law, Verdict
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
@@ -71,7 +70,7 @@ def main(points: int = 16) -> None:
             cert = certify_lmi(spec, controller=law)
             rows = []
             for (value, _, _), tp, res in zip(members, spec.plants, cert.sets, strict=True):
-                rho = spectral_radius(ctrl, true_plant_arx(tp.plant), Controller(law))
+                rho = spectral_radius(ctrl, true_plant_arx(tp.plant), Law(law))
                 trace = run(spec, tp, law)
                 sim_ok = not trace.diverged
                 e_sim = float(np.max(np.abs(trace.e))) if sim_ok else float("inf")

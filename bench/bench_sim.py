@@ -26,11 +26,12 @@ import control
 import numpy as np
 
 from slidecert.analysis.model.reference import reference_signal
-from slidecert.sim import Controller, controller_coefficients, run
+from slidecert.sim import controller_coefficients, run
 from slidecert.sim.batch import run_batch
 from slidecert.sim.controller import true_plant_arx
 from slidecert.sim.families import draw_members
 from slidecert.spec import Family, load
+from slidecert.vocabulary import Law
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "cho_noncircular.toml"
@@ -91,22 +92,22 @@ def main() -> None:
           f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
 
     # 1. single run
-    run(spec, "parameter (63)", Controller.ROBUST)  # compile / load the cached kernel
-    t_run = _best(lambda: run(spec, "parameter (63)", Controller.ROBUST), 20)
+    run(spec, "parameter (63)", Law.ROBUST)  # compile / load the cached kernel
+    t_run = _best(lambda: run(spec, "parameter (63)", Law.ROBUST), 20)
     ctrl = controller_coefficients(spec.plant, spec.design)
     y_m = reference_signal(spec.reference, T + ctrl.d)
     arx = true_plant_arx(next(tp.plant for tp in spec.plants if tp.name == "parameter (63)"))
     a1, c1 = np.array([arx.a]), np.array([arx.c])
 
     def single() -> None:
-        run_batch(ctrl, a1, c1, Controller.ROBUST, y_m, sigma=0.9, y_bound=1e9,
+        run_batch(ctrl, a1, c1, Law.ROBUST, y_m, sigma=0.9, y_bound=1e9,
                   steady_start=T - 500, record=True)
 
     t_kernel = _best(single, 50)
     loop, U = _nlsys_loop(spec, "parameter (63)")
     t_pc = _best(lambda: control.input_output_response(loop, np.arange(T), U), 2)
     resp = control.input_output_response(loop, np.arange(T), U)
-    tr = run(spec, "parameter (63)", Controller.ROBUST)
+    tr = run(spec, "parameter (63)", Law.ROBUST)
     diff = float(np.max(np.abs(np.asarray(resp.outputs).ravel() - tr.y)))
     print(f"single run ({T} steps): kernel {t_kernel * 1e3:.3f} ms (sim.run() with its set-up "
           f"and Trace: {t_run * 1e3:.3f} ms), python-control input_output_response "
@@ -120,7 +121,7 @@ def main() -> None:
     draw = draw_members([fam], MEMBERS, float(spec.plant.Ts or 0), seed=0)
 
     def batch() -> None:
-        run_batch(ctrl, draw.a, draw.c, Controller.ROBUST, y_m, sigma=0.9, y_bound=1e9,
+        run_batch(ctrl, draw.a, draw.c, Law.ROBUST, y_m, sigma=0.9, y_bound=1e9,
                   steady_start=T - 500)
 
     batch()

@@ -23,8 +23,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from slidecert.vocabulary.verdicts import ClaimVerdict
+
 __all__ = ["AuditResult", "Claim", "ClaimResult", "Kind", "LaterUse", "Outcome", "Verdict",
            "verdict_of"]
+
+
+Verdict = ClaimVerdict
+"""Verdict on a claim of the paper (DESIGN.md): the vocabulary's :class:`ClaimVerdict`."""
 
 
 class Kind(enum.Enum):
@@ -35,15 +41,6 @@ class Kind(enum.Enum):
     INEQUALITY = "inequality"
     IMPLICATION = "implication"
     NUMERICAL_VALUE = "numerical value"
-
-
-class Verdict(enum.Enum):
-    """Verdict on a claim of the paper (DESIGN.md)."""
-
-    HOLDS = "holds"
-    TYPO = "typo"
-    INVALID = "invalid"
-    UNDECIDED = "undecided"
 
 
 class LaterUse(enum.Enum):

@@ -225,7 +225,7 @@ def chain_context(cert: Any) -> dict[str, Any]:
                                                          if k in reals}),
                       "value": v}
                      for r, n, e, v in rows],
-            "mu": cert.mu, "mu_source": cert.mu_source, "Y_star": cert.Y_star,
+            "mu": cert.mu, "mu_source": verdict_word(cert.mu_source), "Y_star": cert.Y_star,
             "mu_max_design": cert.mu_max_design, "region": cert.s_decrease_region}
 
 

@@ -128,9 +128,9 @@ def audit_context(audit: Any, cert: Any | None, *, as_math: bool = True) -> dict
 
 
 def _bl_context(bl: Any) -> dict[str, Any]:
-    return {"origin": bl.origin, "K": bl.K, "Phi": bl.Phi, "lambda_": bl.lambda_,
+    return {"origin": verdict_word(bl.origin), "K": bl.K, "Phi": bl.Phi, "lambda_": bl.lambda_,
             "eta0": bl.eta0, "F2": bl.F2, "band": bl.steady_band, "band_inf": bl.band_infimum,
-            "mu": bl.mu, "mu_source": bl.mu_source, "status": verdict_word(bl.status),
+            "mu": bl.mu, "mu_source": verdict_word(bl.mu_source), "status": verdict_word(bl.status),
             "failure": bl.failure,
             "conditions": [{"ref": c.ref, "statement": Latex(c.statement), "margin": c.margin,
                             "holds": holds_word(c.holds), "required": c.required}

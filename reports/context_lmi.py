@@ -14,14 +14,18 @@ from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
 
+from slidecert.vocabulary.laws import Law
+
 from .context_evidence import verdict_word
 from .escape import Latex, fmt_num
 from .formulas import poly_latex
 
-__all__ = ["LAW_LABELS", "lmi_context", "outward"]
+__all__ = ["law_label", "lmi_context", "outward"]
 
-LAW_LABELS = {"ptc": "(24) ptc", "robust": "(28) robust"}
-"""The law's equation in the paper and its CLI name."""
+
+def law_label(law: Law) -> str:
+    """The law's equation in the paper and its CLI name, e.g. ``(24) ptc``."""
+    return f"{law.equation} {law.value}"
 
 BOUND_DIGITS = 4
 """Significant digits of the bounds, as in the rest of the report."""
@@ -73,11 +77,11 @@ def _law_context(cert: Any) -> dict[str, Any]:
     counterexamples: list[dict[str, Any]] = []
     notes: list[dict[str, Any]] = []
     for s in cert.sets:
-        rows.append({"name": s.name, "kind": s.kind, "verdict": verdict_word(s.verdict),
+        rows.append({"name": s.name, "kind": verdict_word(s.kind), "verdict": verdict_word(s.verdict),
                      "boxes": f"{s.certified}/{s.refuted}/{s.inconclusive}",
                      "tracking_error": outward(s.tracking_error),
                      "s_bound": outward(s.s_ultimate), "V_bar": outward(s.V_bar),
-                     "certified_by": _certified_by(dict(s.certified_by))})
+                     "certified_by": _certified_by({verdict_word(m): n for m, n in s.certified_by.items()})})
         ce = s.counterexample
         if ce is not None:
             counterexamples.append({
@@ -87,7 +91,7 @@ def _law_context(cert: Any) -> dict[str, Any]:
                 "rho_outside": (None if ce.spectral_radius_outside is None
                                 else Latex(fmt_num(ce.spectral_radius_outside, 6)))})
         notes.extend({"plant_set": s.name, "text": n} for n in s.notes)
-    return {"law": cert.controller, "label": LAW_LABELS.get(cert.controller, cert.controller),
+    return {"law": cert.controller.value, "label": law_label(cert.controller),
             "verdict": verdict_word(cert.verdict), "unit": cert.unit, "rows": rows,
             "boxes": dict(cert.boxes), "rechecked": cert.exact_rechecked,
             "rejected": cert.exact_failed, "counterexamples": counterexamples,

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from slidecert.errors import SpecError
+from slidecert.vocabulary.laws import Law
 
 __all__ = ["DEPENDENCIES", "LMI_LAWS", "NOT_AVAILABLE", "Part", "ReportInputs", "available",
            "gather", "versions"]
@@ -34,7 +35,7 @@ DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarab
 
 NOT_AVAILABLE = "not available in this version"
 
-LMI_LAWS = ("ptc", "robust")
+LMI_LAWS = (Law.PTC, Law.ROBUST)
 """The laws the LMI section certifies, in the order shown: (24) and (28)."""
 
 LMI_NOT_RUN = "the LMI certificate was not computed for this report"

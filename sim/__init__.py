@@ -8,13 +8,13 @@ the types they return.
 
 from __future__ import annotations
 
-from .controller import Controller, ControllerCoefficients, controller_coefficients
+from .controller import ControllerCoefficients, controller_coefficients
 from .crosscheck import BoundCheck, CheckStatus, crosscheck, observed_mu
 from .eta import Eta, EtaMode
 from .run import Trace, modelling_error, run
 from .simulate import MonteCarloResult, MonteCarloSummary, RunResult, SimulationResult, run_result, simulate
 
-__all__ = ["BoundCheck", "CheckStatus", "Controller", "ControllerCoefficients", "Eta", "EtaMode",
+__all__ = ["BoundCheck", "CheckStatus", "ControllerCoefficients", "Eta", "EtaMode",
            "MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "Trace",
            "controller_coefficients", "crosscheck", "modelling_error", "observed_mu", "run",
            "run_result", "simulate"]

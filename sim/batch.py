@@ -10,7 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller import Controller, ControllerCoefficients, TruePlantARX
+from slidecert.vocabulary.laws import Law
+
+from .controller import ControllerCoefficients, TruePlantARX
 from .eta import Eta, EtaMode
 from .kernel import ETA_ADVERSARIAL, ETA_NONE, ETA_RANDOM, NSTATS, closed_loop
 
@@ -43,7 +45,7 @@ def pad_plants(plants: Sequence[TruePlantARX]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run_batch(ctrl: ControllerCoefficients, a: np.ndarray, c: np.ndarray,
-              controller: Controller, y_m: np.ndarray, *, sigma: float, y_bound: float,
+              controller: Law, y_m: np.ndarray, *, sigma: float, y_bound: float,
               steady_start: int, eta: Eta | None = None, m0: float = 0.0,
               record: bool = False) -> Batch:
     """Run the closed loop for every row of (a, c) against the reference y_m.
@@ -74,7 +76,7 @@ def run_batch(ctrl: ControllerCoefficients, a: np.ndarray, c: np.ndarray,
     closed_loop(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(c, dtype=float),
                 np.asarray(ctrl.D1, dtype=float), np.asarray(ctrl.theta_u, dtype=float),
                 np.asarray(ctrl.R1, dtype=float), int(d), float(ctrl.K), float(ctrl.Phi),
-                controller is Controller.ROBUST, float(sigma), float(m0), float(eta.mu),
+                controller is Law.ROBUST, float(sigma), float(m0), float(eta.mu),
                 _MODE_CODE[eta.mode], W, ym_hist, ystar_lead, float(y_bound),
                 int(steady_start), rec, stats, diverged_at)
     return Batch(stats=stats, diverged_at=diverged_at, rec=rec, steady_steps=T - steady_start)

@@ -18,23 +18,16 @@ S. H. Cho, "Robust Discrete Time Tracking Control Using Sliding Surfaces", (6)-(
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
 import numpy as np
 
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
+from slidecert.vocabulary.laws import Law
 
-__all__ = ["Controller", "ControllerCoefficients", "TruePlantARX", "characteristic_polynomial",
+__all__ = ["ControllerCoefficients", "TruePlantARX", "characteristic_polynomial",
            "controller_coefficients", "spectral_radius", "true_plant_arx"]
-
-
-class Controller(enum.Enum):
-    """Which control law closes the loop."""
-
-    PTC = "ptc"  # perfect tracking, (24)
-    ROBUST = "robust"  # sliding-surface law with saturation, (28)-(29)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -95,14 +88,14 @@ def true_plant_arx(plant: Plant) -> TruePlantARX:
 
 
 def characteristic_polynomial(ctrl: ControllerCoefficients, true: TruePlantARX,
-                              controller: Controller) -> np.ndarray:
+                              law: Law) -> np.ndarray:
     """Closed-loop characteristic polynomial in z^-1 (ascending) of the linear loop.
 
     With g = 0 (24) or g = λ (28) inside the boundary layer (50), the loop is
     B S1 u = (g D1 - R1) y + (input terms) and A_t y = C_t u, so its characteristic
     polynomial is A_t B S1 - C_t (g D1 - R1).
     """
-    g = 0.0 if controller is Controller.PTC else ctrl.lambda_  # (50)-(51)
+    g = 0.0 if law is Law.PTC else ctrl.lambda_  # (50)-(51)
     A_t = np.concatenate(([1.0], true.a))
     C_t = np.concatenate(([0.0], true.c))
     fb = np.zeros(max(len(ctrl.D1), len(ctrl.R1)))
@@ -112,9 +105,9 @@ def characteristic_polynomial(ctrl: ControllerCoefficients, true: TruePlantARX,
 
 
 def spectral_radius(ctrl: ControllerCoefficients, true: TruePlantARX,
-                    controller: Controller) -> float:
+                    law: Law) -> float:
     """Largest |root| in z of the linear loop's characteristic polynomial."""
-    p = characteristic_polynomial(ctrl, true, controller)
+    p = characteristic_polynomial(ctrl, true, law)
     nz = np.nonzero(p)[0]
     p = p[:nz[-1] + 1] if nz.size else p[:0]  # trailing zeros: roots at z = 0
     if len(p) < 2:

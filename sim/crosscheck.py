@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 
 from slidecert.analysis.model.plant import Plant
+from slidecert.vocabulary.laws import Law
 
-from .controller import Controller
 from .run import Trace, modelling_error
 
 __all__ = ["BoundCheck", "CheckStatus", "crosscheck", "observed_mu"]
@@ -56,7 +56,7 @@ class BoundCheck:
     ref: str
     statement: str
     plant: str
-    controller: Controller
+    controller: Law
     bound: float
     worst_ratio: float
     worst_step: int | None
@@ -108,7 +108,7 @@ def crosscheck(trace: Trace, certificate: Any, nominal: Plant) -> tuple[BoundChe
     mu = _num(certificate.mu)
     mu_obs, mu_step = observed_mu(trace, nominal)
     a2 = mu_obs <= mu * (1 + RATIO_SLACK)
-    robust = trace.controller is Controller.ROBUST
+    robust = trace.controller is Law.ROBUST
     n = trace.diverged_at if trace.diverged_at is not None else len(trace.k)
     d = trace.d
     s, m, eta_2 = trace.s[:n], trace.m[:n], trace.eta_2[:n]

@@ -25,8 +25,8 @@ from slidecert.analysis.model.plant import Plant, plant_from_continuous
 from slidecert.analysis.model.reference import UNITS, reference_signal
 from slidecert.errors import SpecError
 from slidecert.spec import Spec
+from slidecert.vocabulary.laws import Law
 
-from .controller import Controller
 from .run import Trace, run
 
 __all__ = ["FIG8_LARGE", "FIG8_PHIS", "fig8_plants", "make_figures"]
@@ -126,14 +126,14 @@ def make_figures(spec: Spec, outdir: str | Path, fmt: str = "pdf", *,
     reuse = {r.controller: r.trace for r in getattr(result, "runs", ())
              if r.plant == order[0] and r.trace is not None
              and r.trace.Phi == float(spec.design.Phi) and r.trace.K == float(spec.design.K)}
-    traces = {c: reuse.get(c) or run(spec, order[1], c) for c in Controller}
+    traces = {c: reuse.get(c) or run(spec, order[1], c) for c in Law}
     paths["fig7"] = _fig7(plt, spec, order[0], traces, out, fmt)
 
     # Fig. 8: boundary layers under parameter uncertainty
     panels = []
     for name, plant in fig8_plants(spec):
-        ptc = run(spec, plant, Controller.PTC)
-        rob = [run(spec, plant, Controller.ROBUST,
+        ptc = run(spec, plant, Law.PTC)
+        rob = [run(spec, plant, Law.ROBUST,
                    design=Design(D1=spec.design.D1, Phi=Phi, K=spec.design.K))
                for Phi in FIG8_PHIS]
         panels.append((name, ptc, rob))
@@ -145,11 +145,11 @@ def _xlabel(spec: Spec) -> str:
     return f"k [samples of {float(spec.plant.Ts or 0) * 1e3:g} ms]"
 
 
-def _fig7(plt: Any, spec: Spec, name: str, traces: dict[Controller, Trace], out: Path,
+def _fig7(plt: Any, spec: Spec, name: str, traces: dict[Law, Trace], out: Path,
           fmt: str) -> Path:
     um = _um(spec)
-    rob = traces[Controller.ROBUST]
-    ptc = traces[Controller.PTC]
+    rob = traces[Law.ROBUST]
+    ptc = traces[Law.PTC]
     fig, (ax_u, ax_e) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     for ax, key, label, unit in ((ax_u, "u", "control input u(k)", "[input units]"),
                                  (ax_e, "e", "output error e(k) = y(k) - y_m(k)", "[µm]")):

@@ -11,10 +11,10 @@ from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.errors import SpecError
 from slidecert.spec import Spec, TruePlant
+from slidecert.vocabulary.laws import Law
 
 from .batch import pad_plants, run_batch
 from .controller import (
-    Controller,
     ControllerCoefficients,
     controller_coefficients,
     spectral_radius,
@@ -34,7 +34,7 @@ class Trace:
     """
 
     plant: str
-    controller: Controller
+    controller: Law
     eta_mode: EtaMode
     k: np.ndarray
     y_m: np.ndarray
@@ -86,7 +86,7 @@ def _resolve_plant(spec: Spec, true_plant: TruePlant | Plant | str | None) -> tu
 
 
 def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
-        controller: Controller | str = Controller.ROBUST, *, eta: Eta | None = None,
+        controller: Law | str = Law.ROBUST, *, eta: Eta | None = None,
         design: Design | None = None, steps: int | None = None, m0: float = 0.0,
         coefficients: ControllerCoefficients | None = None) -> Trace:
     """Simulate the nominal controller of ``spec`` on one true plant.
@@ -97,7 +97,7 @@ def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
         Nominal model, design (D1, Φ, K), σ of (2), reference, divergence bound.
     true_plant : TruePlant, Plant, plant name or None
         The plant simulated (its own discrete model; default: the nominal model).
-    controller : Controller or "ptc" / "robust"
+    controller : Law or "ptc" / "robust"
         Perfect tracking (24) or the robust law (28)-(29).
     eta : Eta, optional
         Additive η(k), |η(k)| <= μ m(k) (A2), random or adversarial.
@@ -114,7 +114,7 @@ def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
     -------
     Trace
     """
-    ctrl_kind = Controller(controller) if isinstance(controller, str) else controller
+    ctrl_kind = Law.parse(controller)
     name, plant = _resolve_plant(spec, true_plant)
     if plant.Ts is not None and spec.plant.Ts is not None and plant.Ts != spec.plant.Ts:
         raise SpecError("plants.Ts", f"true plant {name!r} has Ts={float(plant.Ts):g}, the "

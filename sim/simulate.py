@@ -25,9 +25,10 @@ from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.errors import SpecError
 from slidecert.spec import Spec
+from slidecert.vocabulary.laws import Law
 
 from .batch import Batch, run_batch
-from .controller import Controller, controller_coefficients
+from .controller import controller_coefficients
 from .crosscheck import BoundCheck, CheckStatus
 from .crosscheck import crosscheck as check_bounds
 from .eta import Eta, EtaMode
@@ -45,7 +46,7 @@ class RunResult:
     """Summary of one (plant, controller) run."""
 
     plant: str
-    controller: Controller
+    controller: Law
     rms_error: float
     peak_error: float
     peak_u: float
@@ -61,7 +62,7 @@ class RunResult:
 class MonteCarloSummary:
     """Statistics of N family members under one controller."""
 
-    controller: Controller
+    controller: Law
     members: int
     diverged: int
     inside_boundary_layer: int
@@ -110,13 +111,13 @@ class SimulationResult:
         return tuple(c for c in self.checks if c.claimed and c.status is CheckStatus.VIOLATED)
 
 
-def _controllers(controller: Controller | str) -> tuple[Controller, ...]:
-    if isinstance(controller, Controller):
+def _controllers(controller: Law | str) -> tuple[Law, ...]:
+    if isinstance(controller, Law):
         return (controller,)
     if controller == "both":
-        return (Controller.PTC, Controller.ROBUST)
+        return (Law.PTC, Law.ROBUST)
     try:
-        return (Controller(controller),)
+        return (Law(controller),)
     except ValueError:
         raise SpecError("controller", f"controller={controller!r}: expected 'ptc', 'robust' "
                         "or 'both'") from None
@@ -163,7 +164,7 @@ def _resolve_eta(spec: Spec, eta_mode: EtaMode | str | None, mu: float | None, s
     return Eta(mode=mode, mu=float(mu), seed=seed)
 
 
-def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | str = "both",
+def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "both",
              monte_carlo: int = 0, seed: int = 0, eta_mode: EtaMode | str | None = None,
              mu: float | None = None, design: Design | None = None,
              crosscheck: bool = True, certificate: Any = None) -> SimulationResult:
@@ -174,7 +175,7 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | s
     spec : Spec
     plant : str, optional
         Only the true plant of this name (default: all ``[[plants]]``).
-    controller : "ptc", "robust", "both" or Controller
+    controller : "ptc", "robust", "both" or Law
     monte_carlo : int
         Members drawn in total from ``spec.families`` (0: none); each controller runs on
         the same members.
@@ -238,7 +239,7 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Controller | s
                             certificate_verdict=verdict, checks=checks)
 
 
-def _monte_carlo(spec: Spec, design: Design, controller: Controller, draw: Draw, seed: int,
+def _monte_carlo(spec: Spec, design: Design, controller: Law, draw: Draw, seed: int,
                  eta: Eta) -> MonteCarloSummary:
     total = draw.a.shape[0]
     coeffs = controller_coefficients(spec.plant, design)

@@ -7,6 +7,8 @@ import importlib.util
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, Literal, overload
 
+from slidecert.vocabulary.laws import Law
+
 if TYPE_CHECKING:
     from slidecert.analysis.chain.certificate import Certificate
     from slidecert.analysis.lmi.certificate import LmiCertificate
@@ -24,25 +26,25 @@ def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
 
 @overload
 def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = "derived",
-            sigma_p: Fraction | None = None, controller: str = "robust",
+            sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None) -> Certificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: Literal["lmi"], nu_2_form: str = "derived",
-            sigma_p: Fraction | None = None, controller: str = "robust",
+            sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None) -> LmiCertificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
-            sigma_p: Fraction | None = None, controller: str = "robust",
+            sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True,
             max_boxes: int | None = None) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
-            sigma_p: Fraction | None = None, controller: str = "robust",
+            sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             ) -> Certificate | LmiCertificate:
     """The certificate of ``spec``; with the audit, the verdicts of the claims it rests on.
@@ -59,7 +61,8 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     sigma_p
         The exponent of Proposition 3; by default the spec's, else a documented choice.
     controller
-        For ``method="lmi"``: the law, ``"ptc"`` (24) or ``"robust"`` (28).
+        For ``method="lmi"``: the law, ``Law.PTC`` (24) or ``Law.ROBUST`` (28) (or its value,
+        ``"ptc"`` or ``"robust"``).
     with_audit
         Attach the audit's verdict of each claim in ``rests_on`` (memoised on disk by
         :mod:`slidecert.audit_cache`; the first call decides them, about 10 s).
@@ -90,11 +93,11 @@ def true_plant_runs(spec: Spec) -> list[Any]:
     """
     import numpy as np
 
-    from slidecert.sim import Controller, modelling_error, run
+    from slidecert.sim import modelling_error, run
 
     runs: list[Any] = []
     for tp in spec.plants:
-        tr = run(spec, tp, Controller.ROBUST)
+        tr = run(spec, tp, Law.ROBUST)
         eta = modelling_error(tr, spec.plant)
         runs.append((tp.name, np.asarray(tr.u), np.asarray(tr.y), np.asarray(eta),
                      bool(tr.diverged)))

@@ -13,12 +13,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from slidecert import api, loads
-from slidecert.analysis.chain.certificate import Verdict, certify
+from slidecert.analysis.chain.certificate import certify
 from slidecert.analysis.exact.poly import poly_apply
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.cli import main
 from slidecert.jsonout import to_data
 from slidecert.testing import designs, plants
+from slidecert.vocabulary import Verdict
 
 EXAMPLE = Path(__file__).parents[1] / "examples" / "cho_noncircular.toml"
 TEXT = EXAMPLE.read_text()

@@ -10,9 +10,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.signal import lfilter
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.model.plant import plant_from_discrete
 from slidecert.analysis.search.coverage import coverage_of_run, m_signal
+from slidecert.vocabulary import Verdict
 
 NOMINAL = plant_from_discrete([1, Fraction(-3, 2), Fraction(14, 25)], [1, Fraction(1, 2)], 1)
 GAP_REL = 1e-7  # HiGHS optimality tolerance ~1e-9 on data scaled to O(1)

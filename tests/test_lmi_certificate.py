@@ -11,16 +11,14 @@ import numpy as np
 import pytest
 
 from slidecert import api
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.lmi import box as lmi_box
 from slidecert.analysis.lmi.box import _exact_check, solve_box, vertices
 from slidecert.analysis.lmi.certificate import LmiCertificate, certify_lmi
-from slidecert.analysis.lmi.lure import Law, lure_loop
+from slidecert.analysis.lmi.lure import lure_loop
 from slidecert.cli import main
 from slidecert.jsonout import dumps
 from slidecert.sim.batch import pad_plants, run_batch
 from slidecert.sim.controller import (
-    Controller,
     TruePlantARX,
     controller_coefficients,
     spectral_radius,
@@ -29,6 +27,7 @@ from slidecert.sim.controller import (
 from slidecert.sim.families import draw_members
 from slidecert.sim.run import run
 from slidecert.spec import Spec, loads
+from slidecert.vocabulary import Law, SetMethod, Verdict
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
@@ -74,7 +73,7 @@ def test_counterexample_is_unstable_by_the_simulators_eigenvalues(
     assert ce.rho_lower_bound > 1
     pl = next(tp.plant for tp in spec.plants if tp.name == "order (64)")
     rho = spectral_radius(controller_coefficients(spec.plant, spec.design), true_plant_arx(pl),
-                          Controller.PTC)
+                          Law.PTC)
     assert rho == pytest.approx(ce.spectral_radius, rel=1e-9)
     assert rho >= float(ce.rho_lower_bound)
 
@@ -151,7 +150,7 @@ def test_small_family_certified_and_monte_carlo_within_bounds(law: str) -> None:
     from slidecert.analysis.model.reference import reference_signal
 
     y_m = reference_signal(fam.reference, T + ctrl.d)
-    batch = run_batch(ctrl, draw.a, draw.c, Controller(law), y_m,
+    batch = run_batch(ctrl, draw.a, draw.c, Law(law), y_m,
                       sigma=float(fam.uncertainty.sigma), y_bound=1e9, steady_start=0, record=True)
     y, s = batch.rec[0], batch.rec[2]
     e = y - y_m[None, :T]
@@ -176,7 +175,7 @@ def test_lag_family_refuted_for_ptc_and_counterexample_diverges() -> None:
 
     T = fam.reference.steps
     y_m = reference_signal(fam.reference, T + ctrl.d)
-    batch = run_batch(ctrl, a, c, Controller.PTC, y_m, sigma=0.9, y_bound=1e9, steady_start=0)
+    batch = run_batch(ctrl, a, c, Law.PTC, y_m, sigma=0.9, y_bound=1e9, steady_start=0)
     assert batch.diverged_at[0] >= 0
 
 
@@ -197,7 +196,7 @@ def test_robust_refutation_needs_both_loops_unstable_and_diverges() -> None:
     assert not trace.diverged
     assert float(np.max(np.abs(trace.s))) > 5 * float(spec.design.Phi)  # far outside the layer
     assert k735.verdict is Verdict.CERTIFIED
-    assert k735.certified_by == {"reaching": 1}
+    assert k735.certified_by == {SetMethod.REACHING: 1}
     assert k735.tracking_error is not None
     assert k735.s_ultimate is not None
     assert float(np.max(np.abs(trace.e))) <= float(k735.tracking_error)
@@ -281,7 +280,7 @@ def test_example_family_certified_at_default_budget_and_monte_carlo_within_bound
 
     T = spec.reference.steps
     y_m = reference_signal(spec.reference, T + ctrl.d)
-    batch = run_batch(ctrl, draw.a, draw.c, Controller(law), y_m,
+    batch = run_batch(ctrl, draw.a, draw.c, Law(law), y_m,
                       sigma=float(spec.uncertainty.sigma), y_bound=1e9, steady_start=0, record=True)
     e = batch.rec[0] - y_m[None, :T]
     assert np.all(batch.diverged_at < 0)

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from slidecert.analysis.lmi.lure import (
-    Law,
     characteristic_polynomial,
     ideal_input,
     lure_loop,
@@ -17,10 +16,11 @@ from slidecert.analysis.lmi.lure import (
     v_signal,
 )
 from slidecert.analysis.model.reference import reference_signal
-from slidecert.sim.controller import Controller, controller_coefficients, true_plant_arx
 from slidecert.sim.controller import characteristic_polynomial as sim_charpoly
+from slidecert.sim.controller import controller_coefficients, true_plant_arx
 from slidecert.sim.run import run
 from slidecert.spec import Spec, load
+from slidecert.vocabulary import Law
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
@@ -51,7 +51,7 @@ def test_state_matrix_poles_are_the_simulators_loop_poles(spec: Spec, name: str,
     ev = np.sort_complex(ev[np.abs(ev) > 1e-6])
     pl = next(tp.plant for tp in spec.plants if tp.name == name)
     ctrl = controller_coefficients(spec.plant, spec.design)
-    p = np.trim_zeros(sim_charpoly(ctrl, true_plant_arx(pl), Controller(law.value)), "b")
+    p = np.trim_zeros(sim_charpoly(ctrl, true_plant_arx(pl), law), "b")
     roots = np.roots(p)
     roots = np.sort_complex(roots[np.abs(roots) > 1e-6])
     np.testing.assert_allclose(ev, roots, atol=1e-7)  # eigenvalue conditioning of ~1e-15 data
@@ -186,8 +186,8 @@ def test_deviation_loop_with_a_longer_delay_reproduces_the_simulator(d: int, ram
 @pytest.mark.parametrize("ramp", [0, 1])
 def test_lmi_bound_of_a_delay_three_plant_holds_in_simulation(ramp: int) -> None:
     """The reviewer's counterexample (d = 3, law (24)): certified, and the run respects it."""
-    from slidecert.analysis.chain.certificate import Verdict
     from slidecert.analysis.lmi.certificate import certify_lmi
+    from slidecert.vocabulary import Verdict
 
     spec = _delay_spec(3, ramp)
     sets = certify_lmi(spec, controller="ptc").sets

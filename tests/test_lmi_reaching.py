@@ -18,9 +18,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.lmi.certificate import certify_lmi
-from slidecert.analysis.lmi.lure import Law, lure_loop
+from slidecert.analysis.lmi.lure import lure_loop
 from slidecert.analysis.lmi.reaching import (
     _exact_check,
     integrator_vertices,
@@ -33,6 +32,7 @@ from slidecert.analysis.model.zoh import zoh
 from slidecert.analysis.plant_sets.interval_zoh import zoh_box
 from slidecert.sim.run import run
 from slidecert.spec import Spec, loads
+from slidecert.vocabulary import Law, LmiStatus, SetMethod, Verdict
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 HEAD = EXAMPLE.read_text().split("[[plants]]")[0]
@@ -83,7 +83,7 @@ def test_far_out_plants_certified_and_runs_respect_the_bounds(far_out) -> None: 
         assert not trace.diverged
         assert float(np.max(np.abs(trace.s))) > Phi, res.name
         assert res.verdict is Verdict.CERTIFIED, (res.name, res.notes)
-        assert res.certified_by == {"reaching": 1}
+        assert res.certified_by == {SetMethod.REACHING: 1}
         assert float(np.max(np.abs(trace.e))) <= float(res.tracking_error), res.name
         assert float(np.max(np.abs(trace.s))) <= float(res.s_ultimate), res.name
 
@@ -112,7 +112,7 @@ def test_a_wrong_sign_pull_is_refused(far_out) -> None:  # type: ignore[no-untyp
     broken = dataclasses.replace(loop, K=-loop.K, Phi=loop.Phi)
     res = solve_reaching(broken, thetas, V, cs, integrator=True, tiny=True)
     assert not res.rechecked
-    assert "pull" in res.status
+    assert res.status is LmiStatus.NO_PULL
 
 
 def test_exact_recheck_rejects_a_perturbed_solution(far_out) -> None:  # type: ignore[no-untyped-def]
@@ -126,7 +126,7 @@ def test_exact_recheck_rejects_a_perturbed_solution(far_out) -> None:  # type: i
     assert res.alpha is not None
     assert res.beta is not None
     split = reduced_vertices(loop, thetas, integrator=True, tiny=True)  # as solve_reaching
-    assert not isinstance(split, str)
+    assert not isinstance(split, LmiStatus)
     _, verts, _ = split
     assert _exact_check(verts, V, loop.K, res.alpha, res.Q, res.beta)
     assert not _exact_check(verts, V, loop.K, res.alpha / 2, res.Q, res.beta)
@@ -172,7 +172,7 @@ def test_without_an_integrator_the_offset_split_is_refused() -> None:
 
     res = solve_reaching(loop, vertices(box), V, cs, integrator=True, tiny=True)
     assert not res.rechecked
-    assert "eigenvector" in res.status
+    assert res.status in (LmiStatus.NO_LEFT_EIGENVECTOR, LmiStatus.NOT_EIGENVECTOR)
     cert = certify_lmi(spec, controller="robust")
     trace = run(spec, "leak", "robust")
     (leak,) = cert.sets

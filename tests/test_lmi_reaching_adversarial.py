@@ -18,10 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.exact.linalg import mat_mul
 from slidecert.analysis.lmi.certificate import certify_lmi
-from slidecert.analysis.lmi.lure import Law, ideal_input, lure_loop
+from slidecert.analysis.lmi.lure import ideal_input, lure_loop
 from slidecert.analysis.lmi.reaching import _split, integrator_vertices, outside_loop
 from slidecert.analysis.lmi.reference_bound import reference_enclosure, v_cumsum_range, v_sup
 from slidecert.analysis.model.reference import reference_signal
@@ -29,6 +28,7 @@ from slidecert.analysis.model.zoh import zoh
 from slidecert.analysis.plant_sets.interval_zoh import zoh_box, zoh_polytope
 from slidecert.sim.run import run
 from slidecert.spec import loads
+from slidecert.vocabulary import Law, SetMethod, Verdict
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 HEAD = EXAMPLE.read_text().split("[[plants]]")[0]
@@ -210,7 +210,7 @@ def test_reaching_bounds_hold_over_the_whole_run_for_other_designs(design: str) 
     for res in cert.sets:
         if res.verdict is not Verdict.CERTIFIED:
             continue
-        reaching += res.certified_by.get("reaching", 0)
+        reaching += res.certified_by.get(SetMethod.REACHING, 0)
         tr = run(spec, res.name, "robust")
         assert not tr.diverged, res.name
         assert float(np.max(np.abs(tr.e))) <= float(res.tracking_error), res.name

@@ -16,6 +16,7 @@ import slidecert
 from slidecert.analysis.chain.certificate import certify
 from slidecert.cli import main
 from slidecert.reports.inputs import Part, ReportInputs, gather
+from slidecert.vocabulary import Law
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "cho_noncircular.toml"
@@ -346,7 +347,7 @@ def test_example_shows_the_lmi_certificate(example_run: tuple[Path, str, ReportI
     out, text, inputs = example_run
     assert inputs.lmi.ok
     certs = inputs.lmi.result
-    assert [c.controller for c in certs] == ["ptc", "robust"]
+    assert [c.controller for c in certs] == [Law.PTC, Law.ROBUST]
     layout = _layout(out / "report.pdf")
     section = layout[layout.index("Beyond the paper"):layout.index("Design search\n")]
     parts = re.split(r"Law \((?:24|28)\) (?:ptc|robust): ", section)

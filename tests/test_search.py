@@ -12,7 +12,6 @@ import sympy as sp
 from hypothesis import given
 from hypothesis import strategies as st
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.chain.exponential import prop3_bounds
 from slidecert.analysis.model.design import Uncertainty
 from slidecert.analysis.model.diophantine import solve_diophantine
@@ -24,6 +23,7 @@ from slidecert.cli import main
 from slidecert.errors import SpecError
 from slidecert.jsonout import dumps
 from slidecert.spec import load
+from slidecert.vocabulary import MuSource, Verdict
 
 EXAMPLE = "examples/cho_noncircular.toml"
 
@@ -177,11 +177,11 @@ def test_no_admissible_design_has_a_smaller_band(k_extra, lam):
     sigma, sigma_p, K_p, nu_2, Y = Fraction(1, 2), Fraction(19, 20), Fraction(3), sp.Integer(2), 1.5
     mu0 = (1 - sigma) * (1 - sigma_p) / (2 * K_p * 2)
     mu = sp.Rational(mu0.numerator, mu0.denominator) / 4
-    best = best_boundary_layer(sigma, sigma_p, K_p, nu_2, mu, Y, mu_source="test")
+    best = best_boundary_layer(sigma, sigma_p, K_p, nu_2, mu, Y, mu_source=MuSource.SPEC)
     K = float(best.band_infimum) * (1 + k_extra)
     Phi = K / (1 - lam)
     user = check_boundary_layer(sigma, sigma_p, K_p, nu_2, mu, Y, Fraction(K), Fraction(Phi),
-                                mu_source="test")
+                                mu_source=MuSource.SPEC)
     assert user.status is Verdict.CERTIFIED, user.failure
     assert float(user.steady_band) >= float(best.band_infimum)
 
@@ -190,11 +190,11 @@ def test_nothing_admissible_names_the_failing_condition():
     """μ >= μ0 fails (41); β >= 1 fails (47) for every K; both say by how much."""
     sigma, sigma_p, K_p, nu_2, Y = Fraction(1, 2), Fraction(19, 20), Fraction(3), sp.Integer(2), 1.5
     mu0 = sp.Rational(1, 2) * sp.Rational(1, 20) / (2 * 3 * 2)
-    over = best_boundary_layer(sigma, sigma_p, K_p, nu_2, mu0 * 2, Y, mu_source="test")
+    over = best_boundary_layer(sigma, sigma_p, K_p, nu_2, mu0 * 2, Y, mu_source=MuSource.SPEC)
     assert over.status is Verdict.REFUTED
     assert over.failure.startswith("(41) fails by")
     steep = best_boundary_layer(sigma, sigma_p, K_p, nu_2, mu0 * sp.Rational(4, 5), Y,
-                                mu_source="test")
+                                mu_source=MuSource.SPEC)
     assert steep.status is Verdict.REFUTED  # beta = x/(2(1-x)) = 2 >= 1 at x = 4/5
     assert "(47) fails for every K" in steep.failure
 

@@ -12,12 +12,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.signal import lfilter
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.chain.exponential import exponential_bound, max_pole_modulus
 from slidecert.analysis.exact.poly import poly_mul
 from slidecert.analysis.search import lmi_exponential as lmi
 from slidecert.analysis.search.lmi_exponential import frontier_point, lmi_bound, prop3_filters
 from slidecert.spec import load
+from slidecert.vocabulary import BoundMethod, Verdict
 
 EXAMPLE = "examples/cho_noncircular.toml"
 FLOAT_REL = 1e-9  # float64 impulse response of a stable 3rd-order filter: error << 1e-9
@@ -111,7 +111,7 @@ def test_frontier_keeps_the_tighter_bound(example):
     pt = frontier_point(p.A, p.B, D1, Fraction(r + 1e-6 * (1 - r)))
     inv = pt.inverse
     assert inv.lmi.K_p < inv.exponential.K_p
-    assert inv.method == "lmi"
+    assert inv.method is BoundMethod.LMI
     assert inv.K_p == min(inv.lmi.K_p, inv.exponential.K_p)
 
 
@@ -172,7 +172,7 @@ def test_solver_error_is_inconclusive(monkeypatch, example):
     assert "SolverError" in pt.inverse.lmi.solver_status
     both = frontier_point(p.A, p.B, D1, Fraction(97, 100))
     assert both.status is Verdict.CERTIFIED  # the exact modal bound still certifies
-    assert both.inverse.method == "exponential"
+    assert both.inverse.method is BoundMethod.EXPONENTIAL
 
 
 def test_failed_exact_recheck_is_inconclusive(monkeypatch):

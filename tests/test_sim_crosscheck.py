@@ -13,9 +13,10 @@ import pytest
 from slidecert.analysis.chain.certificate import certify
 from slidecert.cli import main
 from slidecert.jsonout import dumps
-from slidecert.sim import CheckStatus, Controller, Eta, EtaMode, crosscheck, observed_mu, run
+from slidecert.sim import CheckStatus, Eta, EtaMode, crosscheck, observed_mu, run
 from slidecert.sim import simulate as sim_simulate
 from slidecert.spec import Spec, load
+from slidecert.vocabulary import Law
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
@@ -38,7 +39,7 @@ def test_observed_mu_of_injected_eta(spec: Spec) -> None:
     """On the nominal plant η is exactly the injected one: observed μ <= μ, = μ if adversarial."""
     mu = 1e-6
     for mode in (EtaMode.RANDOM, EtaMode.ADVERSARIAL):
-        tr = run(spec, "nominal", Controller.ROBUST, eta=Eta(mode=mode, mu=mu, seed=2))
+        tr = run(spec, "nominal", Law.ROBUST, eta=Eta(mode=mode, mu=mu, seed=2))
         got, _ = observed_mu(tr, spec.plant)
         assert got <= mu * (1 + 1e-9)
         if mode is EtaMode.ADVERSARIAL:
@@ -49,7 +50,7 @@ def test_certified_bounds_hold_under_adversarial_eta(spec: Spec) -> None:
     """Certified design, nominal plant, adversarial η at the certified μ: every claimed bound holds."""
     cert = certify(spec)
     assert cert.verdict.value == "certified"
-    tr = run(spec, "nominal", Controller.ROBUST,
+    tr = run(spec, "nominal", Law.ROBUST,
              eta=Eta(mode=EtaMode.ADVERSARIAL, mu=float(cert.mu)))
     checks = crosscheck(tr, cert, spec.plant)
     claimed = [c for c in checks if c.claimed]
@@ -60,7 +61,7 @@ def test_certified_bounds_hold_under_adversarial_eta(spec: Spec) -> None:
 def test_bounds_are_recomputed_from_the_trace(spec: Spec) -> None:
     """The (21) and (58) ratios equal max |η2|/(ν2 μ m) and max steady |s|/Φ from the trace."""
     cert = certify(spec)
-    tr = run(spec, "parameter (63)", Controller.ROBUST)
+    tr = run(spec, "parameter (63)", Law.ROBUST)
     checks = {c.ref: c for c in crosscheck(tr, cert, spec.plant)}
     m = tr.m[1:]
     r21 = np.max(np.abs(tr.eta_2[1:]) / (float(cert.nu_2) * float(cert.mu) * m))

@@ -16,6 +16,7 @@ from slidecert.errors import SpecError
 from slidecert.sim import simulate
 from slidecert.sim.families import allocate, draw_members, expm_batch, zoh_batch
 from slidecert.spec import Family, load
+from slidecert.vocabulary import Law
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
@@ -82,7 +83,7 @@ def test_monte_carlo_without_families_is_a_spec_error() -> None:
 def test_monte_carlo_members_match_single_runs() -> None:
     """A member's Monte-Carlo statistics equal a single run on its ZOH model."""
     from slidecert.analysis.model.plant import plant_from_continuous
-    from slidecert.sim import Controller, run, run_result
+    from slidecert.sim import run, run_result
 
     spec = load(EXAMPLE)
     fam = Family(name="box", samples=1, num=((Fraction(150), Fraction(160)),),
@@ -97,5 +98,5 @@ def test_monte_carlo_members_match_single_runs() -> None:
     assert worst.worst_member_den is not None
     plant = plant_from_continuous(list(worst.worst_member_num), list(worst.worst_member_den),
                                   spec.plant.Ts)
-    single = run_result(run(spec, plant, Controller.ROBUST))
+    single = run_result(run(spec, plant, Law.ROBUST))
     assert single.rms_error == pytest.approx(worst.worst_rms_error, rel=1e-6)

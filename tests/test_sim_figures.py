@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from slidecert.analysis.model.design import Design
-from slidecert.sim import Controller, run, run_result
+from slidecert.sim import run, run_result
 from slidecert.sim.figures import fig8_plants, make_figures
 from slidecert.spec import Spec, load
+from slidecert.vocabulary import Law
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
@@ -34,8 +35,8 @@ def test_make_figures_writes_four_pdfs(spec: Spec, tmp_path: Path) -> None:
 
 def test_fig7_claim_robust_beats_ptc_under_order_uncertainty(spec: Spec) -> None:
     """Sec. 4, Fig. 7: under the order uncertainty (64) the robust law is superior to PTC."""
-    ptc = run_result(run(spec, "order (64)", Controller.PTC))
-    rob = run_result(run(spec, "order (64)", Controller.ROBUST))
+    ptc = run_result(run(spec, "order (64)", Law.PTC))
+    rob = run_result(run(spec, "order (64)", Law.ROBUST))
     assert not rob.diverged
     assert ptc.diverged or ptc.rms_error > rob.rms_error
 
@@ -44,8 +45,8 @@ def test_fig8a_claim_robust_not_better_in_steady_state(spec: Spec) -> None:
     """Sec. 4, Fig. 8(a): under small parameter uncertainty (63) the robust law's steady error
     is not smaller than PTC's (Φ = 5, K = 0.5)."""
     (_, small), _ = fig8_plants(spec)
-    ptc = run_result(run(spec, small, Controller.PTC))
-    rob = run_result(run(spec, small, Controller.ROBUST))
+    ptc = run_result(run(spec, small, Law.PTC))
+    rob = run_result(run(spec, small, Law.ROBUST))
     assert rob.rms_error >= ptc.rms_error
 
 
@@ -53,8 +54,8 @@ def test_phi_equal_k_makes_the_robust_law_perfect_tracking(spec: Spec) -> None:
     """Φ = K gives λ = 0 (51): inside the layer (28) is (24), so the traces coincide."""
     (_, small), _ = fig8_plants(spec)
     design = Design(D1=spec.design.D1, Phi=spec.design.K, K=spec.design.K)
-    rob = run(spec, small, Controller.ROBUST, design=design)
-    ptc = run(spec, small, Controller.PTC)
+    rob = run(spec, small, Law.ROBUST, design=design)
+    ptc = run(spec, small, Law.PTC)
     assert float(np.max(np.abs(rob.s))) < float(design.Phi)
     np.testing.assert_allclose(rob.y, ptc.y, rtol=0, atol=1e-9)
 
@@ -64,7 +65,7 @@ def test_smaller_layer_smaller_steady_error_inside_it(spec: Spec) -> None:
     (_, small), _ = fig8_plants(spec)
     rms = []
     for Phi in (Fraction(1), Fraction(2), Fraction(5), Fraction(10)):
-        r = run_result(run(spec, small, Controller.ROBUST,
+        r = run_result(run(spec, small, Law.ROBUST,
                            design=Design(D1=spec.design.D1, Phi=Phi, K=spec.design.K)))
         assert r.inside_boundary_layer
         rms.append(r.rms_error)
@@ -86,8 +87,8 @@ def test_fig8b_not_reproduced_robust_worse_for_larger_perturbations(spec: Spec, 
     assert spec.plant.Ts is not None
     p = plant_from_continuous([Fraction(K2)], [Fraction(T2), 1, 0], spec.plant.Ts)
     one = dataclasses.replace(spec, plants=(TruePlant(name="big", plant=p, is_nominal=False),))
-    ptc = run_result(run(one, "big", Controller.PTC))
-    rob = run_result(run(one, "big", Controller.ROBUST))
+    ptc = run_result(run(one, "big", Law.PTC))
+    rob = run_result(run(one, "big", Law.ROBUST))
     assert not ptc.diverged
     assert not rob.diverged
     assert rob.rms_error > ptc.rms_error

@@ -14,12 +14,13 @@ from hypothesis import strategies as st
 
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.reference import reference_signal
-from slidecert.sim import Controller, Eta, EtaMode, Trace, controller_coefficients, run
+from slidecert.sim import Eta, EtaMode, Trace, controller_coefficients, run
 from slidecert.sim.batch import pad_plants, run_batch
 from slidecert.sim.controller import true_plant_arx
 from slidecert.sim.kernel import HAVE_NUMBA, closed_loop, closed_loop_source
 from slidecert.spec import Spec, TruePlant, load
 from slidecert.testing import designs, plants
+from slidecert.vocabulary import Law
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 TOL = 1e-9
@@ -62,7 +63,7 @@ def _check_definitions(tr: Trace, spec: Spec) -> None:
 def test_s_dynamics_hold_along_robust_runs(spec: Spec, name: str, mode: EtaMode) -> None:
     """(43) holds along robust-law runs of every Section 4 plant, with and without η (A2)."""
     eta = Eta(mode=mode, mu=0.0 if mode is EtaMode.NONE else 1e-5, seed=3)
-    tr = run(spec, name, Controller.ROBUST, eta=eta)
+    tr = run(spec, name, Law.ROBUST, eta=eta)
     _check_s_dynamics(tr)
     _check_definitions(tr, spec)
 
@@ -70,7 +71,7 @@ def test_s_dynamics_hold_along_robust_runs(spec: Spec, name: str, mode: EtaMode)
 def test_s_dynamics_outside_the_layer(spec: Spec) -> None:
     """A thin layer (Φ = 0.05, K = 0.045) keeps s outside it for many steps; (43) still holds."""
     design = Design(D1=spec.design.D1, Phi=Fraction(1, 20), K=Fraction(9, 200))
-    tr = run(spec, "order (64)", Controller.ROBUST, design=design)
+    tr = run(spec, "order (64)", Law.ROBUST, design=design)
     assert np.sum(np.abs(tr.s) >= 0.05) > 100
     _check_s_dynamics(tr)
 
@@ -84,7 +85,7 @@ def test_s_dynamics_any_order(data: st.DataObject) -> None:
     spec = dataclasses.replace(base, plant=nominal, design=design,
                                plants=(TruePlant(name="n", plant=nominal, is_nominal=True),))
     mu = data.draw(st.sampled_from([0.0, 1e-4, 1e-2]))
-    tr = run(spec, None, Controller.ROBUST, eta=Eta(mode=EtaMode.ADVERSARIAL, mu=mu), steps=400)
+    tr = run(spec, None, Law.ROBUST, eta=Eta(mode=EtaMode.ADVERSARIAL, mu=mu), steps=400)
     _check_s_dynamics(tr)
     _check_definitions(tr, spec)
 
@@ -93,7 +94,7 @@ def test_eta_2_is_the_equation_error(spec: Spec) -> None:
     """η2(k) = D1 y(k) - θ2ᵀφ2(k-d) (7), recomputed from the trace with the exact θ2."""
     from slidecert.analysis.model.diophantine import solve_diophantine
 
-    tr = run(spec, "parameter (63)", Controller.ROBUST)
+    tr = run(spec, "parameter (63)", Law.ROBUST)
     dio = solve_diophantine(spec.plant, spec.design.D1)
     theta_2 = [float(c) for c in dio.theta_2]
     nu = spec.plant.m + spec.plant.d
@@ -110,7 +111,7 @@ def test_eta_2_is_the_equation_error(spec: Spec) -> None:
 
 def test_nominal_plant_is_tracked_perfectly(spec: Spec) -> None:
     """(23)-(24): on the nominal plant the perfect-tracking law makes e(k) = 0 (d = 1, y_m(0) = 0)."""
-    tr = run(spec, "nominal", Controller.PTC)
+    tr = run(spec, "nominal", Law.PTC)
     assert float(np.max(np.abs(tr.e))) < 1e-9
 
 
@@ -118,7 +119,7 @@ def test_nominal_plant_is_tracked_perfectly(spec: Spec) -> None:
 def test_injected_eta_respects_a2(spec: Spec, mode: EtaMode) -> None:
     """|η(k)| <= μ m(k) (A2); the adversarial η has the sign of s(k) and the full size μ m(k)."""
     mu = 1e-5
-    tr = run(spec, "nominal", Controller.ROBUST, eta=Eta(mode=mode, mu=mu, seed=7))
+    tr = run(spec, "nominal", Law.ROBUST, eta=Eta(mode=mode, mu=mu, seed=7))
     assert not tr.diverged
     assert np.all(np.abs(tr.eta) <= mu * tr.m * (1 + 1e-15))
     if mode is EtaMode.ADVERSARIAL:
@@ -137,7 +138,7 @@ def test_divergence_is_detected_at_its_first_step(spec: Spec) -> None:
     bound = 1e3
     small = dataclasses.replace(spec, simulation=dataclasses.replace(
         spec.simulation, divergence_bound=Fraction(int(bound))))
-    tr = run(small, "order (64)", Controller.PTC)
+    tr = run(small, "order (64)", Law.PTC)
     assert tr.diverged
     assert tr.diverged_at is not None
     k = tr.diverged_at
@@ -153,10 +154,10 @@ def test_batch_equals_single_runs(spec: Spec) -> None:
     a, c = pad_plants(arx)
     y_m = reference_signal(spec.reference, spec.reference.steps + ctrl.d)
     kw = {"sigma": 0.9, "y_bound": 1e9, "steady_start": 2000, "record": True}
-    batch = run_batch(ctrl, a, c, Controller.ROBUST, y_m, **kw)  # type: ignore[arg-type]
+    batch = run_batch(ctrl, a, c, Law.ROBUST, y_m, **kw)  # type: ignore[arg-type]
     for i, p in enumerate(arx):
         a1, c1 = pad_plants([p])
-        single = run_batch(ctrl, a1, c1, Controller.ROBUST, y_m, **kw)  # type: ignore[arg-type]
+        single = run_batch(ctrl, a1, c1, Law.ROBUST, y_m, **kw)  # type: ignore[arg-type]
         np.testing.assert_array_equal(batch.rec[:, i], single.rec[:, 0])
         np.testing.assert_array_equal(batch.stats[i], single.stats[0])
 
@@ -196,15 +197,15 @@ def test_spectral_radius_of_the_nominal_loops(spec: Spec) -> None:
     """Nominal loop poles: zeros of B and roots of D1 (24); plus λ^(1/d) for (28), (50)."""
     zero_B = float(np.max(np.abs(spec.plant.zeros())))
     roots_D1 = float(np.max(np.abs(np.roots([float(c) for c in spec.design.D1]))))
-    ptc = run(spec, "nominal", Controller.PTC, steps=10).spectral_radius
-    rob = run(spec, "nominal", Controller.ROBUST, steps=10).spectral_radius
+    ptc = run(spec, "nominal", Law.PTC, steps=10).spectral_radius
+    rob = run(spec, "nominal", Law.ROBUST, steps=10).spectral_radius
     assert ptc == pytest.approx(max(zero_B, roots_D1), rel=1e-9)
     assert rob == pytest.approx(max(zero_B, roots_D1, float(spec.design.lambda_)), rel=1e-9)
 
 
 def test_trace_is_frozen_and_read_only(spec: Spec) -> None:
     """A Trace cannot be changed: frozen fields, read-only arrays."""
-    tr = run(spec, "nominal", Controller.ROBUST, steps=20)
+    tr = run(spec, "nominal", Law.ROBUST, steps=20)
     with pytest.raises(dataclasses.FrozenInstanceError):
         tr.diverged = True  # type: ignore[misc]
     for name in Trace.COLUMNS:

@@ -25,9 +25,10 @@ from hypothesis import strategies as st
 from slidecert.analysis.model.diophantine import solve_diophantine
 from slidecert.analysis.model.plant import Plant, plant_from_discrete
 from slidecert.analysis.model.reference import reference_signal
-from slidecert.sim import Controller, run
+from slidecert.sim import run
 from slidecert.spec import Spec, TruePlant, load
 from slidecert.testing import designs, plants
+from slidecert.vocabulary import Law
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 TOL = 1e-9
@@ -64,10 +65,10 @@ def _closed_loop_tfs(nominal: Plant, D1: tuple[Fraction, ...], true: Plant, g: f
             tf(A_t, P), tf(-g * np.convolve(A_t, D1f), P))
 
 
-def _compare(spec: Spec, true: Plant, controller: Controller, steps: int) -> int:
+def _compare(spec: Spec, true: Plant, controller: Law, steps: int) -> int:
     """Kernel trace vs python-control on the prefix where the loop is linear; its length."""
     tr = run(spec, true, controller, steps=steps)
-    g = 0.0 if controller is Controller.PTC else float(spec.design.lambda_)
+    g = 0.0 if controller is Law.PTC else float(spec.design.lambda_)
     Gy1, Gy2, Gu1, Gu2 = _closed_loop_tfs(spec.plant, spec.design.D1, true, g)
     d = spec.plant.d
     y_m = reference_signal(spec.reference, steps + d)
@@ -80,7 +81,7 @@ def _compare(spec: Spec, true: Plant, controller: Controller, steps: int) -> int
     y = sim(Gy1, y_star_lead) + sim(Gy2, y_m[:steps])
     u = sim(Gu1, y_star_lead) + sim(Gu2, y_m[:steps])
     n = steps if tr.diverged_at is None else tr.diverged_at
-    if controller is Controller.ROBUST:
+    if controller is Law.ROBUST:
         out = np.nonzero(np.abs(tr.s[:n]) >= spec.design.Phi)[0]
         k0 = int(out[0]) if out.size else n  # s(k0) left the layer: u(k0) is nonlinear
         _close(tr.y[:min(k0 + 1, n)], y[:min(k0 + 1, n)])
@@ -100,14 +101,14 @@ def spec() -> Spec:
 def test_ptc_equals_python_control(spec: Spec, name: str) -> None:
     """Perfect tracking (24): the whole trace equals python-control's closed-loop response."""
     true = next(tp.plant for tp in spec.plants if tp.name == name)
-    assert _compare(spec, true, Controller.PTC, spec.reference.steps) == spec.reference.steps
+    assert _compare(spec, true, Law.PTC, spec.reference.steps) == spec.reference.steps
 
 
 @pytest.mark.parametrize("name", ["nominal", "parameter (63)", "order (64)"])
 def test_robust_inside_layer_equals_python_control(spec: Spec, name: str) -> None:
     """Robust law (28) while |s| < Phi is the linear loop (50); the Section 4 runs never leave it."""
     true = next(tp.plant for tp in spec.plants if tp.name == name)
-    assert _compare(spec, true, Controller.ROBUST, spec.reference.steps) == spec.reference.steps
+    assert _compare(spec, true, Law.ROBUST, spec.reference.steps) == spec.reference.steps
 
 
 @st.composite
@@ -120,18 +121,18 @@ def _perturbed(draw: st.DrawFn, nominal: Plant) -> Plant:
 
 
 @st.composite
-def _cases(draw: st.DrawFn) -> tuple[Spec, Plant, Controller]:
+def _cases(draw: st.DrawFn) -> tuple[Spec, Plant, Law]:
     base = load(EXAMPLE)
     nominal = draw(plants(max_n=4, max_m=3, max_d=3, max_pole_modulus=Fraction(1)))
     design = draw(designs(nominal))
     true = draw(_perturbed(nominal))
     spec = dataclasses.replace(base, plant=nominal, design=design,
                                plants=(TruePlant(name="true", plant=true),))
-    return spec, true, draw(st.sampled_from(list(Controller)))
+    return spec, true, draw(st.sampled_from(list(Law)))
 
 
 @given(_cases())
-def test_linear_loop_any_order_equals_python_control(case: tuple[Spec, Plant, Controller]) -> None:
+def test_linear_loop_any_order_equals_python_control(case: tuple[Spec, Plant, Law]) -> None:
     """For any n, m, d and design, the kernel's linear loop equals python-control's (1e-9)."""
     spec, true, controller = case
     tr_scale = run(spec, true, controller, steps=150)

@@ -13,7 +13,6 @@ the audit decides those.
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
@@ -31,8 +30,10 @@ from slidecert.analysis.model.paper_values import printed_beside
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.errors import SpecError
+from slidecert.vocabulary.statuses import MuSource
+from slidecert.vocabulary.verdicts import Verdict
 
-__all__ = ["NU2_FORMS", "Certificate", "Verdict", "certify"]
+__all__ = ["NU2_FORMS", "Certificate", "certify"]
 
 NU2_FORMS = {"derived": (bd.nu_2_derived, "(A.15).1"), "printed": (bd.nu_2_printed, "(22)")}
 """ν2 forms: name -> (expression, equation it comes from)."""
@@ -44,12 +45,6 @@ _CHAIN_CLAIMS = ("(2)", "(6)", "(7)", "(21)", "Proposition 2", "(30)", "Proposit
                  "(32)", "(33)", "(35)", "(36)", "(40)", "(41)", "(42)", "(43)", "(45)", "(46)",
                  "(47)", "(48)", "(49)", "(50)", "(51)", "(52)", "(53)", "(54)", "(56)", "(57)",
                  "(58)", "Theorem")
-
-
-class Verdict(enum.Enum):
-    CERTIFIED = "certified"
-    REFUTED = "refuted"
-    INCONCLUSIVE = "inconclusive"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -81,7 +76,7 @@ class Certificate:
     d0_max: sp.Expr
     mu0: sp.Expr
     mu: sp.Expr
-    mu_source: str
+    mu_source: MuSource
     d0: sp.Expr
     Y_star: float
     C_l1: sp.Expr
@@ -146,7 +141,7 @@ class Certificate:
             "d0_max": f(self.d0_max),
             "mu0": f(self.mu0),
             "mu": f(self.mu),
-            "mu_source": self.mu_source,
+            "mu_source": self.mu_source.value,
             "d0": f(self.d0),
             "Y_star": self.Y_star,
             "C_l1": f(self.C_l1),
@@ -265,10 +260,10 @@ def certify(spec: Any, *, method: str = "paper", nu_2_form: str = "derived",
     mu0 = cd.mu0_expr.subs(base)
     if unc.mu is not None:
         mu_val: sp.Expr = _rat(unc.mu)
-        mu_source = "spec"
+        mu_source = MuSource.SPEC
     else:
         mu_val = mu0 / 2
-        mu_source = "half of mu0 (uncertainty.mu not given)"
+        mu_source = MuSource.HALF_MU0
     d0_val = nu_2 * mu_val  # Proposition 2: d0 = nu_2 mu
     base[cd.d0] = d0_val
     base[cd.mu] = mu_val

@@ -42,7 +42,9 @@ from slidecert.analysis.exact.linalg import (
     quad_form,
     sqrt_upper,
 )
-from slidecert.analysis.lmi.lure import Law, LureLoop
+from slidecert.analysis.lmi.lure import LureLoop
+from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.statuses import LmiStatus
 
 __all__ = ["MARGIN", "BoxLmi", "solve_box", "state_scale", "vertices"]
 
@@ -50,7 +52,7 @@ MARGIN = 1e-7
 """Strictness asked of the float LMIs (relative), so that rounding keeps them feasible."""
 _ALPHA_STEPS = 9
 _RECHECKS = 3
-_CANDIDATE = ("optimal", "optimal_inaccurate")
+_CANDIDATE = (LmiStatus.OPTIMAL, LmiStatus.OPTIMAL_INACCURATE)
 """Solver statuses whose solution is handed to the exact re-check.  The re-check decides,
 not the status: Clarabel often stops at "almost solved" on these ill-scaled SDPs (Q's
 entries span 1e4) with a solution that passes it, and the best bounds are among them."""
@@ -64,7 +66,7 @@ class BoxLmi:
 
     solved: bool  # a candidate (optimal or almost optimal) solution was found
     rechecked: bool  # ... and it passed the exact rational re-check
-    status: str
+    status: LmiStatus
     alpha: Fraction | None = None
     V_bar: Fraction | None = None
     tracking_error: Fraction | None = None  # rational upper bound of sqrt(Q_11)
@@ -155,13 +157,14 @@ def _solve(built, alpha_value: float):  # type: ignore[no-untyped-def]
             warnings.simplefilter("ignore")
             prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError:
-        return "solver_error", None, None, None
-    if prob.status not in _CANDIDATE or Qz.value is None:
-        return str(prob.status), None, None, None
+        return LmiStatus.SOLVER_ERROR, None, None, None
+    status = LmiStatus.of_solver(prob.status)
+    if status not in _CANDIDATE or Qz.value is None:
+        return status, None, None, None
     Qx = T @ Qz.value @ T.T
     Yx = (Y.value @ T.T) if Y is not None and Y.value is not None else None
     Sv = float(S.value) if S is not None and S.value is not None else None
-    return str(prob.status), Qx, Yx, Sv
+    return status, Qx, Yx, Sv
 
 
 def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
@@ -225,10 +228,10 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     centre = [sum(c, Fraction(0)) / len(exact_vertices) for c in zip(*exact_vertices, strict=True)]
     float_vertices = exact_vertices if width > 1e-20 else [centre]
     if rho_max >= 1:
-        return BoxLmi(solved=False, rechecked=False, status="a vertex loop has spectral radius >= 1")
+        return BoxLmi(solved=False, rechecked=False, status=LmiStatus.UNSTABLE_VERTEX)
     scale = np.array([float(x) for x in state_scale(loop)])
     lo = rho_max ** 2
-    status = "infeasible"
+    status = LmiStatus.INFEASIBLE
     found = None
     built_at: dict[float, object] = {}
 
@@ -265,14 +268,14 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
                 found = exact(alpha_f, Qx, Yx, Sv)
         if found is not None:
             break
-        status = "exact re-check failed"
+        status = LmiStatus.RECHECK_FAILED
     if found is None:
-        return BoxLmi(solved=status == "exact re-check failed", rechecked=False, status=status,
+        return BoxLmi(solved=status is LmiStatus.RECHECK_FAILED, rechecked=False, status=status,
                       V_bar=V_bar)
     alpha_r, Q = found
     e = loop.c_error()
     c = loop.c_s_past()
     q_e = quad_form(Q, e)
     q_s = quad_form(Q, c)
-    return BoxLmi(solved=True, rechecked=True, status="optimal", alpha=alpha_r, V_bar=V_bar,
+    return BoxLmi(solved=True, rechecked=True, status=LmiStatus.OPTIMAL, alpha=alpha_r, V_bar=V_bar,
                   tracking_error=sqrt_upper(q_e), s_bound=sqrt_upper(q_s), Q=Q)

@@ -35,11 +35,9 @@ from typing import Any
 
 import numpy as np
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.exact.poly import roots_z
 from slidecert.analysis.lmi.box import solve_box, vertices
 from slidecert.analysis.lmi.lure import (
-    Law,
     characteristic_polynomial,
     lure_loop,
     rho_lower_bound,
@@ -56,6 +54,9 @@ from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.zoh import zoh
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_box, zoh_polytope
 from slidecert.errors import SpecError
+from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.statuses import LmiStatus, SetKind, SetMethod
+from slidecert.vocabulary.verdicts import Verdict
 
 __all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi", "format_lmi"]
 
@@ -85,7 +86,7 @@ class SetResult:
     """The certificate of one plant set (an explicit plant or a family)."""
 
     name: str
-    kind: str  # "plant" or "family"
+    kind: SetKind
     verdict: Verdict
     certified: int
     refuted: int
@@ -95,7 +96,7 @@ class SetResult:
     V_bar: Fraction | None
     counterexample: Counterexample | None
     notes: tuple[str, ...] = ()
-    certified_by: dict[str, int] = field(default_factory=dict)  # boxes per certificate kind
+    certified_by: dict[SetMethod, int] = field(default_factory=dict)  # boxes per certificate
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -103,7 +104,7 @@ class LmiCertificate:
     """Result of ``certify --method lmi`` for one spec and one law."""
 
     method: str
-    controller: str
+    controller: Law
     verdict: Verdict
     unit: str
     sets: tuple[SetResult, ...]
@@ -137,7 +138,7 @@ class LmiCertificate:
         ce = self.counterexample
         return {
             "method": self.method,
-            "controller": self.controller,
+            "controller": self.controller.value,
             "verdict": self.verdict.value,
             "unit": self.unit,
             "boxes": self.boxes,
@@ -146,13 +147,13 @@ class LmiCertificate:
             "exact_recheck": {"passed": self.exact_rechecked, "failed": self.exact_failed,
                               "method": "rational LDL^T of every vertex LMI (Q, Y, S "
                                         "rationalized from the solver's floats)"},
-            "sets": [{"name": s.name, "kind": s.kind, "verdict": s.verdict.value,
+            "sets": [{"name": s.name, "kind": s.kind.value, "verdict": s.verdict.value,
                       "boxes": {"certified": s.certified, "refuted": s.refuted,
                                 "inconclusive": s.inconclusive},
                       "s_ultimate": to_data(s.s_ultimate),
                       "tracking_error": to_data(s.tracking_error),
                       "V_bar": to_data(s.V_bar),
-                      "certified_by": dict(s.certified_by),
+                      "certified_by": {m.value: n for m, n in s.certified_by.items()},
                       "counterexample": None if s.counterexample is None
                       else _ce_data(s.counterexample),
                       "notes": list(s.notes)} for s in self.sets],
@@ -186,10 +187,18 @@ class _Outcome:
 
     rechecked: bool
     solved: bool
-    status: str
+    status: LmiStatus  # of the vertex LMIs (lmi_box)
+    reaching: LmiStatus | None = None  # of the reaching certificate, when it was tried
     tracking_error: Fraction | None = None
     s_bound: Fraction | None = None
-    method: str = ""  # "ellipsoid" (lmi_box) or "reaching" (lmi_reaching)
+    method: SetMethod | None = None  # which certificate proved the box (None: none did)
+
+    @property
+    def detail(self) -> str:
+        """The statuses in words, for a note."""
+        if self.reaching is None or self.method is not None:
+            return self.status.value
+        return f"{self.status.value}; reaching: {self.reaching.value}"
 
 
 def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
@@ -215,7 +224,7 @@ def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=res.status,
                         tracking_error=res.tracking_error, s_bound=res.s_bound,
-                        method="ellipsoid"), V
+                        method=SetMethod.ELLIPSOID), V
     if res.solved:
         counters[1] += 1
     if ctx.law is not Law.ROBUST:
@@ -227,11 +236,11 @@ def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=reach.status,
                         tracking_error=reach.tracking_error, s_bound=reach.s_bound,
-                        method="reaching"), V
+                        method=SetMethod.REACHING), V
     if reach.solved:
         counters[1] += 1
     return _Outcome(rechecked=False, solved=res.solved or reach.solved,
-                    status=f"{res.status}; reaching: {reach.status}"), V
+                    status=res.status, reaching=reach.status), V
 
 
 def _theta_of(A: Sequence[Fraction], B: Sequence[Fraction], d: int, L: int) -> list[Fraction]:
@@ -395,7 +404,7 @@ class _Mapper:
 
 
 def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
-            den: list[tuple[Fraction, Fraction]], kind: str, max_boxes: int,
+            den: list[tuple[Fraction, Fraction]], kind: SetKind, max_boxes: int,
             counters: list[int], refine: int = 0, mapper: _Mapper | None = None) -> SetResult:
     """Branch and bound over the continuous box (breadth first, a level at a time); then
     refine the loosest certified boxes."""
@@ -442,7 +451,7 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
                 queue.extend(_split(bnum, bden))
             else:
                 undecided.append((bnum, bden))
-                notes.append(f"a box was left undecided: {res.status}")
+                notes.append(f"a box was left undecided: {res.detail}")
     # refinement: split the certified box with the largest bound while the budget allows;
     # the parent's certificate stays valid if a child fails
     refined = 0
@@ -473,11 +482,13 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     s_max = max((leaf[1].s_bound for leaf in leaves), default=None)
     v_max = max((leaf[2] for leaf in leaves), default=None)
     ok = verdict is Verdict.CERTIFIED
-    by: dict[str, int] = {}
+    by: dict[SetMethod, int] = {}
     for leaf in leaves:
-        by[leaf[1].method] = by.get(leaf[1].method, 0) + 1
-    if by.get("reaching"):
-        notes.append(f"{by['reaching']} of {len(leaves)} certified boxes by the reaching "
+        method = leaf[1].method
+        assert method is not None  # a leaf is a certified box
+        by[method] = by.get(method, 0) + 1
+    if by.get(SetMethod.REACHING):
+        notes.append(f"{by[SetMethod.REACHING]} of {len(leaves)} certified boxes by the reaching "
                      "certificate (runs may leave the boundary layer; looser bounds)")
     return SetResult(name=name, kind=kind, verdict=verdict, certified=len(leaves), refuted=0,
                      inconclusive=len(undecided), s_ultimate=s_max if ok else None,
@@ -492,30 +503,26 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int])
     theta = _theta_of(plant.A, plant.B, plant.d, L)
     ce = _member_check(ctx, name, theta, na, L, None, None)
     if ce is not None:
-        return SetResult(name=name, kind="plant", verdict=Verdict.REFUTED, certified=0,
+        return SetResult(name=name, kind=SetKind.PLANT, verdict=Verdict.REFUTED, certified=0,
                          refuted=1, inconclusive=0, s_ultimate=None, tracking_error=None,
                          V_bar=None, counterexample=ce)
     box = tuple((t, t) for t in theta)
     res, V = _certify_box(ctx, box, na, L, sum(plant.A, Fraction(0)) == 0, counters)
     if res.rechecked:
-        return SetResult(name=name, kind="plant", verdict=Verdict.CERTIFIED, certified=1,
+        return SetResult(name=name, kind=SetKind.PLANT, verdict=Verdict.CERTIFIED, certified=1,
                          refuted=0, inconclusive=0, s_ultimate=res.s_bound,
                          tracking_error=res.tracking_error, V_bar=V, counterexample=None,
-                         certified_by={res.method: 1})
-    return SetResult(name=name, kind="plant", verdict=Verdict.INCONCLUSIVE, certified=0,
+                         certified_by={} if res.method is None else {res.method: 1})
+    return SetResult(name=name, kind=SetKind.PLANT, verdict=Verdict.INCONCLUSIVE, certified=0,
                      refuted=0, inconclusive=1, s_ultimate=None, tracking_error=None, V_bar=V,
-                     counterexample=None, notes=(f"LMIs: {res.status}",))
+                     counterexample=None, notes=(f"LMIs: {res.detail}",))
 
 
-def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_BOXES,
+def certify_lmi(spec: Any, *, controller: Law | str = Law.ROBUST, max_boxes: int = MAX_BOXES,
                 refine: int = REFINE, include_plants: bool = True,
                 include_families: bool = True) -> LmiCertificate:
     """The LMI certificate of every true plant and family of ``spec`` for one law."""
-    try:
-        law = Law(controller)
-    except ValueError:
-        raise SpecError("controller", f"controller={controller!r}: one of ptc, robust "
-                        "(the laws (24), (28))") from None
+    law = Law.parse(controller)
     nominal: Plant = spec.plant
     if nominal.Ts is None and include_families and spec.families:
         raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
@@ -530,14 +537,14 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
             pl = tp.plant
             if pl.continuous_num is not None and pl.continuous_den is not None:
                 sets.append(_family(ctx, tp.name, [(c, c) for c in pl.continuous_num],
-                                    [(c, c) for c in pl.continuous_den], "plant", 1, counters))
+                                    [(c, c) for c in pl.continuous_den], SetKind.PLANT, 1, counters))
             else:
                 sets.append(_discrete_plant(ctx, tp.name, pl, counters))
     if include_families:
         mapper = _Mapper()
         try:
             for fam in spec.families:
-                sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), "family",
+                sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), SetKind.FAMILY,
                                     max_boxes, counters, refine, mapper))
         finally:
             mapper.close()
@@ -555,7 +562,7 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
                      "sgn s, (43)): the global sector fails; the region |s - G x| <= Phi is used, "
                      "and a box it cannot certify gets the reaching certificate (an ellipsoid "
                      "for the loop without its offset mode, and the pull K sgn s on the offset)")
-    return LmiCertificate(method="lmi", controller=law.value, verdict=verdict,
+    return LmiCertificate(method="lmi", controller=law, verdict=verdict,
                           unit=spec.reference.unit, sets=tuple(sets),
                           exact_rechecked=counters[0], exact_failed=counters[1],
                           notes=tuple(notes))
@@ -568,13 +575,13 @@ def format_lmi(cert: LmiCertificate) -> str:
     def num(x: Fraction | None) -> str:
         return "-" if x is None else f"{float(x):.4g}"
 
-    lines = [f"LMI certificate, law {'(24) ptc' if cert.controller == 'ptc' else '(28) robust'}"
+    lines = [f"LMI certificate, law {cert.controller.equation} {cert.controller.value}"
              f" (bounds in {u}, every step of the run from rest)", "",
              f"{'plant set':<22} {'kind':<7} {'verdict':<13} {'boxes c/r/i':<12} "
              f"{'|y-y_m| <=':>11} {'|s| <=':>9} {'sup|v|':>9}"]
     for s in cert.sets:
         boxes = f"{s.certified}/{s.refuted}/{s.inconclusive}"
-        lines.append(f"{s.name:<22} {s.kind:<7} {s.verdict.value:<13} {boxes:<12} "
+        lines.append(f"{s.name:<22} {s.kind.value:<7} {s.verdict.value:<13} {boxes:<12} "
                      f"{num(s.tracking_error):>11} {num(s.s_ultimate):>9} {num(s.V_bar):>9}")
     for s in cert.sets:
         ce = s.counterexample

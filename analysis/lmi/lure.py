@@ -32,7 +32,6 @@ Stabilization of Linear Systems with Saturating Actuators*, Springer 2011, Sec. 
 
 from __future__ import annotations
 
-import enum
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -44,19 +43,13 @@ from slidecert.analysis.exact.poly import Poly, poly_mul, poly_scale, poly_sub, 
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.diophantine import solve_diophantine
 from slidecert.analysis.model.plant import Plant
+from slidecert.vocabulary.laws import Law
 
-__all__ = ["Law", "LureLoop", "characteristic_polynomial", "ideal_input", "ideal_input_data",
+__all__ = ["LureLoop", "characteristic_polynomial", "ideal_input", "ideal_input_data",
            "lure_loop",
            "rho_lower_bound", "v_signal"]
 
 Matrix = list[list[Fraction]]
-
-
-class Law(enum.Enum):
-    """The control law closing the loop."""
-
-    PTC = "ptc"  # perfect tracking, (24)
-    ROBUST = "robust"  # sliding surface with saturation, (28)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -68,6 +68,7 @@ from slidecert.analysis.exact.linalg import (
 )
 from slidecert.analysis.lmi.box import MARGIN, state_scale, vertices
 from slidecert.analysis.lmi.lure import LureLoop
+from slidecert.vocabulary.statuses import LmiStatus, ReachingMode
 
 __all__ = ["ReachingResult", "integrator_vertices", "outside_loop", "reduced_vertices",
            "solve_reaching"]
@@ -89,8 +90,8 @@ class ReachingResult:
 
     rechecked: bool  # a certificate: the LMIs passed the exact re-check, the pull is positive
     solved: bool  # a candidate float solution existed (whether or not it survived)
-    status: str
-    mode: str = ""  # "integrator" (x_1 split off) or "stable" (A_o Schur, whole state)
+    status: LmiStatus
+    mode: ReachingMode  # x_1 split off (integrator) or A_o Schur, the whole state (stable)
     tracking_error: Fraction | None = None
     s_bound: Fraction | None = None
     W: Fraction | None = None  # bound of |C_s E ρ + D_sv v|
@@ -287,7 +288,7 @@ def _qf_sqrt(Q: Matrix, x: Sequence[Fraction]) -> Fraction:
 
 
 def reduced_vertices(loop: LureLoop, thetas: list[list[Fraction]], *, integrator: bool,
-                     tiny: bool = False) -> tuple[_Split, list[_Vertex], list[_Vertex]] | str:
+                     tiny: bool = False) -> tuple[_Split, list[_Vertex], list[_Vertex]] | LmiStatus:
     """The split x = x_1 ζ + E ρ (exact) and the ρ-system at every vertex, and at the
     vertices the float SDP is posed on (their centre when ``tiny``); or why there is none.
 
@@ -304,7 +305,7 @@ def reduced_vertices(loop: LureLoop, thetas: list[list[Fraction]], *, integrator
         A_cf = np.array([[float(A_c[i][j] * D[j] / D[i]) for j in range(n)] for i in range(n)])
         found = _split(loop, A_cf)
         if found is None:
-            return "no left eigenvector at 1"
+            return LmiStatus.NO_LEFT_EIGENVECTOR
         sp = _Split(ell=None if found.ell is None else [found.ell[i] / D[i] for i in range(n)],
                     E=[[D[i] * found.E[i][j] for j in range(len(found.E[0]))] for i in range(n)],
                     F=[[found.F[r][j] / D[j] for j in range(n)] for r in range(len(found.F))])
@@ -314,7 +315,7 @@ def reduced_vertices(loop: LureLoop, thetas: list[list[Fraction]], *, integrator
     verts = _reduce(loop, thetas, sp)
     fverts = _reduce(loop, ft, sp) if tiny else verts
     if verts is None or fverts is None:
-        return "x_1 is not an eigenvector of the outside loop"
+        return LmiStatus.NOT_EIGENVECTOR
     return sp, verts, fverts
 
 
@@ -331,16 +332,16 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     import cvxpy as cp
 
     K, Phi = loop.K, loop.Phi
-    mode = "integrator" if integrator else "stable"
+    mode = ReachingMode.INTEGRATOR if integrator else ReachingMode.STABLE
     split = reduced_vertices(loop, thetas, integrator=integrator, tiny=tiny)
-    if isinstance(split, str):
+    if isinstance(split, LmiStatus):
         return ReachingResult(rechecked=False, solved=False, mode=mode, status=split)
     sp, verts, fverts = split
     sigmas = [vt.sigma for vt in verts]
     if sp.ell is not None:
         if not (all(s > 0 for s in sigmas) or all(s < 0 for s in sigmas)):
             return ReachingResult(rechecked=False, solved=False, mode=mode,
-                                  status="D_1(1) = 0: s does not see the offset")
+                                  status=LmiStatus.OFFSET_UNSEEN)
         sgn = 1 if sigmas[0] > 0 else -1
         sigma_min = min(abs(s) for s in sigmas)
         c_b = -sum((a * b for a, b in zip(sp.ell, outside_loop(loop, thetas[0])[2], strict=True)),
@@ -348,7 +349,7 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
         pull = c_b * sgn * K
         if pull <= 0:
             return ReachingResult(rechecked=False, solved=False, mode=mode, pull=pull,
-                                  status="K sgn s does not pull the offset back (c_b sgn D_1(1) <= 0)")
+                                  status=LmiStatus.NO_PULL)
         g_v = sum((a * b for a, b in zip(sp.ell, outside_loop(loop, thetas[0])[1], strict=True)),
                   Fraction(0))
         ends = (g_v * cumsum[0], g_v * cumsum[1])
@@ -365,9 +366,9 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     if rho >= 1 - 1e-9:  # (the exact re-check would refuse it anyway; d >= 2 puts every d-th
         # root of unity on the circle, of which only z = 1 is split off)
         return ReachingResult(rechecked=False, solved=False, mode=mode,
-                              status="the outside loop (minus the offset) has spectral radius >= 1")
+                              status=LmiStatus.UNSTABLE_OUTSIDE)
     e0 = np.array([float(x) for x in sp.E[0]])
-    status, found = "infeasible", None
+    status, found = LmiStatus.INFEASIBLE, None
     T = _balance(fverts, float(V_bar), float(K))
     Tq = [[Fraction(float(x)) for x in row] for row in T]
     for margin in _MARGINS:
@@ -383,12 +384,12 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
                     warnings.simplefilter("ignore")
                     prob.solve(solver=cp.CLARABEL)
             except cp.error.SolverError:
-                status = "solver_error"
+                status = LmiStatus.SOLVER_ERROR
                 continue
             if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and Qv.value is not None:
                 cands.append((float(prob.value), a, Qv.value, beta.value))
             elif not cands:
-                status = str(prob.status)
+                status = LmiStatus.of_solver(prob.status)
         cands.sort(key=lambda c: c[0])
         for _, a, Qf, bf in cands[:_RECHECKS]:
             Qp = [[Fraction(float(x)) for x in row] for row in (Qf + Qf.T) / 2]
@@ -397,28 +398,28 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
             if _exact_check(verts, V_bar, K, Fraction(a), Q, bet):
                 found = (Q, Fraction(a), (bet[0], bet[1]))
                 break
-            status = "exact re-check failed"
+            status = LmiStatus.RECHECK_FAILED
         if found is not None:
             break
     if found is None:
-        return ReachingResult(rechecked=False, solved=status == "exact re-check failed",
+        return ReachingResult(rechecked=False, solved=status is LmiStatus.RECHECK_FAILED,
                               status=status, mode=mode)
     Q, alpha_r, beta_r = found
     W = max(_qf_sqrt(Q, vt.cw) for vt in verts) + abs(loop.matrices(thetas[0])[4]) * V_bar
     e_rho = _qf_sqrt(Q, sp.E[0])
     if sp.ell is None:
-        return ReachingResult(rechecked=True, solved=True, status="optimal", mode=mode,
+        return ReachingResult(rechecked=True, solved=True, status=LmiStatus.OPTIMAL, mode=mode,
                               tracking_error=e_rho, s_bound=W, W=W, Q=Q, alpha=alpha_r,
                               beta=beta_r)
     E_bar = max(_qf_sqrt(Q, vt.g) for vt in verts)
     assert pull is not None
     if E_bar >= pull:
         return ReachingResult(rechecked=False, solved=True, mode=mode, pull=pull, E_bar=E_bar,
-                              status="the coupling g^T ρ can outweigh the pull K c_b")
+                              status=LmiStatus.COUPLING)
     T_reach = (Phi + W) / sigma_min + H_bar
     Xi = max(T_reach + abs(c_b) * K + E_bar, abs(H_c))  # ξ(0) = ζ(0) - H(0) + H_c = H_c
     x10 = Fraction(1)  # x_1[0]: e(k-1) = ζ + (E ρ)_0
-    return ReachingResult(rechecked=True, solved=True, status="optimal", mode=mode,
+    return ReachingResult(rechecked=True, solved=True, status=LmiStatus.OPTIMAL, mode=mode,
                           tracking_error=(Xi + H_bar) * x10 + e_rho,
                           s_bound=max(abs(s) for s in sigmas) * (Xi + H_bar) + W, W=W,
                           E_bar=E_bar, H_bar=H_bar, pull=pull, Q=Q, alpha=alpha_r, beta=beta_r)

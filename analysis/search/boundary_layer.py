@@ -30,7 +30,9 @@ import sympy as sp
 
 from slidecert.analysis.chain import bounds as bd
 from slidecert.analysis.chain import conditions as cd
-from slidecert.analysis.chain.certificate import Verdict, _condition, _num
+from slidecert.analysis.chain.certificate import _condition, _num
+from slidecert.vocabulary.statuses import MuSource, Origin
+from slidecert.vocabulary.verdicts import Verdict
 
 __all__ = ["BoundaryLayer", "best_boundary_layer", "check_boundary_layer", "unavailable"]
 
@@ -44,7 +46,7 @@ _REFS = ("(42)", "(41)", "(47)", "(47) corrected", "(47) printed", "(48)", "(53)
 class BoundaryLayer:
     """A boundary-layer design (chosen or the user's) with every condition and its margin."""
 
-    origin: str  # "search" or "spec"
+    origin: Origin
     K: sp.Expr | None
     Phi: sp.Expr | None
     lambda_: sp.Expr | None
@@ -53,7 +55,7 @@ class BoundaryLayer:
     steady_band: sp.Expr | None
     band_infimum: sp.Expr | None
     mu: sp.Expr
-    mu_source: str
+    mu_source: MuSource
     conditions: tuple[cd.Condition, ...]
     status: Verdict
     failure: str  # which condition fails and by how much ("" when admissible)
@@ -62,17 +64,17 @@ class BoundaryLayer:
         def f(x: sp.Expr | None) -> float | None:
             return None if x is None else _num(x)
 
-        return {"origin": self.origin, "K": f(self.K), "Phi": f(self.Phi),
+        return {"origin": self.origin.value, "K": f(self.K), "Phi": f(self.Phi),
                 "lambda": f(self.lambda_), "eta0": f(self.eta0), "F2": f(self.F2),
                 "steady_band": f(self.steady_band), "band_infimum": f(self.band_infimum),
-                "mu": f(self.mu), "mu_source": self.mu_source,
+                "mu": f(self.mu), "mu_source": self.mu_source.value,
                 "conditions": [{"ref": c.ref, "statement": c.statement, "holds": c.holds,
                                 "margin": c.margin, "detail": c.detail,
                                 "required": c.required} for c in self.conditions],
                 "status": self.status.value, "failure": self.failure}
 
 
-def unavailable(origin: str, mu_source: str, reason: str) -> BoundaryLayer:
+def unavailable(origin: Origin, mu_source: MuSource, reason: str) -> BoundaryLayer:
     """No boundary layer evaluated (e.g. no certified (K_p, σ_p)): inconclusive, with why."""
     return BoundaryLayer(origin=origin, K=None, Phi=None, lambda_=None, eta0=None, F2=None,
                          steady_band=None, band_infimum=None, mu=sp.nan, mu_source=mu_source,
@@ -93,7 +95,7 @@ def _base(sigma: Fraction, sigma_p: Fraction, K_p: Fraction, nu_2: sp.Expr, mu: 
 
 
 def _evaluate(base: dict[sp.Symbol, sp.Expr], K: sp.Expr, Phi: sp.Expr, F2: sp.Expr,
-              origin: str, mu_source: str, band_inf: sp.Expr | None) -> BoundaryLayer:
+              origin: Origin, mu_source: MuSource, band_inf: sp.Expr | None) -> BoundaryLayer:
     vals = dict(base)
     lam = cd.lambda_expr.subs({cd.K: K, cd.Phi: Phi})  # (51)
     vals.update({cd.K: K, cd.Phi: Phi, cd.F2: F2, cd.lambda_: lam})
@@ -130,7 +132,7 @@ def _affine_F2(base: dict[sp.Symbol, sp.Expr]) -> tuple[sp.Expr, sp.Expr, sp.Exp
 
 
 def best_boundary_layer(sigma: Fraction, sigma_p: Fraction, K_p: Fraction, nu_2: sp.Expr,
-                        mu: sp.Expr, Y_star: float, *, mu_source: str,
+                        mu: sp.Expr, Y_star: float, *, mu_source: MuSource,
                         eta0: Fraction | None = None) -> BoundaryLayer:
     """The admissible (K, Φ, λ, η0) with the smallest steady band, or why none exists."""
     base = _base(sigma, sigma_p, K_p, nu_2, mu, Y_star)
@@ -138,13 +140,13 @@ def best_boundary_layer(sigma: Fraction, sigma_p: Fraction, K_p: Fraction, nu_2:
     if not bool(C_l1 > 0):
         mu0 = cd.mu0_expr.subs(base)
         cond = _condition("(41)", base, f"C_l(1) = {_num(C_l1):.6g}")
-        return BoundaryLayer(origin="search", K=None, Phi=None, lambda_=None, eta0=None, F2=None,
+        return BoundaryLayer(origin=Origin.SEARCH, K=None, Phi=None, lambda_=None, eta0=None, F2=None,
                              steady_band=None, band_infimum=None, mu=mu, mu_source=mu_source,
                              conditions=(cond,), status=Verdict.REFUTED,
                              failure=f"(41) fails by {-_num(C_l1):.6g}: mu = {_num(mu):.6g} >= "
                              f"mu0 = {_num(mu0):.6g}, the comparison system (36)-(40) is unstable")
     if not bool(beta < 1):
-        return BoundaryLayer(origin="search", K=None, Phi=None, lambda_=None, eta0=None, F2=None,
+        return BoundaryLayer(origin=Origin.SEARCH, K=None, Phi=None, lambda_=None, eta0=None, F2=None,
                              steady_band=None, band_infimum=None, mu=mu, mu_source=mu_source,
                              conditions=(), status=Verdict.REFUTED,
                              failure=f"(47) fails for every K: F2(K) = {_num(alpha):.6g} + "
@@ -155,16 +157,16 @@ def best_boundary_layer(sigma: Fraction, sigma_p: Fraction, K_p: Fraction, nu_2:
                  check=False, simplify=False)[0]  # (48): K = F2(K) + eta0
     F2 = alpha + beta * K  # (46)
     Phi = sp.solve(sp.Eq(cd.lambda_expr, 0), cd.Phi, check=False)[0].subs(cd.K, K)  # (51) with lambda = 0
-    return _evaluate(base, K, Phi, F2, "search", mu_source, band_inf)
+    return _evaluate(base, K, Phi, F2, Origin.SEARCH, mu_source, band_inf)
 
 
 def check_boundary_layer(sigma: Fraction, sigma_p: Fraction, K_p: Fraction, nu_2: sp.Expr,
                          mu: sp.Expr, Y_star: float, K: Fraction, Phi: Fraction, *,
-                         mu_source: str) -> BoundaryLayer:
+                         mu_source: MuSource) -> BoundaryLayer:
     """The user's Φ, K against (41)-(58) at the given certificate parameters."""
     base = _base(sigma, sigma_p, K_p, nu_2, mu, Y_star)
     C_l1, alpha, beta = _affine_F2(base)
     K_s = _rat(K)
     F2 = alpha + beta * K_s if bool(C_l1 > 0) else sp.oo
     band_inf = alpha / (1 - beta) if bool(C_l1 > 0) and bool(beta < 1) else None
-    return _evaluate(base, K_s, _rat(Phi), F2, "spec", mu_source, band_inf)
+    return _evaluate(base, K_s, _rat(Phi), F2, Origin.SPEC, mu_source, band_inf)

@@ -34,7 +34,6 @@ from typing import Any
 import numpy as np
 
 from slidecert.analysis.chain import bounds as bd
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.exact.poly import poly_apply
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.search.boundary_layer import (
@@ -45,6 +44,8 @@ from slidecert.analysis.search.boundary_layer import (
 )
 from slidecert.analysis.search.coverage import Coverage, coverage_of_run
 from slidecert.analysis.search.mu0_search import Mu0Optimum, SigmaPoint, maximise_mu0
+from slidecert.vocabulary.statuses import MuSource, Origin
+from slidecert.vocabulary.verdicts import Verdict
 
 __all__ = ["Run", "SearchResult", "search"]
 
@@ -137,10 +138,10 @@ def search(spec: Any, *, nu_2_form: str = "derived",
     Y_star = float(np.max(np.abs(poly_apply(D1, reference_signal(spec.reference)))))  # Y*
     if unc.mu is not None:
         mu = bd.to_sympy(unc.mu)
-        mu_source = "spec"
+        mu_source = MuSource.SPEC
     else:
         mu = best.mu0 / 2
-        mu_source = "half of the best mu0 (uncertainty.mu not given)"
+        mu_source = MuSource.HALF_BEST_MU0
     if best.status is Verdict.CERTIFIED:
         bl = best_boundary_layer(best.sigma, best.sigma_p, best.K_p, best.nu_2, mu, Y_star,
                                  mu_source=mu_source, eta0=spec.eta0)
@@ -148,7 +149,7 @@ def search(spec: Any, *, nu_2_form: str = "derived",
                                     spec.design.K, spec.design.Phi, mu_source=mu_source)
     else:
         why = "no certified (K_p, sigma_p): the chain cannot be evaluated"
-        bl, mine = unavailable("search", mu_source, why), unavailable("spec", mu_source, why)
+        bl, mine = unavailable(Origin.SEARCH, mu_source, why), unavailable(Origin.SPEC, mu_source, why)
     mu0_f = float(best.mu0)
     run_list = runs(spec)
     cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,

@@ -51,8 +51,8 @@ from typing import Any
 
 import numpy as np
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.model.plant import Plant
+from slidecert.vocabulary.verdicts import Verdict
 
 __all__ = ["Coverage", "coverage_of_run", "homogeneous_basis", "m_signal"]
 

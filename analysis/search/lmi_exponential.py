@@ -45,7 +45,6 @@ from typing import Any
 
 import numpy as np
 
-from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.chain.exponential import (
     ExponentialBound,
     _companion,
@@ -65,6 +64,8 @@ from slidecert.analysis.exact.linalg import (
     transpose,
 )
 from slidecert.analysis.exact.poly import Poly, poly_mul, trim
+from slidecert.vocabulary.statuses import BoundMethod
+from slidecert.vocabulary.verdicts import Verdict
 
 __all__ = ["FilterBound", "FrontierPoint", "LmiBound", "frontier_point", "lmi_bound",
            "prop3_filters"]
@@ -101,7 +102,7 @@ class FilterBound:
 
     name: str
     K_p: Fraction | None
-    method: str  # "lmi", "exponential" or "none"
+    method: BoundMethod  # the bound chosen (NONE: neither certified)
     status: Verdict
     lmi: LmiBound | None
     exponential: ExponentialBound | None
@@ -122,8 +123,8 @@ class FrontierPoint:
         return {"sigma_p": float(self.sigma_p),
                 "K_p": float(self.K_p) if self.K_p is not None else None,
                 "status": self.status.value,
-                "K_p_D1": _f(self.D1.K_p), "method_D1": self.D1.method,
-                "K_p_inverse": _f(self.inverse.K_p), "method_inverse": self.inverse.method,
+                "K_p_D1": _f(self.D1.K_p), "method_D1": self.D1.method.value,
+                "K_p_inverse": _f(self.inverse.K_p), "method_inverse": self.inverse.method.value,
                 "K_p_inverse_lmi": _f(self.inverse.lmi.K_p) if self.inverse.lmi else None,
                 "K_p_inverse_exponential": (_f(self.inverse.exponential.K_p)
                                             if self.inverse.exponential else None)}
@@ -251,23 +252,24 @@ def lmi_bound(num: Poly, den: Poly, sigma_p: Fraction, *, name: str = "h",
 
 
 def _filter_bound(name: str, num: Poly, den: Poly, sigma_p: Fraction,
-                  methods: tuple[str, ...]) -> FilterBound:
-    lmi = lmi_bound(num, den, sigma_p, name=name) if "lmi" in methods else None
+                  methods: tuple[BoundMethod | str, ...]) -> FilterBound:
+    wanted = {BoundMethod(m) for m in methods}
+    lmi = lmi_bound(num, den, sigma_p, name=name) if BoundMethod.LMI in wanted else None
     expo: ExponentialBound | None = None
     expo_detail = "not computed"
-    if "exponential" in methods:
+    if BoundMethod.EXPONENTIAL in wanted:
         try:
             expo = exponential_bound(num, den, sigma_p, name=name, max_horizon=EXP_MAX_HORIZON)
             expo_detail = "exact impulse response, exactly checked Lyapunov tail"
         except ValueError as exc:  # no exact Lyapunov certificate found
             expo_detail = str(exc)
-    cands: list[tuple[Fraction, str]] = []
+    cands: list[tuple[Fraction, BoundMethod]] = []
     if lmi is not None and lmi.status is Verdict.CERTIFIED and lmi.K_p is not None:
-        cands.append((lmi.K_p, "lmi"))
+        cands.append((lmi.K_p, BoundMethod.LMI))
     if expo is not None and expo.lyapunov_checked:
-        cands.append((expo.K_p, "exponential"))
+        cands.append((expo.K_p, BoundMethod.EXPONENTIAL))
     if not cands:
-        return FilterBound(name=name, K_p=None, method="none", status=Verdict.INCONCLUSIVE,
+        return FilterBound(name=name, K_p=None, method=BoundMethod.NONE, status=Verdict.INCONCLUSIVE,
                            lmi=lmi, exponential=expo, exponential_detail=expo_detail)
     K, method = min(cands, key=lambda c: c[0])
     return FilterBound(name=name, K_p=K, method=method, status=Verdict.CERTIFIED, lmi=lmi,
@@ -275,7 +277,8 @@ def _filter_bound(name: str, num: Poly, den: Poly, sigma_p: Fraction,
 
 
 def frontier_point(A: Poly, B: Poly, D1: Poly, sigma_p: Fraction, *,
-                   methods: tuple[str, ...] = ("lmi", "exponential")) -> FrontierPoint:
+                   methods: tuple[BoundMethod | str, ...] = (BoundMethod.LMI, BoundMethod.EXPONENTIAL),
+                   ) -> FrontierPoint:
     """K_p(σ_p) for Proposition 3: the tighter certified bound of each filter, then the max."""
     (n1, num1, den1), (n2, num2, den2) = prop3_filters(A, B, D1)
     b1 = _filter_bound(n1, num1, den1, sigma_p, methods)

@@ -34,13 +34,14 @@ import sympy as sp
 
 from slidecert.analysis.chain import bounds as bd
 from slidecert.analysis.chain import conditions as cd
-from slidecert.analysis.chain.certificate import NU2_FORMS, Verdict
+from slidecert.analysis.chain.certificate import NU2_FORMS
 from slidecert.analysis.chain.exponential import max_pole_modulus
 from slidecert.analysis.exact.poly import Poly
 from slidecert.analysis.model.diophantine import norm, solve_diophantine
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.search.lmi_exponential import FrontierPoint, frontier_point, prop3_filters
 from slidecert.errors import SolverFailure
+from slidecert.vocabulary.verdicts import Verdict
 
 __all__ = ["Mu0Optimum", "Mu0Search", "SigmaPoint", "maximise_mu0", "nu_2_of_sigma",
            "rho_values"]

@@ -106,10 +106,10 @@ def _fmt_c(zs: list[dict[str, float]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from slidecert import api
-    from slidecert.analysis.chain.certificate import Verdict
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
     from slidecert.spec import load
+    from slidecert.vocabulary.verdicts import Verdict
 
     spec = load(args.spec)
     sigma_p = None
