@@ -13,6 +13,7 @@ from fractions import Fraction
 import sympy as sp
 
 from slidecert.analysis.chain import bounds as bd
+from slidecert.vocabulary import symbols as sy
 
 from .checks import GRID, GRID_U, bound_claim, identity_claim, well_formed
 from .claims import Claim, Kind, LaterUse, Outcome
@@ -22,7 +23,7 @@ from .zpoly import E, U, Y, apoly, bpoly, coeffs, d1poly, q, r1poly, s1poly, ser
 
 __all__ = ["claims"]
 
-sigma, mu = bd.sigma, sp.Symbol("mu", positive=True)
+sigma, mu = sy.sigma, sy.mu_positive
 _L = sp.latex
 SIGNALS = {"y", "u", "eta", "q", "mu", "sigma", "m", "k"}
 

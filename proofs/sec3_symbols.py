@@ -11,6 +11,7 @@ import sympy as sp
 
 from slidecert.analysis.chain import bounds as bd
 from slidecert.analysis.chain import conditions as cd
+from slidecert.vocabulary import symbols as sy
 
 __all__ = [
     "EQ41",
@@ -39,10 +40,11 @@ ORDER_FREE = ((0, 0, 0),)
 """Identities whose symbols do not depend on (n, m, d): checked once, symbolically."""
 
 R = {"real": True}
-s, eta_2, lam = sp.Symbol("s", **R), sp.Symbol("eta_2", **R), sp.Symbol("lambda", **R)
-K, Phi, F_2, eta_0 = (sp.Symbol(x, positive=True) for x in ("K", "Phi", "F_2", "eta_0"))
-sigma, sigma_p = sp.Symbol("sigma", positive=True), sp.Symbol("sigma_p", positive=True)
-K_p, d_0 = sp.Symbol("K_p", positive=True), sp.Symbol("d_0", positive=True)
+# the vocabulary's symbols, under the names Section 3's claims use (F2 positive in the lemmas)
+s, eta_2, lam = sy.s, sy.eta_2, sy.lambda_
+K, Phi, F_2, eta_0 = sy.K, sy.Phi, sy.F2_positive, sy.eta_0
+sigma, sigma_p = sy.sigma, sy.sigma_p
+K_p, d_0 = sy.K_p, sy.d0
 # analysis.conditions' symbols -> these (the same names; F2 is positive in the lemmas)
 _TO_HERE = {cd.F2: F_2, cd.K: K, cd.Phi: Phi, cd.lambda_: lam, cd.sigma_p: sigma_p,
             cd.K_p: K_p, cd.d0: d_0, bd.sigma: sigma}

@@ -22,13 +22,13 @@ from fractions import Fraction
 import sympy as sp
 
 from slidecert.analysis.chain import bounds as bd
+from slidecert.vocabulary.symbols import w  # w = 1/σ
 
 from .lemma import Statement, decide
 
 __all__ = ["Coefficients", "bound_decide", "eta_statement", "eta_witness", "in_w", "poly_mul",
            "u_statement", "w"]
 
-w = sp.Symbol("w", real=True)  # w = 1/σ
 NORMS: tuple[int | str, ...] = (1, 2, "inf")
 
 

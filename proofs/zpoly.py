@@ -6,12 +6,13 @@ from collections.abc import Sequence
 
 import sympy as sp
 
+from slidecert.vocabulary.symbols import E, U, Y, q
+
 from .seqbounds import Coefficients
 
 __all__ = ["E", "U", "Y", "apoly", "bpoly", "coeffs", "d1poly", "q", "r1poly", "s1poly", "series"]
 
-q = sp.Symbol("q")  # z^-1
-U, Y, E = sp.symbols("U Y E")  # markers of the signals u, y, η in an operator identity
+# q = z^-1 and the markers U, Y, E of the signals u, y, η: the vocabulary's symbols
 
 
 def series(coeffs: Sequence[sp.Expr], shift: int = 0) -> sp.Expr:

@@ -1,7 +1,8 @@
 """A disk cache of the audit's verdicts for the claims a certificate rests on.
 
 The audit is deterministic: its verdicts depend only on the source of the checkers
-(``slidecert.proofs``) and of the analysis they call (``slidecert.analysis``), on the
+(``slidecert.proofs``), of the analysis they call (``slidecert.analysis``) and of the
+vocabulary both use (``slidecert.vocabulary``: the paper's symbols, the verdicts), on the
 norm of A3/A4, and on the claims asked for.  The cache key is a SHA-256 of exactly
 those, so editing any checker invalidates it.  ``SLIDECERT_NO_CACHE=1`` turns it off;
 ``SLIDECERT_CACHE_DIR`` (default ``$XDG_CACHE_HOME/slidecert`` or ``~/.cache/slidecert``)
@@ -30,7 +31,7 @@ def cache_dir() -> Path:
 
 def _source_digest() -> str:
     h = hashlib.sha256()
-    for pkg in ("slidecert.proofs", "slidecert.analysis"):
+    for pkg in ("slidecert.proofs", "slidecert.analysis", "slidecert.vocabulary"):
         spec = importlib.util.find_spec(pkg)
         if spec is None or not spec.submodule_search_locations:
             continue

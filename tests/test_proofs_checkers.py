@@ -21,9 +21,10 @@ from slidecert.proofs.checks import bound_claim, identity_claim, number_claim, w
 from slidecert.proofs.lemma import Statement, decide, lemma
 from slidecert.proofs.seqbounds import Coefficients, eta_witness
 from slidecert.proofs.zpoly import apoly, bpoly, coeffs, q, r1poly, s1poly
+from slidecert.vocabulary import symbols as sy
 
-s, e2, lam = (sp.Symbol(x, real=True) for x in ("s", "eta_2", "lambda"))
-K, Phi, F2, eta0 = (sp.Symbol(x, positive=True) for x in ("K", "Phi", "F_2", "eta_0"))
+s, e2, lam = sy.s, sy.eta_2, sy.lambda_
+K, Phi, F2, eta0 = sy.K, sy.Phi, sy.F2_positive, sy.eta_0
 dV = sp.Abs(s + e2 - K * sp.sign(s)) - sp.Abs(s)  # (45)
 
 

@@ -38,7 +38,7 @@ def _foreign(imports: set[str]) -> set[str]:
 def test_vocabulary_imports_nothing_of_slidecert_but_errors() -> None:
     """Every module of the vocabulary imports only the vocabulary and slidecert.errors."""
     found = {p.name: _foreign(_slidecert_imports(p)) for p in VOCABULARY.glob("*.py")}
-    assert {"laws.py", "verdicts.py", "statuses.py"} <= set(found)
+    assert {"laws.py", "verdicts.py", "statuses.py", "symbols.py"} <= set(found)
     assert found == {name: set() for name in found}
     # the check sees an upward arrow when there is one
     assert _foreign({"slidecert.analysis.model.design", "slidecert.errors"}) == {
@@ -87,3 +87,38 @@ def test_proofs_verdict_is_the_vocabularys_claim_verdict() -> None:
 
     assert ProofsVerdict is ClaimVerdict
     assert [v.value for v in ClaimVerdict] == ["holds", "typo", "invalid", "undecided"]
+
+
+def _module_symbols(module: object) -> dict[str, object]:
+    import sympy as sp
+
+    return {k: v for k, v in vars(module).items() if isinstance(v, sp.Symbol)}
+
+
+def test_every_module_level_paper_symbol_is_the_vocabularys() -> None:
+    """The chain's and the audit's module-level Symbols are symbols.py's (sympy caches a
+    Symbol by name and assumptions, so one retyped with other assumptions is another)."""
+    from slidecert.analysis.chain import bounds, conditions
+    from slidecert.proofs import sec2, sec3_symbols, seqbounds, zpoly
+    from slidecert.vocabulary import symbols
+
+    defined = list(_module_symbols(symbols).values())
+    for module in (bounds, conditions, sec2, sec3_symbols, seqbounds, zpoly):
+        for name, sym in _module_symbols(module).items():
+            assert any(sym is v for v in defined), f"{module.__name__}.{name} is not the vocabulary's"
+    # a Symbol typed again elsewhere, with other assumptions, is seen
+    import sympy as sp
+
+    assert not any(sp.Symbol("F_2", real=True) is v for v in defined)
+
+
+def test_the_two_forms_of_f2_and_mu_differ_only_in_their_assumptions() -> None:
+    """F2 and μ have a chain form and a lemma form: same name, not the same Symbol."""
+    from slidecert.vocabulary import symbols as sy
+
+    assert sy.F2.name == sy.F2_positive.name
+    assert sy.F2 != sy.F2_positive
+    assert sy.mu.name == sy.mu_positive.name
+    assert sy.mu != sy.mu_positive
+    names = [(s.name, tuple(sorted(s.assumptions0.items()))) for s in _module_symbols(sy).values()]
+    assert len(names) == len(set(names))  # no Symbol defined twice under two names

@@ -16,6 +16,8 @@ from fractions import Fraction
 
 import sympy as sp
 
+from slidecert.vocabulary.symbols import d, m, n, rho_1, rho_2, sigma
+
 __all__ = [
     "BOUNDS",
     "Bound",
@@ -38,12 +40,7 @@ __all__ = [
     "to_sympy",
 ]
 
-n = sp.Symbol("n", integer=True, positive=True)
-m = sp.Symbol("m", integer=True, nonnegative=True)
-d = sp.Symbol("d", integer=True, positive=True)
-sigma = sp.Symbol("sigma", positive=True)
-rho_1 = sp.Symbol("rho_1", positive=True)
-rho_2 = sp.Symbol("rho_2", nonnegative=True)
+# n, m, d, σ, ρ1, ρ2 are the vocabulary's symbols (slidecert.vocabulary.symbols), re-exported
 r = sp.Max(n, m + d)  # Proposition 1: r = max deg(n, m+d)
 
 nu_1_printed = 1 + rho_1 * sigma**-n  # (5)

@@ -25,7 +25,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from slidecert.analysis.chain.bounds import sigma
+from slidecert.vocabulary.symbols import F2, K, K_p, Phi, Y_star, d0, lambda_, mu, nu_2, sigma, sigma_p, z_inv
 
 __all__ = [
     "RELATIONS",
@@ -54,18 +54,7 @@ __all__ = [
     "z_inv",
 ]
 
-K_p = sp.Symbol("K_p", positive=True)
-sigma_p = sp.Symbol("sigma_p", positive=True)
-d0 = sp.Symbol("d_0", positive=True)
-mu = sp.Symbol("mu", nonnegative=True)
-nu_2 = sp.Symbol("nu_2", positive=True)
-Y_star = sp.Symbol("Y^*", nonnegative=True)
-K = sp.Symbol("K", positive=True)
-Phi = sp.Symbol("Phi", positive=True)
-F2 = sp.Symbol("F_2", nonnegative=True)
-lambda_ = sp.Symbol("lambda", real=True)
-z_inv = sp.Symbol("z^{-1}")
-
+# the symbols (K_p, σ_p, d0, μ, ν2, Y*, K, Φ, F2, λ, z^-1) are the vocabulary's, re-exported
 C_l = (1 - sigma * z_inv) * (1 - sigma_p * z_inv) - 2 * K_p * d0 * z_inv  # (40)
 C_l1 = (1 - sigma) * (1 - sigma_p) - 2 * K_p * d0  # (41): C_l(1)
 d0_max = (1 - sigma) * (1 - sigma_p) / (2 * K_p)  # (42), as an equality: the supremum of d0
