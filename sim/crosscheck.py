@@ -23,14 +23,18 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from slidecert.analysis.model.plant import Plant
 from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.verdicts import Verdict
 
 from .run import Trace, modelling_error
+
+if TYPE_CHECKING:  # the chain (sympy) is imported by whoever built the certificate
+    from slidecert.analysis.chain.certificate import Certificate
 
 __all__ = ["BoundCheck", "CheckStatus", "crosscheck", "observed_mu"]
 
@@ -99,12 +103,9 @@ def _num(x: Any) -> float:
         return math.inf
 
 
-def crosscheck(trace: Trace, certificate: Any, nominal: Plant) -> tuple[BoundCheck, ...]:
-    """Compare every bound of ``certificate`` with the run ``trace``.
-
-    ``certificate`` is a :class:`slidecert.analysis.chain.certificate.Certificate`.
-    """
-    certified = getattr(certificate.verdict, "value", certificate.verdict) == "certified"
+def crosscheck(trace: Trace, certificate: Certificate, nominal: Plant) -> tuple[BoundCheck, ...]:
+    """Compare every bound of the paper chain's ``certificate`` with the run ``trace``."""
+    certified = certificate.verdict is Verdict.CERTIFIED
     mu = _num(certificate.mu)
     mu_obs, mu_step = observed_mu(trace, nominal)
     a2 = mu_obs <= mu * (1 + RATIO_SLACK)

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slidecert.analysis.model.spec import Family
 from slidecert.errors import SpecError
-from slidecert.spec import Family
 
 __all__ = ["Draw", "allocate", "draw_members", "expm_batch", "zoh_batch"]
 

@@ -23,8 +23,8 @@ import numpy as np
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant, plant_from_continuous
 from slidecert.analysis.model.reference import UNITS, reference_signal
+from slidecert.analysis.model.spec import Spec
 from slidecert.errors import SpecError
-from slidecert.spec import Spec
 from slidecert.vocabulary.laws import Law
 
 from .run import Trace, run

@@ -9,8 +9,8 @@ import numpy as np
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.spec import Spec, TruePlant
 from slidecert.errors import SpecError
-from slidecert.spec import Spec, TruePlant
 from slidecert.vocabulary.laws import Law
 
 from .batch import pad_plants, run_batch

@@ -17,14 +17,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.spec import Spec
 from slidecert.errors import SpecError
-from slidecert.spec import Spec
 from slidecert.vocabulary.laws import Law
 
 from .batch import Batch, run_batch
@@ -34,6 +34,9 @@ from .crosscheck import crosscheck as check_bounds
 from .eta import Eta, EtaMode
 from .families import Draw, draw_members
 from .run import Trace, run
+
+if TYPE_CHECKING:  # the chain (sympy) is imported only when a run is cross-checked
+    from slidecert.analysis.chain.certificate import Certificate
 
 __all__ = ["MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "run_result", "simulate"]
 
@@ -167,7 +170,7 @@ def _resolve_eta(spec: Spec, eta_mode: EtaMode | str | None, mu: float | None, s
 def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "both",
              monte_carlo: int = 0, seed: int = 0, eta_mode: EtaMode | str | None = None,
              mu: float | None = None, design: Design | None = None,
-             crosscheck: bool = True, certificate: Any = None) -> SimulationResult:
+             crosscheck: bool = True, certificate: Certificate | None = None) -> SimulationResult:
     """Run every (true plant, controller) pair of ``spec``; optionally a Monte-Carlo sweep.
 
     Parameters

@@ -1,5 +1,9 @@
 """The spec file (TOML) -> a frozen :class:`Spec`.
 
+The data types (:class:`Spec`, :class:`TruePlant`, :class:`Family`,
+:class:`SimulationSettings`) live in :mod:`slidecert.analysis.model.spec`, below the
+analyses that take them; this module reads and validates the TOML and re-exports them.
+
 Numbers are parsed with ``parse_float=decimal.Decimal`` so every value enters exactly
 (``0.00599`` is 599/100000).  Unknown keys, missing sections, wrong types, NaN and inf
 are :class:`~slidecert.errors.SpecError` naming the key path and, for a misspelt key,
@@ -13,7 +17,6 @@ import hashlib
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from decimal import Decimal
 from fractions import Fraction
 from pathlib import Path
@@ -34,6 +37,7 @@ from slidecert.analysis.model.plant import (
     plant_from_discrete,
 )
 from slidecert.analysis.model.reference import UNITS, Reference
+from slidecert.analysis.model.spec import Family, SimulationSettings, Spec, TruePlant
 from slidecert.errors import SpecError
 
 __all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "load", "loads", "parse"]
@@ -59,49 +63,6 @@ _SCHEMA: dict[str, set[str]] = {
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
              "design": ["Phi", "K"], "uncertainty": ["sigma"]}
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class TruePlant:
-    """A true plant for simulation and cross-checks (the nominal one if no model given)."""
-
-    name: str
-    plant: Plant
-    is_nominal: bool = False
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Family:
-    """Continuous plants whose coefficients lie in intervals (lo, hi) (lo == hi: fixed)."""
-
-    name: str
-    samples: int
-    num: tuple[tuple[Fraction, Fraction], ...]
-    den: tuple[tuple[Fraction, Fraction], ...]
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class SimulationSettings:
-    divergence_bound: Fraction = Fraction(10**9)
-    steady_revs: int = 2
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Spec:
-    """A parsed, validated spec file."""
-
-    title: str
-    plant: Plant
-    design: Design
-    uncertainty: Uncertainty
-    reference: Reference
-    plants: tuple[TruePlant, ...]
-    families: tuple[Family, ...] = ()
-    simulation: SimulationSettings = field(default_factory=SimulationSettings)
-    eta0: Fraction | None = None
-    notes: str = ""
-    sha256: str = ""
-    raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
 
 # --- low-level field readers -------------------------------------------------------

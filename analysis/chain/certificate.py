@@ -29,6 +29,7 @@ from slidecert.analysis.model.diophantine import Diophantine, norm, solve_diopha
 from slidecert.analysis.model.paper_values import printed_beside
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.spec import Spec
 from slidecert.errors import SpecError
 from slidecert.vocabulary.statuses import MuSource
 from slidecert.vocabulary.verdicts import Verdict
@@ -205,7 +206,7 @@ def default_sigma_p(plant: Plant, D1: Poly) -> Fraction:
     return Fraction(r + (1 - r) / 2).limit_denominator(10**6)
 
 
-def certify(spec: Any, *, method: str = "paper", nu_2_form: str = "derived",
+def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None) -> Certificate:
     """Run the paper's certificate chain on a spec (see the module docstring)."""
     if method != "paper":

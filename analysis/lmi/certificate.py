@@ -49,8 +49,10 @@ from slidecert.analysis.lmi.reference_bound import (
     v_cumsum_range,
     v_sup,
 )
+from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.spec import Spec
 from slidecert.analysis.model.zoh import zoh
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_box, zoh_polytope
 from slidecert.errors import SpecError
@@ -173,7 +175,7 @@ def _ce_data(ce: Counterexample) -> dict[str, Any]:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class _Context:
     nominal: Plant
-    design: Any
+    design: Design
     law: Law
     Ts: Fraction
     y_m: np.ndarray
@@ -518,7 +520,7 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int])
                      counterexample=None, notes=(f"LMIs: {res.detail}",))
 
 
-def certify_lmi(spec: Any, *, controller: Law | str = Law.ROBUST, max_boxes: int = MAX_BOXES,
+def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int = MAX_BOXES,
                 refine: int = REFINE, include_plants: bool = True,
                 include_families: bool = True) -> LmiCertificate:
     """The LMI certificate of every true plant and family of ``spec`` for one law."""

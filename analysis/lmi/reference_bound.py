@@ -71,6 +71,7 @@ from typing import Any
 import numpy as np
 from mpmath import iv
 
+from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 
 __all__ = ["START_DPS", "TARGET_REL_RADIUS", "ReferenceEnclosure", "reference_enclosure",
@@ -262,7 +263,7 @@ class ReferenceEnclosure:
 
 
 def reference_enclosure(nominal: Plant, y_m: np.ndarray,
-                        design: Any = None) -> ReferenceEnclosure:
+                        design: Design | None = None) -> ReferenceEnclosure:
     """Enclose u°, the running sums and the nominal residual for ``nominal`` and ``y_m``.
 
     With ``design``, u° is the law's own (B S1 u° = D1 y_m(k+d) - R1 y_m(k) from rest,

@@ -12,7 +12,8 @@ S. H. Cho, Section 4, the text after (62).
 from __future__ import annotations
 
 from fractions import Fraction
-from typing import Any
+
+from slidecert.analysis.model.plant import Plant
 
 __all__ = [
     "D1_CORRECTED",
@@ -51,7 +52,7 @@ _NUM = (K_1,)
 _DEN = (T_1, Fraction(1), Fraction(0))
 
 
-def is_paper_plant(plant: Any) -> bool:
+def is_paper_plant(plant: Plant) -> bool:
     """True if ``plant`` is the ZOH of K1/(s(1+T1 s)), (K1, T1) = (160, 0.002), Ts = 0.4 ms."""
     num, den = plant.continuous_num, plant.continuous_den
     if num is None or den is None or plant.Ts != Ts_PRINTED:
@@ -61,7 +62,7 @@ def is_paper_plant(plant: Any) -> bool:
             and tuple(num) == tuple(c * scale for c in _NUM))
 
 
-def printed_beside(plant: Any) -> list[tuple[str, str, float]]:
+def printed_beside(plant: Plant) -> list[tuple[str, str, float]]:
     """(name, printed text, recomputed value) of (61) and the zero of (62); [] if not the paper's."""
     if not is_paper_plant(plant):
         return []

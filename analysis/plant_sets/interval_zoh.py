@@ -278,7 +278,7 @@ def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
     """Box of ARX coefficients (a, c) containing the ZOH of every num(s)/den(s) in the box.
 
     ``num`` and ``den`` are intervals on coefficients in descending powers of s (as in
-    :class:`slidecert.spec.Family`); degenerate intervals give a single plant.
+    :class:`slidecert.analysis.model.spec.Family`); degenerate intervals give a single plant.
     """
     saved = iv.dps
     iv.dps = IV_DPS

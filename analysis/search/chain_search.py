@@ -36,6 +36,7 @@ import numpy as np
 from slidecert.analysis.chain import bounds as bd
 from slidecert.analysis.exact.poly import poly_apply
 from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.spec import Spec
 from slidecert.analysis.search.boundary_layer import (
     BoundaryLayer,
     best_boundary_layer,
@@ -96,7 +97,7 @@ SWEEP_FROM, SWEEP_STRIDE = 0.5, 5
 (m(k) grows with σ, so μ_needed falls; small σ is never the favourable end)."""
 
 
-def _best_sigma_coverage(spec: Any, run: Run, sweep: Sequence[SigmaPoint],
+def _best_sigma_coverage(spec: Spec, run: Run, sweep: Sequence[SigmaPoint],
                          at_best: Coverage) -> Coverage:
     """Coverage at the σ of the frontier that minimises μ_needed(σ)/μ0(σ) for this run.
 
@@ -112,10 +113,10 @@ def _best_sigma_coverage(spec: Any, run: Run, sweep: Sequence[SigmaPoint],
     return min(finite, key=lambda c: c.factor or 0.0)
 
 
-def search(spec: Any, *, nu_2_form: str = "derived",
+def search(spec: Spec, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Callable[[Any], list[Run]]) -> SearchResult:
+           runs: Callable[[Spec], list[Run]]) -> SearchResult:
     """Run the design search on a spec (see the module docstring).
 
     ``runs(spec)`` gives the closed-loop runs of the true plants for the coverage LP

@@ -37,6 +37,7 @@ from slidecert.analysis.chain import conditions as cd
 from slidecert.analysis.chain.certificate import NU2_FORMS
 from slidecert.analysis.chain.exponential import max_pole_modulus
 from slidecert.analysis.exact.poly import Poly
+from slidecert.analysis.model.design import Uncertainty
 from slidecert.analysis.model.diophantine import norm, solve_diophantine
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.search.lmi_exponential import FrontierPoint, frontier_point, prop3_filters
@@ -100,7 +101,7 @@ class Mu0Search:
     rho_2: sp.Expr
 
 
-def rho_values(plant: Plant, D1: Poly, unc: Any) -> tuple[sp.Expr, sp.Expr]:
+def rho_values(plant: Plant, D1: Poly, unc: Uncertainty) -> tuple[sp.Expr, sp.Expr]:
     """ρ1, ρ2 of A3/A4: the spec's values, or the nominal ‖θ1‖, ‖θ_d‖ (as ``certify``)."""
     dio = solve_diophantine(plant, D1)
     rho_1 = bd.to_sympy(unc.rho_1) if unc.rho_1 is not None else norm(dio.theta_1, unc.norm)
@@ -140,7 +141,7 @@ def _golden(f: Callable[[float], float], lo: float, hi: float, iters: int) -> fl
     return c if fc >= fd else d
 
 
-def maximise_mu0(plant: Plant, D1: Poly, unc: Any, *, forms: tuple[str, ...] = ("derived",
+def maximise_mu0(plant: Plant, D1: Poly, unc: Uncertainty, *, forms: tuple[str, ...] = ("derived",
                  "printed"), methods: tuple[str, ...] = ("lmi", "exponential"),
                  grid: int = 16, sigma_grid: int = 400, refine: int = 16) -> Mu0Search:
     """Maximise μ0 = d0_max/ν2 over σ and the certified frontier σ_p -> K_p (see module)."""

@@ -1,0 +1,63 @@
+"""The spec's data types: the nominal plant, design, uncertainty, reference, true plants.
+
+A :class:`Spec` is what ``slidecert.load`` returns; it lives here, below every analysis,
+so the chain, the LMI certificate, the search and the simulator take a typed ``Spec``.
+The TOML reader and its validation are :mod:`slidecert.spec` (above ``analysis``), which
+re-exports these types (``slidecert.spec.Spec`` is this class).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+from slidecert.analysis.model.design import Design, Uncertainty
+from slidecert.analysis.model.plant import Plant
+from slidecert.analysis.model.reference import Reference
+
+__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TruePlant:
+    """A true plant for simulation and cross-checks (the nominal one if no model given)."""
+
+    name: str
+    plant: Plant
+    is_nominal: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Family:
+    """Continuous plants whose coefficients lie in intervals (lo, hi) (lo == hi: fixed)."""
+
+    name: str
+    samples: int
+    num: tuple[tuple[Fraction, Fraction], ...]
+    den: tuple[tuple[Fraction, Fraction], ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimulationSettings:
+    divergence_bound: Fraction = Fraction(10**9)
+    steady_revs: int = 2
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Spec:
+    """A parsed, validated spec file."""
+
+    title: str
+    plant: Plant
+    design: Design
+    uncertainty: Uncertainty
+    reference: Reference
+    plants: tuple[TruePlant, ...]
+    families: tuple[Family, ...] = ()
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    eta0: Fraction | None = None
+    notes: str = ""
+    sha256: str = ""
+    raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
