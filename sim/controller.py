@@ -44,7 +44,7 @@ class ControllerCoefficients:
     d: int  # nominal delay
     K: float
     Phi: float
-    lambda_: float  # λ of (51), from Design.lambda_ (conditions.lambda_expr), not retyped
+    lambda_: float  # λ of (51), from Design.lambda_, not retyped
 
     @property
     def b0(self) -> float:

@@ -84,3 +84,31 @@ def test_uncertainty_refusals(kw, field):
     with pytest.raises(SpecError) as exc:
         check_uncertainty(Uncertainty(**args))
     assert exc.value.field == field
+
+
+@given(plants().flatmap(lambda p: designs(p, lambda_stable=False)))
+def test_lambda_without_sympy_equals_the_chains_expression(design: Design) -> None:
+    """Design.lambda_ (Fractions) equals (51)'s sympy expression of the chain, exactly."""
+    import sympy as sp
+
+    from slidecert.analysis.chain import conditions as cd
+
+    chain = cd.lambda_expr.subs({cd.K: sp.Rational(design.K.numerator, design.K.denominator),
+                                 cd.Phi: sp.Rational(design.Phi.numerator, design.Phi.denominator)})
+    assert isinstance(design.lambda_, Fraction)
+    assert design.lambda_ == Fraction(int(chain.p), int(chain.q))  # type: ignore[attr-defined]
+    assert design.lambda_ == cd.lambda_value(design.K, design.Phi)
+    # the comparison sees a wrong formula: 1 - Φ/K differs from (51) unless K = Φ
+    if design.K != design.Phi:
+        assert 1 - design.Phi / design.K != cd.lambda_value(design.K, design.Phi)
+
+
+def test_lure_loop_lambda_is_the_designs() -> None:
+    """The LMI loop's λ is Design.lambda_ (one formula for both)."""
+    from slidecert.analysis.lmi.lure import lure_loop
+    from slidecert.analysis.model.plant import plant_from_discrete
+    from slidecert.vocabulary import Law
+
+    plant = plant_from_discrete([F(1), F(-3, 2), F(1, 2)], [F(1, 10), F(1, 20)], 1)
+    design = Design(D1=D1_PAPER, Phi=F(5), K=F(1, 2))
+    assert lure_loop(plant, design, Law.ROBUST, 2, 2).lambda_ == design.lambda_ == F(9, 10)

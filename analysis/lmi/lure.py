@@ -38,9 +38,8 @@ from fractions import Fraction
 
 import numpy as np
 
-from slidecert.analysis.chain import conditions as cd
 from slidecert.analysis.exact.poly import Poly, poly_mul, poly_scale, poly_sub, schur_stable, trim
-from slidecert.analysis.model.design import Design
+from slidecert.analysis.model.design import Design, lambda_of
 from slidecert.analysis.model.diophantine import solve_diophantine
 from slidecert.analysis.model.plant import Plant
 from slidecert.vocabulary.laws import Law
@@ -77,7 +76,7 @@ class LureLoop:
 
     @property
     def lambda_(self) -> Fraction:
-        return cd.lambda_value(self.K, self.Phi)  # (51), from analysis.conditions
+        return lambda_of(self.K, self.Phi)  # (51)
 
     @property
     def nx(self) -> int:

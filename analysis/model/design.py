@@ -10,11 +10,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from slidecert.analysis.chain import conditions as cd
 from slidecert.analysis.exact.poly import Poly, fmt_g, poly_mul, schur_stable
 from slidecert.errors import SpecError
 
-__all__ = ["Design", "Uncertainty", "check_design", "check_uncertainty", "d1_from_roots"]
+__all__ = ["Design", "Uncertainty", "check_design", "check_uncertainty", "d1_from_roots",
+           "lambda_of"]
+
+
+def lambda_of(K: Fraction, Phi: Fraction) -> Fraction:
+    """λ of (51) for exact K, Φ, in rationals (no sympy).
+
+    .. math:: λ = 1 - \\frac{K}{Φ}
+
+    The chain's sympy expression ``conditions.lambda_expr`` is the same relation; a test
+    (tests/test_design.py) checks they agree exactly.
+    """
+    return 1 - K / Phi  # (51)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -28,8 +39,8 @@ class Design:
 
     @property
     def lambda_(self) -> Fraction:
-        """λ = 1 - K/Φ, (51): ``conditions.lambda_expr`` evaluated exactly (not retyped)."""
-        return cd.lambda_value(self.K, self.Phi)  # (51)
+        """λ = 1 - K/Φ, (51), exactly: :func:`lambda_of`."""
+        return lambda_of(self.K, self.Phi)  # (51)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -15,12 +15,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-
-import sympy as sp
+from typing import TYPE_CHECKING
 
 from slidecert.analysis.exact.poly import Poly, poly_mul, poly_sub, series_div
 from slidecert.analysis.model.plant import Plant
 from slidecert.errors import SpecError
+
+if TYPE_CHECKING:  # sympy is imported by norm() only: the LMI loop and the simulator need (6), not it
+    import sympy as sp
 
 __all__ = ["Diophantine", "norm", "solve_diophantine"]
 
@@ -67,6 +69,8 @@ def solve_diophantine(plant: Plant, D1: Poly, field: str = "design.D1") -> Dioph
 
 def norm(v: Poly, which: int | str) -> sp.Expr:
     """Exact vector norm ‖v‖ (1, 2 or "inf") as a sympy number (sqrt kept symbolic)."""
+    import sympy as sp
+
     vals = [sp.Rational(c.numerator, c.denominator) for c in v]
     if not vals:
         return sp.Integer(0)
