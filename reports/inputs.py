@@ -35,8 +35,8 @@ DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarab
 
 NOT_AVAILABLE = "not available in this version"
 
-LMI_LAWS = (Law.PTC, Law.ROBUST)
-"""The laws the LMI section certifies, in the order shown: (24) and (28)."""
+LMI_LAWS = tuple(Law)
+"""The laws the LMI section certifies, in the order shown: every Law, (24) and (28)."""
 
 LMI_NOT_RUN = "the LMI certificate was not computed for this report"
 

@@ -117,8 +117,8 @@ class SimulationResult:
 def _controllers(controller: Law | str) -> tuple[Law, ...]:
     if isinstance(controller, Law):
         return (controller,)
-    if controller == "both":
-        return (Law.PTC, Law.ROBUST)
+    if controller == "both":  # every law, in the order of Law
+        return tuple(Law)
     try:
         return (Law(controller),)
     except ValueError:

@@ -6,6 +6,8 @@ import argparse
 import sys
 from fractions import Fraction
 
+from slidecert.vocabulary.laws import Law
+
 __all__ = ["add_arguments", "format_certificate", "run"]
 
 
@@ -14,7 +16,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=["paper", "lmi"], default="paper",
                    help="paper: the chain (41)-(58) of the paper; lmi: the sound certificate "
                         "for the spec's true plants and families (vertex LMIs, exact re-check)")
-    p.add_argument("--controller", choices=["ptc", "robust"], default=None,
+    p.add_argument("--controller", choices=[law.value for law in Law], default=None,
                    help="for --method lmi: the law (24) (ptc) or (28) (robust, default)")
     p.add_argument("--nu2-form", choices=["derived", "printed"], default=None,
                    help="nu_2 by the first line of (A.15) (derived, default) or by (22) (printed)")

@@ -12,6 +12,8 @@ import argparse
 import math
 import sys
 
+from slidecert.vocabulary.laws import Law
+
 __all__ = ["add_arguments", "format_result", "run"]
 
 MAX_MONTE_CARLO = 10**7
@@ -21,7 +23,7 @@ MAX_MONTE_CARLO = 10**7
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="spec file (TOML)")
     p.add_argument("--plant", default=None, help="only the true plant of this name")
-    p.add_argument("--controller", choices=["ptc", "robust", "both"], default="both",
+    p.add_argument("--controller", choices=[*(law.value for law in Law), "both"], default="both",
                    help="perfect tracking (24), the robust law (28), or both (default)")
     p.add_argument("--trace-dir", default=None, metavar="DIR",
                    help="write one CSV per run: k,y_m,y,u,s,e,m,eta_2")
