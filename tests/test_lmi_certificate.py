@@ -240,6 +240,7 @@ def test_non_optimal_box_sdp_is_never_certified(monkeypatch: pytest.MonkeyPatch,
     assert cert.verdict is Verdict.INCONCLUSIVE
     assert cert.exact_rechecked == 0
     assert res.tracking_error is None
+    assert f"a box was left undecided: {status}" in res.notes  # the status in cvxpy's spelling
 
 
 def test_failed_exact_recheck_of_a_box_is_never_certified(monkeypatch: pytest.MonkeyPatch) -> None:
