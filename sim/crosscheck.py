@@ -23,14 +23,18 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from slidecert.analysis.model.plant import Plant
+from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.verdicts import Verdict
 
-from .controller import Controller
 from .run import Trace, modelling_error
+
+if TYPE_CHECKING:  # the chain (sympy) is imported by whoever built the certificate
+    from slidecert.analysis.chain.certificate import Certificate
 
 __all__ = ["BoundCheck", "CheckStatus", "crosscheck", "observed_mu"]
 
@@ -56,7 +60,7 @@ class BoundCheck:
     ref: str
     statement: str
     plant: str
-    controller: Controller
+    controller: Law
     bound: float
     worst_ratio: float
     worst_step: int | None
@@ -99,16 +103,13 @@ def _num(x: Any) -> float:
         return math.inf
 
 
-def crosscheck(trace: Trace, certificate: Any, nominal: Plant) -> tuple[BoundCheck, ...]:
-    """Compare every bound of ``certificate`` with the run ``trace``.
-
-    ``certificate`` is a :class:`slidecert.analysis.chain.certificate.Certificate`.
-    """
-    certified = getattr(certificate.verdict, "value", certificate.verdict) == "certified"
+def crosscheck(trace: Trace, certificate: Certificate, nominal: Plant) -> tuple[BoundCheck, ...]:
+    """Compare every bound of the paper chain's ``certificate`` with the run ``trace``."""
+    certified = certificate.verdict is Verdict.CERTIFIED
     mu = _num(certificate.mu)
     mu_obs, mu_step = observed_mu(trace, nominal)
     a2 = mu_obs <= mu * (1 + RATIO_SLACK)
-    robust = trace.controller is Controller.ROBUST
+    robust = trace.controller is Law.ROBUST
     n = trace.diverged_at if trace.diverged_at is not None else len(trace.k)
     d = trace.d
     s, m, eta_2 = trace.s[:n], trace.m[:n], trace.eta_2[:n]
