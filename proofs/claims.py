@@ -100,13 +100,9 @@ class AuditResult:
     claims: tuple[ClaimResult, ...]
     seconds: float
 
-    def to_data(self) -> list[dict[str, Any]]:
-        """JSON form: one object per claim with the keys of the issue (and the reason)."""
-        from slidecert.jsonout import to_data
-
-        keys = ("ref", "statement", "kind", "verdict", "method", "counterexample",
-                "correction", "correction_verdict", "rests_on", "reason")
-        return [{k: to_data(getattr(c, k)) for k in keys} for c in self.claims]
+    def __json__(self) -> tuple[ClaimResult, ...]:
+        """The document of ``audit --json``: one object per claim (its fields), no timing."""
+        return self.claims
 
     def by_ref(self) -> dict[str, ClaimResult]:
         """The results keyed by reference."""

@@ -32,12 +32,6 @@ class ReportResult:
     engine: str
     sections_missing: tuple[str, ...]
 
-    def to_data(self) -> dict[str, Any]:
-        """The JSON document of ``report --json``."""
-        return {"pdf": str(self.pdf), "tex": str(self.tex), "figures": str(self.figures),
-                "seconds": self.seconds, "engine": self.engine,
-                "sections_missing": list(self.sections_missing)}
-
 
 def render(inputs: ReportInputs, *, math_statements: bool = True) -> str:
     """The LaTeX source of the report (no compilation)."""

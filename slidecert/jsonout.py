@@ -1,4 +1,17 @@
-"""Conversion of frozen result objects to JSON-ready data (one place for all commands)."""
+"""Conversion of frozen result objects to JSON-ready data (one place for all commands).
+
+:func:`to_data` walks a result's dataclasses; the result classes say declaratively how
+they appear, and never convert a value themselves (so ``analysis`` needs no import of
+this module):
+
+- a field appears under its name, in the order of the class, unless its metadata
+  gives another key, ``field(metadata={"json": "lambda"})``, or ``{"json": None}`` to
+  leave it out; a field with ``repr=False`` (a callable, a cache) is left out too;
+- a class whose document is not its fields (grouped keys, derived values such as the
+  plant's poles) defines ``__json__(self)``, returning that document in *raw* values
+  (Fractions, sympy numbers, dataclasses, Enums); :func:`to_data` converts them as it
+  converts everything else.
+"""
 
 from __future__ import annotations
 
@@ -8,20 +21,33 @@ import json
 import math
 from collections.abc import Mapping
 from fractions import Fraction
+from pathlib import PurePath
 from typing import Any
 
 import numpy as np
 
-__all__ = ["dumps", "to_data"]
+__all__ = ["JSON_KEY", "dumps", "to_data"]
+
+JSON_KEY = "json"
+"""The field-metadata key naming a field's JSON key (``None``: the field is left out)."""
 
 
 def to_data(obj: Any) -> Any:
-    """Plain JSON data: dataclasses -> dicts, Fractions/sympy numbers -> floats, Enums -> values."""
+    """Plain JSON data: dataclasses -> dicts, Fractions/sympy numbers -> floats, Enums -> values.
+
+    A dataclass gives its ``__json__()`` document if it defines one, else its fields (see
+    the module docstring); non-finite floats become null, "inf" or "-inf" (:func:`_float`).
+    """
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        if hasattr(obj, "to_data"):
-            return obj.to_data()
-        return {f.name: to_data(getattr(obj, f.name)) for f in dataclasses.fields(obj)
-                if f.repr}
+        view = getattr(obj, "__json__", None)
+        if view is not None:
+            return to_data(view())
+        out = {}
+        for f in dataclasses.fields(obj):
+            key = f.metadata.get(JSON_KEY, f.name)
+            if f.repr and key is not None:
+                out[key] = to_data(getattr(obj, f.name))
+        return out
     if isinstance(obj, enum.Enum):
         return obj.value
     if isinstance(obj, bool) or obj is None or isinstance(obj, str):
@@ -45,6 +71,8 @@ def to_data(obj: Any) -> Any:
         return {str(k): to_data(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
         return [to_data(x) for x in obj]
+    if isinstance(obj, PurePath):
+        return str(obj)
     try:
         import sympy
 
@@ -64,19 +92,7 @@ def _float(x: float) -> float | str | None:
     return x if math.isfinite(x) else (None if math.isnan(x) else ("inf" if x > 0 else "-inf"))
 
 
-def _finite(data: Any) -> Any:
-    """``data`` with every non-finite float replaced as :func:`_float` does (the ``to_data``
-    methods of result classes return plain floats, and a bound may overflow a double)."""
-    if isinstance(data, float):
-        return _float(data)
-    if isinstance(data, dict):
-        return {k: _finite(v) for k, v in data.items()}
-    if isinstance(data, list | tuple):
-        return [_finite(v) for v in data]
-    return data
-
-
 def dumps(obj: Any) -> str:
     """One JSON document (sorted keys off: the result's own order); standard JSON, so NaN is
     null and an infinity the string "inf" or "-inf"."""
-    return json.dumps(_finite(to_data(obj)), indent=2, allow_nan=False)
+    return json.dumps(to_data(obj), indent=2, allow_nan=False)

@@ -448,8 +448,8 @@ def test_semi_axes_beyond_double_range(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 def test_json_is_standard_beyond_the_double_range() -> None:
-    """Regression: a bound beyond the double range (a to_data method's float inf, a Fraction
-    of 10^400) made `--json` a traceback (ValueError: Out of range float values)."""
+    """Regression: a bound beyond the double range (a float inf in a result's ``__json__``, a
+    Fraction of 10^400) made `--json` a traceback (ValueError: Out of range float values)."""
     import json
     from dataclasses import dataclass
     from fractions import Fraction
@@ -458,7 +458,7 @@ def test_json_is_standard_beyond_the_double_range() -> None:
 
     @dataclass(frozen=True)
     class WithToData:
-        def to_data(self) -> dict[str, object]:
+        def __json__(self) -> dict[str, object]:
             return {"m_bar": float("inf"), "eta0": -float("inf"), "x": [float("nan"), 1.5]}
 
     def refuse(token: str) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from fractions import Fraction
 from pathlib import Path
+from typing import Any
 
 import cvxpy as cp
 import numpy as np
@@ -14,7 +15,12 @@ from slidecert import api
 from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.lmi import box as lmi_box
 from slidecert.analysis.lmi.box import _exact_check, solve_box, vertices
-from slidecert.analysis.lmi.certificate import LmiCertificate, certify_lmi
+from slidecert.analysis.lmi.certificate import (
+    Counterexample,
+    LmiCertificate,
+    SetResult,
+    certify_lmi,
+)
 from slidecert.analysis.lmi.lure import Law, lure_loop
 from slidecert.cli import main
 from slidecert.jsonout import dumps
@@ -125,6 +131,68 @@ def test_cli_json_equals_api_json(spec: Spec, capsys: pytest.CaptureFixture[str]
     assert {"method", "controller", "verdict", "boxes", "bounds", "counterexample",
             "exact_recheck"} <= set(out)
     assert out["counterexample"]["spectral_radius"] > 1
+
+
+def _former_to_data(cert: LmiCertificate) -> dict[str, Any]:
+    """Oracle: ``LmiCertificate.to_data`` as it was before the generic walker (commit 74e128c)."""
+    from slidecert.jsonout import to_data
+
+    def _ce_data(ce: Counterexample) -> dict[str, Any]:
+        return {"plant_set": ce.plant_set, "num": to_data(ce.num), "den": to_data(ce.den),
+                "theta": to_data(ce.theta), "spectral_radius": ce.spectral_radius,
+                "rho_lower_bound": to_data(ce.rho_lower_bound),
+                "spectral_radius_outside": ce.spectral_radius_outside}
+
+    ce = cert.counterexample
+    return {
+        "method": cert.method,
+        "controller": cert.controller,
+        "verdict": cert.verdict.value,
+        "unit": cert.unit,
+        "boxes": cert.boxes,
+        "bounds": to_data(cert.bounds),
+        "counterexample": None if ce is None else _ce_data(ce),
+        "exact_recheck": {"passed": cert.exact_rechecked, "failed": cert.exact_failed,
+                          "method": "rational LDL^T of every vertex LMI (Q, Y, S "
+                                    "rationalized from the solver's floats)"},
+        "sets": [{"name": s.name, "kind": s.kind, "verdict": s.verdict.value,
+                  "boxes": {"certified": s.certified, "refuted": s.refuted,
+                            "inconclusive": s.inconclusive},
+                  "s_ultimate": to_data(s.s_ultimate),
+                  "tracking_error": to_data(s.tracking_error),
+                  "V_bar": to_data(s.V_bar),
+                  "certified_by": dict(s.certified_by),
+                  "counterexample": None if s.counterexample is None
+                  else _ce_data(s.counterexample),
+                  "notes": list(s.notes)} for s in cert.sets],
+        "notes": list(cert.notes),
+    }
+
+
+def _hand_built() -> LmiCertificate:
+    """A certificate with what the paper's plants do not produce: a discrete counterexample
+    (no continuous num/den), an inconclusive set, a bound beyond the double range."""
+    ce = Counterexample(plant_set="discrete", num=None, den=None,
+                        theta=(Fraction(-3, 2), Fraction(1, 3)), spectral_radius=1.25,
+                        rho_lower_bound=Fraction(6, 5), spectral_radius_outside=None)
+    sets = (SetResult(name="discrete", kind="plant", verdict=Verdict.REFUTED, certified=0,
+                      refuted=1, inconclusive=0, s_ultimate=None, tracking_error=None,
+                      V_bar=None, counterexample=ce),
+            SetResult(name="wide", kind="family", verdict=Verdict.INCONCLUSIVE, certified=3,
+                      refuted=0, inconclusive=2, s_ultimate=None, tracking_error=None,
+                      V_bar=Fraction(10**400), counterexample=None, notes=("a", "b"),
+                      certified_by={"ellipsoid": 2, "reaching": 1}))
+    return LmiCertificate(method="lmi", controller="robust", verdict=Verdict.REFUTED,
+                          unit="mm", sets=sets, exact_rechecked=3, exact_failed=1,
+                          notes=("n",))
+
+
+def test_json_equals_the_former_to_data_method(certs: dict[str, LmiCertificate]) -> None:
+    """The generic walker (``__json__`` hooks) gives the document the hand-written
+    ``to_data`` gave, key order included, for both laws and a hand-built certificate."""
+    for cert in (*certs.values(), _hand_built()):
+        new, old = dumps(cert), json.dumps(_former_to_data(cert), indent=2, allow_nan=False)
+        assert new == old
 
 
 def test_bad_controller_is_a_spec_error(spec: Spec) -> None:

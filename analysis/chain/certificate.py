@@ -100,74 +100,63 @@ class Certificate:
     rests_on_verdicts: tuple[tuple[str, str], ...] = ()  # (ref, audit verdict), when audited
     notes: tuple[str, ...] = field(default=())
 
-    def to_data(self) -> dict[str, Any]:
-        """The JSON document of ``certify --json``."""
-        from slidecert.jsonout import to_data
+    def __json__(self) -> dict[str, object]:
+        """The document of ``certify --json`` in raw values (``slidecert.jsonout`` converts
+        them): the ν forms grouped with their equations, the plant's poles and zeros, the
+        paper's printed numbers beside the recomputed ones."""
+        def exponential(e: ExponentialBound) -> dict[str, object]:
+            return {"K_p": e.K_p, "sigma_p": e.sigma_p, "minimal": e.minimal,
+                    "pole_modulus": e.pole_modulus}
 
-        def f(x: object) -> Any:
-            return to_data(x)
-
+        p = self.plant
         return {
             "method": self.method,
-            "plant": {"A": f(self.plant.A), "B": f(self.plant.B), "d": self.plant.d,
-                      "n": self.plant.n, "m": self.plant.m,
-                      "Ts": f(self.plant.Ts), "poles": f(self.plant.poles()),
-                      "zeros": f(self.plant.zeros()), "notes": list(self.plant.notes)},
-            "D1": f(self.D1),
-            "diophantine": {"S1": f(self.diophantine.S1), "R1": f(self.diophantine.R1)},
-            "theta_1": f(self.diophantine.theta_1),
-            "theta_2": f(self.diophantine.theta_2),
-            "theta_d": f(self.diophantine.theta_d),
-            "theta_7": f(self.diophantine.theta_7),
+            "plant": {"A": p.A, "B": p.B, "d": p.d, "n": p.n, "m": p.m, "Ts": p.Ts,
+                      "poles": p.poles(), "zeros": p.zeros(), "notes": p.notes},
+            "D1": self.D1,
+            "diophantine": {"S1": self.diophantine.S1, "R1": self.diophantine.R1},
+            "theta_1": self.diophantine.theta_1,
+            "theta_2": self.diophantine.theta_2,
+            "theta_d": self.diophantine.theta_d,
+            "theta_7": self.diophantine.theta_7,
             "norm": self.norm,
-            "rho_1": f(self.rho_1),
-            "rho_2": f(self.rho_2),
-            "nu_1": {"printed": f(self.nu_1_printed), "derived": f(self.nu_1_derived),
+            "rho_1": self.rho_1,
+            "rho_2": self.rho_2,
+            "nu_1": {"printed": self.nu_1_printed, "derived": self.nu_1_derived,
                      "printed_ref": "(5)", "derived_ref": "(A.4)"},
-            "nu_2": {"printed": f(self.nu_2_printed), "derived": f(self.nu_2_derived),
-                     "printed_ref": "(22)", "derived_ref": "(A.15).1",
-                     "used": self.nu_2_form},
-            "K_m1": f(self.K_m1),
+            "nu_2": {"printed": self.nu_2_printed, "derived": self.nu_2_derived,
+                     "printed_ref": "(22)", "derived_ref": "(A.15).1", "used": self.nu_2_form},
+            "K_m1": self.K_m1,
             "Km1_exponent": self.Km1_exponent,
-            "Prop1": {"printed": f(self.Prop1_printed), "derived": f(self.Prop1_derived)},
-            "sigma": f(self.sigma),
-            "exponential": {
-                "inverse": {"K_p": f(self.exponential_inverse.K_p),
-                            "sigma_p": f(self.exponential_inverse.sigma_p),
-                            "minimal": self.exponential_inverse.minimal,
-                            "pole_modulus": self.exponential_inverse.pole_modulus},
-                "D1": {"K_p": f(self.exponential_D1.K_p),
-                       "sigma_p": f(self.exponential_D1.sigma_p),
-                       "minimal": self.exponential_D1.minimal,
-                       "pole_modulus": self.exponential_D1.pole_modulus},
-            },
-            "K_p": f(self.K_p),
-            "sigma_p": f(self.sigma_p),
-            "d0_max": f(self.d0_max),
-            "mu0": f(self.mu0),
-            "mu": f(self.mu),
+            "Prop1": {"printed": self.Prop1_printed, "derived": self.Prop1_derived},
+            "sigma": self.sigma,
+            "exponential": {"inverse": exponential(self.exponential_inverse),
+                            "D1": exponential(self.exponential_D1)},
+            "K_p": self.K_p,
+            "sigma_p": self.sigma_p,
+            "d0_max": self.d0_max,
+            "mu0": self.mu0,
+            "mu": self.mu,
             "mu_source": self.mu_source,
-            "d0": f(self.d0),
+            "d0": self.d0,
             "Y_star": self.Y_star,
-            "C_l1": f(self.C_l1),
-            "m_bar": f(self.m_bar),
-            "F2": f(self.F2),
-            "K": f(self.K),
-            "Phi": f(self.Phi),
-            "eta0": f(self.eta0),
-            "lambda": f(self.lambda_),
-            "s_decrease_region": f(self.s_decrease_region),
-            "steady_band": f(self.steady_band),
-            "mu_max_design": f(self.mu_max_design),
-            "conditions": [{"ref": c.ref, "statement": c.statement, "holds": c.holds,
-                            "margin": c.margin, "detail": c.detail, "required": c.required}
-                           for c in self.conditions],
-            "verdict": self.verdict.value,
+            "C_l1": self.C_l1,
+            "m_bar": self.m_bar,
+            "F2": self.F2,
+            "K": self.K,
+            "Phi": self.Phi,
+            "eta0": self.eta0,
+            "lambda": self.lambda_,
+            "s_decrease_region": self.s_decrease_region,
+            "steady_band": self.steady_band,
+            "mu_max_design": self.mu_max_design,
+            "conditions": self.conditions,
+            "verdict": self.verdict,
             "paper_printed": [{"name": name, "printed": printed, "recomputed": value}
                               for name, printed, value in printed_beside(self.plant)],
-            "rests_on": list(self.rests_on),
+            "rests_on": self.rests_on,
             "rests_on_verdicts": [{"ref": r, "verdict": v} for r, v in self.rests_on_verdicts],
-            "notes": list(self.notes),
+            "notes": self.notes,
         }
 
 

@@ -65,6 +65,9 @@ MAX_BOXES = 64
 """Default budget of boxes per family in the branch and bound."""
 REFINE = 8
 """Default number of refinement splits of the loosest certified box (tightens the bound)."""
+EXACT_RECHECK = ("rational LDL^T of every vertex LMI (Q, Y, S rationalized from the solver's "
+                 "floats)")
+"""How a certified box is re-checked (in the JSON's ``exact_recheck``)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -96,6 +99,15 @@ class SetResult:
     counterexample: Counterexample | None
     notes: tuple[str, ...] = ()
     certified_by: dict[str, int] = field(default_factory=dict)  # boxes per certificate kind
+
+    def __json__(self) -> dict[str, object]:
+        """One set of ``certify --method lmi --json``: the box counts grouped under ``boxes``."""
+        return {"name": self.name, "kind": self.kind, "verdict": self.verdict,
+                "boxes": {"certified": self.certified, "refuted": self.refuted,
+                          "inconclusive": self.inconclusive},
+                "s_ultimate": self.s_ultimate, "tracking_error": self.tracking_error,
+                "V_bar": self.V_bar, "certified_by": self.certified_by,
+                "counterexample": self.counterexample, "notes": self.notes}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -130,43 +142,22 @@ class LmiCertificate:
     def counterexample(self) -> Counterexample | None:
         return next((s.counterexample for s in self.sets if s.counterexample), None)
 
-    def to_data(self) -> dict[str, Any]:
-        """The JSON document of ``certify --method lmi --json``."""
-        from slidecert.jsonout import to_data
-
-        ce = self.counterexample
+    def __json__(self) -> dict[str, object]:
+        """The document of ``certify --method lmi --json`` in raw values (``slidecert.jsonout``
+        converts them): the box counts and bounds over all sets, and how boxes are re-checked."""
         return {
             "method": self.method,
             "controller": self.controller,
-            "verdict": self.verdict.value,
+            "verdict": self.verdict,
             "unit": self.unit,
             "boxes": self.boxes,
-            "bounds": to_data(self.bounds),
-            "counterexample": None if ce is None else _ce_data(ce),
+            "bounds": self.bounds,
+            "counterexample": self.counterexample,
             "exact_recheck": {"passed": self.exact_rechecked, "failed": self.exact_failed,
-                              "method": "rational LDL^T of every vertex LMI (Q, Y, S "
-                                        "rationalized from the solver's floats)"},
-            "sets": [{"name": s.name, "kind": s.kind, "verdict": s.verdict.value,
-                      "boxes": {"certified": s.certified, "refuted": s.refuted,
-                                "inconclusive": s.inconclusive},
-                      "s_ultimate": to_data(s.s_ultimate),
-                      "tracking_error": to_data(s.tracking_error),
-                      "V_bar": to_data(s.V_bar),
-                      "certified_by": dict(s.certified_by),
-                      "counterexample": None if s.counterexample is None
-                      else _ce_data(s.counterexample),
-                      "notes": list(s.notes)} for s in self.sets],
-            "notes": list(self.notes),
+                              "method": EXACT_RECHECK},
+            "sets": self.sets,
+            "notes": self.notes,
         }
-
-
-def _ce_data(ce: Counterexample) -> dict[str, Any]:
-    from slidecert.jsonout import to_data
-
-    return {"plant_set": ce.plant_set, "num": to_data(ce.num), "den": to_data(ce.den),
-            "theta": to_data(ce.theta), "spectral_radius": ce.spectral_radius,
-            "rho_lower_bound": to_data(ce.rho_lower_bound),
-            "spectral_radius_outside": ce.spectral_radius_outside}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -22,9 +22,8 @@ S. H. Cho, (36)-(41), (46)-(53), (56)-(58).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any
 
 import sympy as sp
 
@@ -47,7 +46,7 @@ class BoundaryLayer:
     origin: str  # "search" or "spec"
     K: sp.Expr | None
     Phi: sp.Expr | None
-    lambda_: sp.Expr | None
+    lambda_: sp.Expr | None = field(metadata={"json": "lambda"})
     eta0: sp.Expr | None
     F2: sp.Expr | None
     steady_band: sp.Expr | None
@@ -57,19 +56,6 @@ class BoundaryLayer:
     conditions: tuple[cd.Condition, ...]
     status: Verdict
     failure: str  # which condition fails and by how much ("" when admissible)
-
-    def to_data(self) -> dict[str, Any]:
-        def f(x: sp.Expr | None) -> float | None:
-            return None if x is None else _num(x)
-
-        return {"origin": self.origin, "K": f(self.K), "Phi": f(self.Phi),
-                "lambda": f(self.lambda_), "eta0": f(self.eta0), "F2": f(self.F2),
-                "steady_band": f(self.steady_band), "band_infimum": f(self.band_infimum),
-                "mu": f(self.mu), "mu_source": self.mu_source,
-                "conditions": [{"ref": c.ref, "statement": c.statement, "holds": c.holds,
-                                "margin": c.margin, "detail": c.detail,
-                                "required": c.required} for c in self.conditions],
-                "status": self.status.value, "failure": self.failure}
 
 
 def unavailable(origin: str, mu_source: str, reason: str) -> BoundaryLayer:

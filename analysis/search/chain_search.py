@@ -73,22 +73,6 @@ class SearchResult:
     def all_covered(self) -> bool:
         return all(c.covered is True for c in self.coverage)
 
-    def to_data(self) -> dict[str, Any]:
-        """The JSON document of ``search --json``."""
-        from slidecert.jsonout import to_data
-
-        return {"best": self.best.to_data(),
-                "optima": [o.to_data() for o in self.optima],
-                "frontier": to_data(list(self.frontier)),
-                "kp_frontier": [p.to_data() for p in self.kp_frontier],
-                "pole_modulus": self.pole_modulus,
-                "boundary_layer": self.boundary_layer.to_data(),
-                "spec_design": self.spec_design.to_data(),
-                "coverage": [c.to_data() for c in self.coverage],
-                "coverage_best_sigma": [c.to_data() for c in self.coverage_best_sigma],
-                "Y_star": self.Y_star, "status": self.status.value,
-                "notes": list(self.notes)}
-
 
 SWEEP_FROM, SWEEP_STRIDE = 0.5, 5
 """Every 5th point σ >= 0.5 of the μ0(σ) frontier is tried for the most favourable σ

@@ -45,7 +45,7 @@ S. H. Cho, (1)-(4), A2, (63)-(66).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
 
@@ -68,26 +68,19 @@ class Coverage:
     """The μ a true plant needs along its own run, bracketed, against μ0."""
 
     plant: str
-    sigma: float
-    steps: int
     mu_needed: float | None  # primal (upper) end; None when no finite μ exists
     mu_needed_lower: float | None  # dual (lower) end
     mu0: float
     covered: bool | None  # None when the bracket straddles μ0 or no answer
     factor: float | None  # mu_needed / mu0: how far short (> 1) or the headroom (< 1)
     equation_error: float | None  # sup_k |A(z^-1) η(k)| / m(k), no freedom in it
+    sigma: float
+    steps: int
     status: Verdict
     reason: str
-    witness_xi: tuple[float, ...]  # the nominal model's free initial values of η
+    # the nominal model's free initial values of η (not in the JSON: the witness of the LP)
+    witness_xi: tuple[float, ...] = field(metadata={"json": None})
     attained_at: tuple[int, ...]  # steps where |η*(k)| = μ_needed m(k)
-
-    def to_data(self) -> dict[str, Any]:
-        return {"plant": self.plant, "mu_needed": self.mu_needed,
-                "mu_needed_lower": self.mu_needed_lower, "mu0": self.mu0,
-                "covered": self.covered, "factor": self.factor,
-                "equation_error": self.equation_error, "sigma": self.sigma,
-                "steps": self.steps, "status": self.status.value, "reason": self.reason,
-                "attained_at": list(self.attained_at)}
 
 
 def m_signal(u: np.ndarray, y: np.ndarray, sigma: float, m0: float = 0.0) -> np.ndarray:

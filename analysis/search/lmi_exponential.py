@@ -118,19 +118,14 @@ class FrontierPoint:
     D1: FilterBound  # 1/D1
     inverse: FilterBound  # A/(D1 B)
 
-    def to_data(self) -> dict[str, Any]:
-        return {"sigma_p": float(self.sigma_p),
-                "K_p": float(self.K_p) if self.K_p is not None else None,
-                "status": self.status.value,
-                "K_p_D1": _f(self.D1.K_p), "method_D1": self.D1.method,
-                "K_p_inverse": _f(self.inverse.K_p), "method_inverse": self.inverse.method,
-                "K_p_inverse_lmi": _f(self.inverse.lmi.K_p) if self.inverse.lmi else None,
-                "K_p_inverse_exponential": (_f(self.inverse.exponential.K_p)
-                                            if self.inverse.exponential else None)}
-
-
-def _f(x: Fraction | None) -> float | None:
-    return float(x) if x is not None else None
+    def __json__(self) -> dict[str, object]:
+        """One row of the search's ``kp_frontier``: K_p of each filter and how it was bounded."""
+        inv = self.inverse
+        return {"sigma_p": self.sigma_p, "K_p": self.K_p, "status": self.status,
+                "K_p_D1": self.D1.K_p, "method_D1": self.D1.method,
+                "K_p_inverse": inv.K_p, "method_inverse": inv.method,
+                "K_p_inverse_lmi": inv.lmi.K_p if inv.lmi else None,
+                "K_p_inverse_exponential": inv.exponential.K_p if inv.exponential else None}
 
 
 def prop3_filters(A: Poly, B: Poly, D1: Poly) -> tuple[tuple[str, Poly, Poly], ...]:

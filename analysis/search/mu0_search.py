@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
@@ -67,24 +67,17 @@ class SigmaPoint:
 class Mu0Optimum:
     """The best certificate of the chain for one ν2 form, evaluated exactly."""
 
-    nu_2_form: str
-    nu_2_ref: str
-    nu_2: sp.Expr  # at the optimal σ
     mu0: sp.Expr
-    d0_max: sp.Expr
     sigma: Fraction
     sigma_p: Fraction
     K_p: Fraction
-    point: FrontierPoint
+    nu_2_form: str
+    nu_2_ref: str
+    nu_2: sp.Expr  # at the optimal σ
+    d0_max: sp.Expr
+    point: FrontierPoint = field(metadata={"json": None})  # in the search's kp_frontier
     status: Verdict
     at_bound: tuple[str, ...]  # which search bounds the optimum sits on (a supremum there)
-
-    def to_data(self) -> dict[str, Any]:
-        return {"mu0": float(self.mu0), "sigma": float(self.sigma),
-                "sigma_p": float(self.sigma_p), "K_p": float(self.K_p),
-                "nu_2_form": self.nu_2_form, "nu_2_ref": self.nu_2_ref,
-                "nu_2": float(self.nu_2), "d0_max": float(self.d0_max),
-                "status": self.status.value, "at_bound": list(self.at_bound)}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -33,6 +33,8 @@ def run(args: argparse.Namespace) -> int:
 
 def render(result: object) -> str:
     """Plain-text summary of a :class:`~slidecert.analysis.search.chain_search.SearchResult`."""
+    from slidecert.jsonout import to_data
+
     r = result  # typed loosely: heavy imports stay inside run()
     b = r.best  # type: ignore[attr-defined]
     lines = [f"status: {r.status.value}",  # type: ignore[attr-defined]
@@ -45,7 +47,7 @@ def render(result: object) -> str:
                          f"{float(o.sigma):.6g}, sigma_p = {float(o.sigma_p):.9g}")
     for name, bl in (("boundary layer (search)", r.boundary_layer),  # type: ignore[attr-defined]
                      ("spec design", r.spec_design)):  # type: ignore[attr-defined]
-        d = bl.to_data()
+        d = to_data(bl)
         if d["K"] is None:
             lines.append(f"{name}: none admissible at mu = {d['mu']:.6g}: {d['failure']}")
             continue
