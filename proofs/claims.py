@@ -21,10 +21,11 @@ from __future__ import annotations
 import enum
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 __all__ = ["AuditResult", "Claim", "ClaimResult", "Kind", "LaterUse", "Outcome", "Verdict",
-           "verdict_of"]
+           "frozen", "verdict_of"]
 
 
 class Kind(enum.Enum):
@@ -64,6 +65,9 @@ class Outcome:
     correction: str | None = None
     correction_holds: bool | None = None
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "counterexample", frozen(self.counterexample))
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Claim:
@@ -92,6 +96,9 @@ class ClaimResult:
     rests_on: tuple[str, ...]
     reason: str
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "counterexample", frozen(self.counterexample))
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class AuditResult:
@@ -107,6 +114,16 @@ class AuditResult:
     def by_ref(self) -> dict[str, ClaimResult]:
         """The results keyed by reference."""
         return {c.ref: c for c in self.claims}
+
+
+def frozen(value: Any) -> Any:
+    """``value`` with every dict made a read-only mapping and every list a tuple, all the way
+    down (a counterexample is built from dicts and lists; the result holding it is frozen)."""
+    if isinstance(value, Mapping):
+        return MappingProxyType({k: frozen(v) for k, v in value.items()})
+    if isinstance(value, list | tuple):
+        return tuple(frozen(v) for v in value)
+    return value
 
 
 def verdict_of(outcome: Outcome, later_use: LaterUse) -> Verdict:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from fractions import Fraction
 from typing import Any
 
@@ -75,7 +76,7 @@ def _value_text(v: Any) -> str:
         return f"{float(v):.6g}"
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_value_text(x) for x in v) + "]"
-    if isinstance(v, dict):
+    if isinstance(v, Mapping):  # a counterexample's read-only mapping
         return "{" + ", ".join(f"{k}={_value_text(x)}" for k, x in v.items()) + "}"
     return str(getattr(v, "value", v))
 

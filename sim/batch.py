@@ -77,4 +77,6 @@ def run_batch(ctrl: ControllerCoefficients, a: np.ndarray, c: np.ndarray,
                 controller is Controller.ROBUST, float(sigma), float(m0), float(eta.mu),
                 _MODE_CODE[eta.mode], W, ym_hist, ystar_lead, float(y_bound),
                 int(steady_start), rec, stats, diverged_at)
+    for arr in (stats, diverged_at, rec):
+        arr.setflags(write=False)  # a frozen result's arrays are read-only (after the kernel)
     return Batch(stats=stats, diverged_at=diverged_at, rec=rec, steady_steps=T - steady_start)

@@ -137,4 +137,6 @@ def draw_members(families: Sequence[Family], total: int, Ts: float, seed: int) -
         num_all[sl, nmax - num.shape[1]:] = num
         den_all[sl, dmax - den.shape[1]:] = den
         start += cnt
+    for arr in (a_all, c_all, fam, num_all, den_all):
+        arr.setflags(write=False)  # a frozen result's arrays are read-only
     return Draw(a=a_all, c=c_all, family=fam, num=num_all, den=den_all)

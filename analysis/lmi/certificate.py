@@ -28,9 +28,10 @@ inconclusive otherwise; the spec's verdict is refuted if one set is, certified i
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -98,7 +99,11 @@ class SetResult:
     V_bar: Fraction | None
     counterexample: Counterexample | None
     notes: tuple[str, ...] = ()
-    certified_by: dict[str, int] = field(default_factory=dict)  # boxes per certificate kind
+    certified_by: Mapping[str, int] = field(default_factory=dict)  # boxes per certificate kind
+
+    def __post_init__(self) -> None:
+        # frozen all the way down: a caller's dict is copied into a read-only view
+        object.__setattr__(self, "certified_by", MappingProxyType(dict(self.certified_by)))
 
     def __json__(self) -> dict[str, object]:
         """One set of ``certify --method lmi --json``: the box counts grouped under ``boxes``."""
@@ -511,6 +516,7 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
     if nominal.Ts is None and include_families and spec.families:
         raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
     y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
+    y_m.setflags(write=False)  # held by the frozen context
     ctx = _Context(nominal=nominal, design=spec.design, law=law,
                    Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
                    enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))))
