@@ -135,7 +135,7 @@ def main() -> int:
     print(f"certify --json example:           {t_js:6.3f} s")
     chain_only = ("import sys; from slidecert.spec import load; "
                   "from slidecert.analysis.chain.certificate import certify; "
-                  "from slidecert.commands.certify import format_certificate; "
+                  "from slidecert.commands.tables import format_certificate; "
                   "print(format_certificate(certify(load(sys.argv[1]))))")
     t_chain, _, _ = wall([py, "-c", chain_only, str(EXAMPLE)])
     print(f"  of which without the audit verdicts (load + chain + table, subprocess): "

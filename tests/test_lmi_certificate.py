@@ -274,7 +274,7 @@ def test_robust_refutation_needs_both_loops_unstable_and_diverges() -> None:
 
 def test_table_names_verdict_and_counterexample(certs: dict[str, LmiCertificate]) -> None:
     """The human-readable table ends with the verdict and shows the proved spectral radius."""
-    from slidecert.analysis.lmi.certificate import format_lmi
+    from slidecert.commands.tables import format_lmi
 
     text = format_lmi(certs["ptc"])
     assert text.splitlines()[-1] == "verdict: refuted"

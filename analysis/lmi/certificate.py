@@ -58,7 +58,7 @@ from slidecert.analysis.model.zoh import zoh
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_box, zoh_polytope
 from slidecert.errors import SpecError
 
-__all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi", "format_lmi"]
+__all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi"]
 
 V_FLOOR = 1e-4
 """Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
@@ -556,42 +556,3 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
                           unit=spec.reference.unit, sets=tuple(sets),
                           exact_rechecked=counters[0], exact_failed=counters[1],
                           notes=tuple(notes))
-
-
-def format_lmi(cert: LmiCertificate) -> str:
-    """The human-readable table of an LMI certificate."""
-    u = cert.unit
-
-    def num(x: Fraction | None) -> str:
-        return "-" if x is None else f"{float(x):.4g}"
-
-    lines = [f"LMI certificate, law {'(24) ptc' if cert.controller == 'ptc' else '(28) robust'}"
-             f" (bounds in {u}, every step of the run from rest)", "",
-             f"{'plant set':<22} {'kind':<7} {'verdict':<13} {'boxes c/r/i':<12} "
-             f"{'|y-y_m| <=':>11} {'|s| <=':>9} {'sup|v|':>9}"]
-    for s in cert.sets:
-        boxes = f"{s.certified}/{s.refuted}/{s.inconclusive}"
-        lines.append(f"{s.name:<22} {s.kind:<7} {s.verdict.value:<13} {boxes:<12} "
-                     f"{num(s.tracking_error):>11} {num(s.s_ultimate):>9} {num(s.V_bar):>9}")
-    for s in cert.sets:
-        ce = s.counterexample
-        if ce is not None:
-            what = (f"num={[float(c) for c in ce.num]} den={[float(c) for c in ce.den]}"
-                    if ce.num is not None and ce.den is not None else
-                    f"theta={[float(c) for c in ce.theta]}")
-            lines.append(f"counterexample ({s.name}): {what}: spectral radius "
-                         f"{ce.spectral_radius:.6g} >= {float(ce.rho_lower_bound):.6g} (exact Jury)"
-                         + ("" if ce.spectral_radius_outside is None else
-                            f", outside the boundary layer {ce.spectral_radius_outside:.6g}"))
-        for note in s.notes:
-            lines.append(f"note ({s.name}): {note}")
-    b = cert.boxes
-    lines.append("")
-    lines.append(f"boxes: {b['certified']} certified, {b['refuted']} refuted, "
-                 f"{b['inconclusive']} inconclusive; exact re-check: {cert.exact_rechecked} "
-                 f"passed, {cert.exact_failed} float solutions rejected")
-    for note in cert.notes:
-        lines.append(f"note: {note}")
-    lines.append("")
-    lines.append(f"verdict: {cert.verdict.value}")
-    return "\n".join(lines)
