@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.util
+from collections.abc import Sequence
 from fractions import Fraction
-from typing import TYPE_CHECKING, Any, Literal, overload
+from typing import TYPE_CHECKING, Literal, overload
 
 if TYPE_CHECKING:
     from slidecert.analysis.chain.certificate import Certificate
     from slidecert.analysis.lmi.certificate import LmiCertificate
-    from slidecert.analysis.search.chain_search import SearchResult
+    from slidecert.analysis.search.chain_search import Run, SearchResult
+    from slidecert.sim import SimulationResult
     from slidecert.spec import Spec
 
 __all__ = ["certify", "search", "true_plant_runs"]
@@ -83,27 +85,68 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     return cert
 
 
-def true_plant_runs(spec: Spec) -> list[Any]:
+def true_plant_runs(spec: Spec, simulation: SimulationResult | None = None) -> list[Run]:
     """Closed-loop runs of the robust law (28) on every true plant, for the coverage LP.
 
     Each run is (name, u, y, η of (1) along the run, diverged), from :mod:`slidecert.sim`.
+
+    Parameters
+    ----------
+    spec
+        A validated spec (:func:`slidecert.load`).
+    simulation
+        A :func:`slidecert.sim.simulate` result of ``spec`` whose runs are reused instead of
+        simulating again; it must hold the robust run of every true plant, with no η
+        injected and the spec's design (:func:`simulate`'s defaults), else ``ValueError``.
     """
     import numpy as np
 
-    from slidecert.sim import Controller, modelling_error, run
+    from slidecert.sim import Controller, EtaMode, modelling_error, run
 
-    runs: list[Any] = []
-    for tp in spec.plants:
-        tr = run(spec, tp, Controller.ROBUST)
+    if simulation is None:
+        traces = [run(spec, tp, Controller.ROBUST) for tp in spec.plants]
+    else:
+        if (simulation.eta_mode is not EtaMode.NONE or simulation.Phi != float(spec.design.Phi)
+                or simulation.K != float(spec.design.K)):
+            raise ValueError("simulation: its runs are not the coverage runs (they need no "
+                             "injected eta and the spec's design)")
+        robust = {r.plant: r.trace for r in simulation.runs
+                  if r.controller is Controller.ROBUST and r.trace is not None}
+        missing = [tp.name for tp in spec.plants if tp.name not in robust]
+        if missing:
+            raise ValueError(f"simulation: no robust run of {', '.join(missing)}")
+        traces = [robust[tp.name] for tp in spec.plants]
+    runs: list[Run] = []
+    for tp, tr in zip(spec.plants, traces, strict=True):
         eta = modelling_error(tr, spec.plant)
         runs.append((tp.name, np.asarray(tr.u), np.asarray(tr.y), np.asarray(eta),
                      bool(tr.diverged)))
     return runs
 
 
-def search(spec: Spec, *, nu_2_form: str = "derived", **kwargs: Any) -> SearchResult:
-    """The design search (:func:`slidecert.analysis.search.chain_search.search`) with the simulator's runs."""
+def search(spec: Spec, *, nu_2_form: str = "derived",
+           forms: Sequence[str] = ("derived", "printed"),
+           methods: tuple[str, ...] = ("lmi", "exponential"),
+           runs: Sequence[Run] | None = None) -> SearchResult:
+    """The design search (:func:`slidecert.analysis.search.chain_search.search`).
+
+    Parameters
+    ----------
+    spec
+        A validated spec (:func:`slidecert.load`).
+    nu_2_form
+        The ν2 form of ``best``: ``"derived"`` (the first line of (A.15)) or ``"printed"``
+        ((22)).
+    forms
+        The ν2 forms whose optima are reported in ``optima`` (``nu_2_form`` always is).
+    methods
+        The bounds of Proposition 3 on the K_p frontier: ``"lmi"`` and/or
+        ``"exponential"`` (the exact modal bound); the tighter certified one is kept.
+    runs
+        The closed-loop runs of the true plants for the coverage LP, one per
+        ``spec.plants``; by default :func:`true_plant_runs` simulates them.
+    """
     from slidecert.analysis.search.chain_search import search as _search
 
-    kwargs.setdefault("runs", true_plant_runs)
-    return _search(spec, nu_2_form=nu_2_form, **kwargs)
+    return _search(spec, nu_2_form=nu_2_form, forms=forms, methods=methods,
+                   runs=true_plant_runs(spec) if runs is None else runs)

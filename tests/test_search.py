@@ -206,7 +206,7 @@ def test_search_with_failed_solver_is_inconclusive(monkeypatch):
 
     monkeypatch.setattr(cp.Problem, "solve", boom)
     spec = load(EXAMPLE)
-    res = search(spec, forms=("derived",), methods=("lmi",), runs=lambda s: [])
+    res = search(spec, forms=("derived",), methods=("lmi",), runs=())
     assert res.status is Verdict.INCONCLUSIVE
     assert res.best.status is Verdict.INCONCLUSIVE
 
@@ -230,3 +230,20 @@ def test_cli_json_equals_api(example_result, capsys):
     assert data["frontier"]
     assert data["status"] == "certified"
     assert status == 1  # certified, but (63) and (64) are not covered
+
+
+def test_runs_of_a_simulation_are_the_fresh_runs():
+    """The coverage runs read from a default simulation equal those simulated afresh (so the
+    report may reuse its simulation); a simulation with injected η is refused."""
+    from slidecert.api import true_plant_runs
+    from slidecert.sim import simulate
+
+    spec = load(EXAMPLE)
+    fresh = true_plant_runs(spec)
+    reused = true_plant_runs(spec, simulate(spec, crosscheck=False))
+    assert [r[0] for r in reused] == [tp.name for tp in spec.plants] == [r[0] for r in fresh]
+    for (_, *a), (_, *b) in zip(fresh, reused, strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)  # the same deterministic run: bit for bit
+    with pytest.raises(ValueError, match="eta"):
+        true_plant_runs(spec, simulate(spec, crosscheck=False, eta_mode="random", mu=1e-9))

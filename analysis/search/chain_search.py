@@ -27,7 +27,7 @@ S. H. Cho, (2), (21)-(22), Propositions 2-3, (36)-(58), (63)-(64), (A.15).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -98,12 +98,12 @@ def _best_sigma_coverage(spec: Any, run: Run, sweep: Sequence[SigmaPoint],
 def search(spec: Any, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Callable[[Any], list[Run]]) -> SearchResult:
+           runs: Sequence[Run]) -> SearchResult:
     """Run the design search on a spec (see the module docstring).
 
-    ``runs(spec)`` gives the closed-loop runs of the true plants for the coverage LP
-    (:func:`slidecert.api.search` supplies them from the simulator, which sits above
-    ``analysis`` in the import order).
+    ``runs`` are the closed-loop runs of the true plants for the coverage LP, one per
+    plant of ``spec.plants`` (:func:`slidecert.api.search` supplies them from the
+    simulator, which sits above ``analysis`` in the import order).
     """
     from slidecert.analysis.chain.certificate import NU2_FORMS
     from slidecert.errors import SpecError
@@ -134,7 +134,7 @@ def search(spec: Any, *, nu_2_form: str = "derived",
         why = "no certified (K_p, sigma_p): the chain cannot be evaluated"
         bl, mine = unavailable("search", mu_source, why), unavailable("spec", mu_source, why)
     mu0_f = float(best.mu0)
-    run_list = runs(spec)
+    run_list = tuple(runs)
     cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
                                   diverged=div)
                   for name, u, y, eta_0, div in run_list)
