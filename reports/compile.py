@@ -23,6 +23,7 @@ import signal
 import subprocess
 import tempfile
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,7 +155,7 @@ def _replace_dir(src: Path, dst: Path) -> None:
         shutil.rmtree(old)
 
 
-def compile_report(tex_source: str, figures: dict[str, Path] | None, outdir: Path, *,
+def compile_report(tex_source: str, figures: Mapping[str, Path] | None, outdir: Path, *,
                    timeout: float = DEFAULT_TIMEOUT) -> CompiledReport:
     """Compile ``tex_source`` (which includes ``figures/<name>.pdf``) and publish to ``outdir``.
 

@@ -278,26 +278,23 @@ def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict
     }
     ctx["missing"]["figures"] = inputs.figures_missing or f"Figures 5-8 are {NOT_AVAILABLE}"
     ctx["missing"]["crosscheck"] = NOT_AVAILABLE
-    if inputs.certificate.ok:
-        cert = inputs.certificate.result
-        audited = ({c.ref: verdict_word(c.verdict) for c in inputs.audit.result.claims}
-                   if inputs.audit.ok else {})
+    cert, audit = inputs.certificate.result, inputs.audit.result
+    sim, search, lmi = inputs.simulation.result, inputs.search.result, inputs.lmi.result
+    if cert is not None:
+        audited = ({c.ref: verdict_word(c.verdict) for c in audit.claims}
+                   if audit is not None else {})
         ctx["cert"] = {
             "plant": plant_context(cert, spec, audited), "dio": diophantine_context(cert),
             "bounds": bounds_context(cert), "exp": exponential_context(cert),
             "chain": chain_context(cert), "cond": conditions_context(cert),
         }
-    if inputs.simulation.ok:
-        ctx["sim"] = simulation_context(inputs.simulation.result)
-    if inputs.search.ok:
-        ctx["search"] = search_context(inputs.search.result)
-    if inputs.lmi.ok:
-        ctx["lmi"] = lmi_context(inputs.lmi.result,
-                                 inputs.certificate.result if inputs.certificate.ok else None,
-                                 inputs.search.result if inputs.search.ok else None)
-    if inputs.audit.ok:
-        ctx["audit"] = audit_context(inputs.audit.result,
-                                     inputs.certificate.result if inputs.certificate.ok else None,
-                                     as_math=math_statements)
+    if sim is not None:
+        ctx["sim"] = simulation_context(sim)
+    if search is not None:
+        ctx["search"] = search_context(search)
+    if lmi is not None:
+        ctx["lmi"] = lmi_context(lmi, cert, search)
+    if audit is not None:
+        ctx["audit"] = audit_context(audit, cert, as_math=math_statements)
     ctx["esc"] = latex_escape
     return ctx

@@ -10,7 +10,7 @@ escaped by the environment; LaTeX is marked here.
 from __future__ import annotations
 
 import decimal
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -59,7 +59,7 @@ def _member(ce: Any) -> Latex:
     return Latex("$\\theta = (" + ",\\ ".join(fmt_num(t, 4) for t in theta) + ")$")
 
 
-def _certified_by(by: dict[str, int]) -> str | None:
+def _certified_by(by: Mapping[str, int]) -> str | None:
     """"ellipsoid", "reaching" or "ellipsoid 10, reaching 4" (boxes per certificate);
     None when no box was certified."""
     used = {k: n for k, n in by.items() if n}

@@ -1,32 +1,41 @@
-"""The frozen results a report is rendered from, gathered from whichever components exist.
+"""The frozen results a report is rendered from, one call of each component.
 
-Each component (certificate, audit, simulation, design search, the LMI certificate of
-``certify --method lmi``) is looked up with
-:func:`importlib.util.find_spec`; when it is not part of this installation the report
-says so ("not available in this version") instead of guessing.  A component that exists
-and fails is an error, not a missing section: its exception propagates (except a
-:class:`~slidecert.errors.SpecError` of the figures or the LMI certificate, which only says
-the spec lacks what that section needs; the section then says why).
+The components (certificate, audit, simulation, design search, the LMI certificate of
+``certify --method lmi``) are imported statically and called with typed arguments, so the
+type checker and the import-layer contract see every arrow.  A section is missing only
+when the caller skips it (``--no-audit``, ``--no-simulation``, ``--no-search``,
+``--no-lmi``) or when the spec lacks what it needs: a
+:class:`~slidecert.errors.SpecError` of the figures or the LMI certificate says so, and
+the section then says why.  A component that fails otherwise is an error, not a missing
+section: its exception propagates.
 
-The report never recomputes what a component computes: it calls the component once and
+The report never recomputes what a component computes: it calls each component once and
 renders the frozen object it returns.
 """
 
 from __future__ import annotations
 
-import importlib
 import importlib.metadata
-import importlib.util
-import inspect
 import platform
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from types import MappingProxyType
+from typing import Generic, TypeVar
 
+from slidecert import api
+from slidecert.analysis.chain.certificate import Certificate, certify
+from slidecert.analysis.lmi.certificate import LmiCertificate, certify_lmi
+from slidecert.analysis.search.chain_search import SearchResult
 from slidecert.errors import SpecError
+from slidecert.proofs import audit as run_audit
+from slidecert.proofs.claims import AuditResult
+from slidecert.sim import SimulationResult, simulate
+from slidecert.sim.figures import make_figures
+from slidecert.spec import Spec
 
-__all__ = ["DEPENDENCIES", "LMI_LAWS", "NOT_AVAILABLE", "Part", "ReportInputs", "available",
-           "gather", "versions"]
+__all__ = ["DEPENDENCIES", "LMI_LAWS", "NOT_AVAILABLE", "Part", "ReportInputs", "gather",
+           "versions"]
 
 DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarabel",
                 "z3-solver", "jinja2", "matplotlib", "hypothesis")
@@ -39,13 +48,15 @@ LMI_LAWS = ("ptc", "robust")
 
 LMI_NOT_RUN = "the LMI certificate was not computed for this report"
 
+R = TypeVar("R")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class Part:
+class Part(Generic[R]):
     """One component's frozen result, or why there is none."""
 
     name: str
-    result: Any = None
+    result: R | None = None
     missing: str = ""  # empty when ``result`` is present
 
     @property
@@ -53,28 +64,27 @@ class Part:
         return not self.missing
 
 
+def _no_lmi() -> Part[tuple[LmiCertificate, ...]]:
+    return Part(name="lmi", missing=LMI_NOT_RUN)
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ReportInputs:
     """Everything a report shows: the spec and the components' frozen results."""
 
-    spec: Any
-    certificate: Part
-    audit: Part
-    simulation: Part
-    search: Part
-    lmi: Part = field(default_factory=lambda: Part(name="lmi", missing=LMI_NOT_RUN))
-    figures: dict[str, Path] = field(default_factory=dict)
+    spec: Spec
+    certificate: Part[Certificate]
+    audit: Part[AuditResult]
+    simulation: Part[SimulationResult]
+    search: Part[SearchResult]
+    lmi: Part[tuple[LmiCertificate, ...]] = field(default_factory=_no_lmi)
+    figures: Mapping[str, Path] = field(default_factory=dict)
     figures_missing: str = ""  # why Figures 5-8 are absent ("" when drawn)
     versions: tuple[tuple[str, str], ...] = ()
     tex: str = ""
 
-
-def available(module: str) -> bool:
-    """True if ``module`` is installed (without importing more than its parent packages)."""
-    try:
-        return importlib.util.find_spec(module) is not None
-    except ModuleNotFoundError:  # a parent package is missing
-        return False
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "figures", MappingProxyType(dict(self.figures)))
 
 
 def versions() -> tuple[tuple[str, str], ...]:
@@ -90,52 +100,29 @@ def versions() -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
-def _certificate(spec: Any) -> Part:
+def _certificate(spec: Spec) -> Part[Certificate]:
     # the chain itself; the verdicts of what it rests on come from the report's own audit
     # run (one audit for both sections), not from slidecert.api.certify
-    if available("slidecert.analysis.chain.certificate"):
-        mod = importlib.import_module("slidecert.analysis.chain.certificate")
-        return Part(name="certificate", result=mod.certify(spec, method="paper"))
-    return Part(name="certificate", missing=f"the certificate chain is {NOT_AVAILABLE}")
+    return Part(name="certificate", result=certify(spec, method="paper"))
 
 
-def _audit(spec: Any) -> Part:
-    if available("slidecert.proofs"):
-        run = getattr(importlib.import_module("slidecert.proofs"), "audit", None)
-        if callable(run):  # slidecert.proofs.audit(), the public entry point
-            kwargs: dict[str, Any] = {}
-            if "norm" in inspect.signature(run).parameters:  # (5) depends on the norm of A3
-                kwargs["norm"] = spec.uncertainty.norm
-            return Part(name="audit", result=run(**kwargs))
-    return Part(name="audit", missing=f"the audit of the paper's claims is {NOT_AVAILABLE}")
+def _audit(spec: Spec) -> Part[AuditResult]:
+    # (5) depends on the norm of A3
+    return Part(name="audit", result=run_audit(norm=spec.uncertainty.norm))
 
 
-def _simulation(spec: Any, certificate: Part) -> Part:
-    if available("slidecert.sim"):
-        mod = importlib.import_module("slidecert.sim")
-        if hasattr(mod, "simulate"):
-            params = inspect.signature(mod.simulate).parameters
-            kwargs: dict[str, Any] = {}
-            if certificate.ok and "certificate" in params:  # cross-check against this one
-                kwargs["certificate"] = certificate.result
-            return Part(name="simulation", result=mod.simulate(spec, **kwargs))
-    return Part(name="simulation", missing=f"closed-loop simulation is {NOT_AVAILABLE}")
+def _simulation(spec: Spec, certificate: Part[Certificate]) -> Part[SimulationResult]:
+    # cross-checked against this report's certificate (not one computed again)
+    return Part(name="simulation", result=simulate(spec, certificate=certificate.result))
 
 
-def _search(spec: Any) -> Part:
-    if available("slidecert.analysis.search.chain_search"):
-        from slidecert.api import search
-
-        return Part(name="search", result=search(spec))
-    return Part(name="search", missing=f"the design search is {NOT_AVAILABLE}")
+def _search(spec: Spec) -> Part[SearchResult]:
+    return Part(name="search", result=api.search(spec))
 
 
-def _lmi(spec: Any) -> Part:
+def _lmi(spec: Spec) -> Part[tuple[LmiCertificate, ...]]:
     """``certify_lmi`` once per law; ``result`` is the tuple of LmiCertificates in the order
     of :data:`LMI_LAWS` (each carries its ``controller``)."""
-    if not available("slidecert.analysis.lmi.certificate"):
-        return Part(name="lmi", missing=f"the LMI certificate for sets of plants is {NOT_AVAILABLE}")
-    certify_lmi = importlib.import_module("slidecert.analysis.lmi.certificate").certify_lmi
     try:
         certs = tuple(certify_lmi(spec, controller=law) for law in LMI_LAWS)
     except SpecError as exc:  # the spec lacks what the method needs (as for Figures 5-8)
@@ -143,43 +130,41 @@ def _lmi(spec: Any) -> Part:
     return Part(name="lmi", result=certs)
 
 
-def _sim_figures(spec: Any, simulation: Part, outdir: Path) -> tuple[dict[str, Path], str]:
+def _sim_figures(spec: Spec, simulation: Part[SimulationResult],
+                 outdir: Path) -> tuple[dict[str, Path], str]:
     """Figures 5-8 and, when there are none, why."""
-    if not simulation.ok:
+    if simulation.result is None:
         return {}, simulation.missing
-    if not available("slidecert.sim.figures"):
-        return {}, f"Figures 5-8 are {NOT_AVAILABLE}"
-    make = importlib.import_module("slidecert.sim.figures").make_figures
-    kwargs: dict[str, Any] = {"fmt": "pdf"}
-    if "result" in inspect.signature(make).parameters:  # reuse the runs already made
-        kwargs["result"] = simulation.result
-    try:
-        made = make(spec, outdir, **kwargs)
+    try:  # reuse the runs already made
+        made = make_figures(spec, outdir, fmt="pdf", result=simulation.result)
     except SpecError as exc:  # the spec lacks what the paper's figures show (e.g. plant (64))
         return {}, f"Figures 5-8 are not drawn for this spec: {exc}"
     return {str(k): Path(v) for k, v in made.items()}, ""
 
 
-def gather(spec: Any, figdir: Path, *, with_simulation: bool = True,
+def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
            with_search: bool = True, with_audit: bool = True,
            with_lmi: bool = True) -> ReportInputs:
-    """Run each available component once on ``spec``; figures are written into ``figdir``."""
+    """Run each component once on ``spec``; figures are written into ``figdir``."""
     from .compile import tex_version
     from .figures import search_figures
 
     figdir.mkdir(parents=True, exist_ok=True)
     cert = _certificate(spec)
-    audit = (_audit(spec) if with_audit
-             else Part(name="audit", missing="audit skipped (--no-audit)"))
-    sim = (_simulation(spec, cert) if with_simulation
-           else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
-    search = (_search(spec) if with_search
-              else Part(name="search", missing="design search skipped (--no-search)"))
-    lmi = (_lmi(spec) if with_lmi
-           else Part(name="lmi", missing="LMI certificate skipped (--no-lmi)"))
+    audit: Part[AuditResult] = (_audit(spec) if with_audit
+                                else Part(name="audit", missing="audit skipped (--no-audit)"))
+    sim: Part[SimulationResult] = (
+        _simulation(spec, cert) if with_simulation
+        else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
+    search: Part[SearchResult] = (
+        _search(spec) if with_search
+        else Part(name="search", missing="design search skipped (--no-search)"))
+    lmi: Part[tuple[LmiCertificate, ...]] = (
+        _lmi(spec) if with_lmi else Part(name="lmi", missing="LMI certificate skipped (--no-lmi)"))
     figures, figures_missing = _sim_figures(spec, sim, figdir)
-    if search.ok:
-        operating = ((float(cert.result.sigma), float(cert.result.mu0)) if cert.ok else None)
+    if search.result is not None:
+        operating = ((float(cert.result.sigma), float(cert.result.mu0))
+                     if cert.result is not None else None)
         figures.update(search_figures(search.result, figdir, operating=operating))
     return ReportInputs(spec=spec, certificate=cert, audit=audit, simulation=sim, search=search,
                         lmi=lmi, figures=figures, figures_missing=figures_missing, versions=versions(),
