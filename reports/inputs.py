@@ -10,7 +10,8 @@ the section then says why.  A component that fails otherwise is an error, not a 
 section: its exception propagates.
 
 The report never recomputes what a component computes: it calls each component once and
-renders the frozen object it returns.
+renders the frozen object it returns; the design search's coverage reuses the
+simulation's runs of the robust law (28) when the simulation was made.
 """
 
 from __future__ import annotations
@@ -116,8 +117,12 @@ def _simulation(spec: Spec, certificate: Part[Certificate]) -> Part[SimulationRe
     return Part(name="simulation", result=simulate(spec, certificate=certificate.result))
 
 
-def _search(spec: Spec) -> Part[SearchResult]:
-    return Part(name="search", result=api.search(spec))
+def _search(spec: Spec, simulation: Part[SimulationResult]) -> Part[SearchResult]:
+    # the coverage LP runs on the simulation's runs of (28) (the same runs: simulate's
+    # defaults are those of api.true_plant_runs), so law (28) is simulated once
+    runs = (api.true_plant_runs(spec, simulation.result)
+            if simulation.result is not None else None)
+    return Part(name="search", result=api.search(spec, runs=runs))
 
 
 def _lmi(spec: Spec) -> Part[tuple[LmiCertificate, ...]]:
@@ -157,7 +162,7 @@ def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
         _simulation(spec, cert) if with_simulation
         else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
     search: Part[SearchResult] = (
-        _search(spec) if with_search
+        _search(spec, sim) if with_search
         else Part(name="search", missing="design search skipped (--no-search)"))
     lmi: Part[tuple[LmiCertificate, ...]] = (
         _lmi(spec) if with_lmi else Part(name="lmi", missing="LMI certificate skipped (--no-lmi)"))
