@@ -21,12 +21,13 @@ from __future__ import annotations
 import enum
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 from slidecert.vocabulary.verdicts import ClaimVerdict
 
 __all__ = ["AuditResult", "Claim", "ClaimResult", "Kind", "LaterUse", "Outcome", "Verdict",
-           "verdict_of"]
+           "frozen", "verdict_of"]
 
 
 Verdict = ClaimVerdict
@@ -61,6 +62,9 @@ class Outcome:
     correction: str | None = None
     correction_holds: bool | None = None
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "counterexample", frozen(self.counterexample))
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Claim:
@@ -89,6 +93,9 @@ class ClaimResult:
     rests_on: tuple[str, ...]
     reason: str
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "counterexample", frozen(self.counterexample))
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class AuditResult:
@@ -97,17 +104,23 @@ class AuditResult:
     claims: tuple[ClaimResult, ...]
     seconds: float
 
-    def to_data(self) -> list[dict[str, Any]]:
-        """JSON form: one object per claim with the keys of the issue (and the reason)."""
-        from slidecert.jsonout import to_data
-
-        keys = ("ref", "statement", "kind", "verdict", "method", "counterexample",
-                "correction", "correction_verdict", "rests_on", "reason")
-        return [{k: to_data(getattr(c, k)) for k in keys} for c in self.claims]
+    def __json__(self) -> tuple[ClaimResult, ...]:
+        """The document of ``audit --json``: one object per claim (its fields), no timing."""
+        return self.claims
 
     def by_ref(self) -> dict[str, ClaimResult]:
         """The results keyed by reference."""
         return {c.ref: c for c in self.claims}
+
+
+def frozen(value: Any) -> Any:
+    """``value`` with every dict made a read-only mapping and every list a tuple, all the way
+    down (a counterexample is built from dicts and lists; the result holding it is frozen)."""
+    if isinstance(value, Mapping):
+        return MappingProxyType({k: frozen(v) for k, v in value.items()})
+    if isinstance(value, list | tuple):
+        return tuple(frozen(v) for v in value)
+    return value
 
 
 def verdict_of(outcome: Outcome, later_use: LaterUse) -> Verdict:

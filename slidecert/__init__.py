@@ -14,11 +14,10 @@ from typing import Any
 
 from slidecert.errors import SlidecertError, SolverFailure, SpecError
 from slidecert.spec import Spec, load, loads
+from slidecert.version import __version__
 
 __all__ = ["SlidecertError", "SolverFailure", "Spec", "SpecError", "__version__", "certify",
            "load", "loads"]
-
-__version__ = "0.1.0"
 
 
 def __getattr__(name: str) -> Any:

@@ -28,9 +28,10 @@ inconclusive otherwise; the spec's verdict is refuted if one set is, certified i
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -60,7 +61,7 @@ from slidecert.vocabulary.laws import Law
 from slidecert.vocabulary.statuses import LmiStatus, SetKind, SetMethod
 from slidecert.vocabulary.verdicts import Verdict
 
-__all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi", "format_lmi"]
+__all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi"]
 
 V_FLOOR = 1e-4
 """Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
@@ -68,6 +69,9 @@ MAX_BOXES = 64
 """Default budget of boxes per family in the branch and bound."""
 REFINE = 8
 """Default number of refinement splits of the loosest certified box (tightens the bound)."""
+EXACT_RECHECK = ("rational LDL^T of every vertex LMI (Q, Y, S rationalized from the solver's "
+                 "floats)")
+"""How a certified box is re-checked (in the JSON's ``exact_recheck``)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -98,7 +102,20 @@ class SetResult:
     V_bar: Fraction | None
     counterexample: Counterexample | None
     notes: tuple[str, ...] = ()
-    certified_by: dict[SetMethod, int] = field(default_factory=dict)  # boxes per certificate
+    certified_by: Mapping[SetMethod, int] = field(default_factory=dict)  # boxes per certificate
+
+    def __post_init__(self) -> None:
+        # frozen all the way down: a caller's dict is copied into a read-only view
+        object.__setattr__(self, "certified_by", MappingProxyType(dict(self.certified_by)))
+
+    def __json__(self) -> dict[str, object]:
+        """One set of ``certify --method lmi --json``: the box counts grouped under ``boxes``."""
+        return {"name": self.name, "kind": self.kind, "verdict": self.verdict,
+                "boxes": {"certified": self.certified, "refuted": self.refuted,
+                          "inconclusive": self.inconclusive},
+                "s_ultimate": self.s_ultimate, "tracking_error": self.tracking_error,
+                "V_bar": self.V_bar, "certified_by": self.certified_by,
+                "counterexample": self.counterexample, "notes": self.notes}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -133,43 +150,22 @@ class LmiCertificate:
     def counterexample(self) -> Counterexample | None:
         return next((s.counterexample for s in self.sets if s.counterexample), None)
 
-    def to_data(self) -> dict[str, Any]:
-        """The JSON document of ``certify --method lmi --json``."""
-        from slidecert.jsonout import to_data
-
-        ce = self.counterexample
+    def __json__(self) -> dict[str, object]:
+        """The document of ``certify --method lmi --json`` in raw values (``slidecert.jsonout``
+        converts them): the box counts and bounds over all sets, and how boxes are re-checked."""
         return {
             "method": self.method,
-            "controller": self.controller.value,
-            "verdict": self.verdict.value,
+            "controller": self.controller,
+            "verdict": self.verdict,
             "unit": self.unit,
             "boxes": self.boxes,
-            "bounds": to_data(self.bounds),
-            "counterexample": None if ce is None else _ce_data(ce),
+            "bounds": self.bounds,
+            "counterexample": self.counterexample,
             "exact_recheck": {"passed": self.exact_rechecked, "failed": self.exact_failed,
-                              "method": "rational LDL^T of every vertex LMI (Q, Y, S "
-                                        "rationalized from the solver's floats)"},
-            "sets": [{"name": s.name, "kind": s.kind.value, "verdict": s.verdict.value,
-                      "boxes": {"certified": s.certified, "refuted": s.refuted,
-                                "inconclusive": s.inconclusive},
-                      "s_ultimate": to_data(s.s_ultimate),
-                      "tracking_error": to_data(s.tracking_error),
-                      "V_bar": to_data(s.V_bar),
-                      "certified_by": {m.value: n for m, n in s.certified_by.items()},
-                      "counterexample": None if s.counterexample is None
-                      else _ce_data(s.counterexample),
-                      "notes": list(s.notes)} for s in self.sets],
-            "notes": list(self.notes),
+                              "method": EXACT_RECHECK},
+            "sets": self.sets,
+            "notes": self.notes,
         }
-
-
-def _ce_data(ce: Counterexample) -> dict[str, Any]:
-    from slidecert.jsonout import to_data
-
-    return {"plant_set": ce.plant_set, "num": to_data(ce.num), "den": to_data(ce.den),
-            "theta": to_data(ce.theta), "spectral_radius": ce.spectral_radius,
-            "rho_lower_bound": to_data(ce.rho_lower_bound),
-            "spectral_radius_outside": ce.spectral_radius_outside}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -529,6 +525,7 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     if nominal.Ts is None and include_families and spec.families:
         raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
     y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
+    y_m.setflags(write=False)  # held by the frozen context
     ctx = _Context(nominal=nominal, design=spec.design, law=law,
                    Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
                    enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))))
@@ -568,42 +565,3 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
                           unit=spec.reference.unit, sets=tuple(sets),
                           exact_rechecked=counters[0], exact_failed=counters[1],
                           notes=tuple(notes))
-
-
-def format_lmi(cert: LmiCertificate) -> str:
-    """The human-readable table of an LMI certificate."""
-    u = cert.unit
-
-    def num(x: Fraction | None) -> str:
-        return "-" if x is None else f"{float(x):.4g}"
-
-    lines = [f"LMI certificate, law {cert.controller.equation} {cert.controller.value}"
-             f" (bounds in {u}, every step of the run from rest)", "",
-             f"{'plant set':<22} {'kind':<7} {'verdict':<13} {'boxes c/r/i':<12} "
-             f"{'|y-y_m| <=':>11} {'|s| <=':>9} {'sup|v|':>9}"]
-    for s in cert.sets:
-        boxes = f"{s.certified}/{s.refuted}/{s.inconclusive}"
-        lines.append(f"{s.name:<22} {s.kind.value:<7} {s.verdict.value:<13} {boxes:<12} "
-                     f"{num(s.tracking_error):>11} {num(s.s_ultimate):>9} {num(s.V_bar):>9}")
-    for s in cert.sets:
-        ce = s.counterexample
-        if ce is not None:
-            what = (f"num={[float(c) for c in ce.num]} den={[float(c) for c in ce.den]}"
-                    if ce.num is not None and ce.den is not None else
-                    f"theta={[float(c) for c in ce.theta]}")
-            lines.append(f"counterexample ({s.name}): {what}: spectral radius "
-                         f"{ce.spectral_radius:.6g} >= {float(ce.rho_lower_bound):.6g} (exact Jury)"
-                         + ("" if ce.spectral_radius_outside is None else
-                            f", outside the boundary layer {ce.spectral_radius_outside:.6g}"))
-        for note in s.notes:
-            lines.append(f"note ({s.name}): {note}")
-    b = cert.boxes
-    lines.append("")
-    lines.append(f"boxes: {b['certified']} certified, {b['refuted']} refuted, "
-                 f"{b['inconclusive']} inconclusive; exact re-check: {cert.exact_rechecked} "
-                 f"passed, {cert.exact_failed} float solutions rejected")
-    for note in cert.notes:
-        lines.append(f"note: {note}")
-    lines.append("")
-    lines.append(f"verdict: {cert.verdict.value}")
-    return "\n".join(lines)

@@ -27,7 +27,7 @@ S. H. Cho, (2), (21)-(22), Propositions 2-3, (36)-(58), (63)-(64), (A.15).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -75,22 +75,6 @@ class SearchResult:
     def all_covered(self) -> bool:
         return all(c.covered is True for c in self.coverage)
 
-    def to_data(self) -> dict[str, Any]:
-        """The JSON document of ``search --json``."""
-        from slidecert.jsonout import to_data
-
-        return {"best": self.best.to_data(),
-                "optima": [o.to_data() for o in self.optima],
-                "frontier": to_data(list(self.frontier)),
-                "kp_frontier": [p.to_data() for p in self.kp_frontier],
-                "pole_modulus": self.pole_modulus,
-                "boundary_layer": self.boundary_layer.to_data(),
-                "spec_design": self.spec_design.to_data(),
-                "coverage": [c.to_data() for c in self.coverage],
-                "coverage_best_sigma": [c.to_data() for c in self.coverage_best_sigma],
-                "Y_star": self.Y_star, "status": self.status.value,
-                "notes": list(self.notes)}
-
 
 SWEEP_FROM, SWEEP_STRIDE = 0.5, 5
 """Every 5th point σ >= 0.5 of the μ0(σ) frontier is tried for the most favourable σ
@@ -116,12 +100,12 @@ def _best_sigma_coverage(spec: Spec, run: Run, sweep: Sequence[SigmaPoint],
 def search(spec: Spec, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Callable[[Spec], list[Run]]) -> SearchResult:
+           runs: Sequence[Run]) -> SearchResult:
     """Run the design search on a spec (see the module docstring).
 
-    ``runs(spec)`` gives the closed-loop runs of the true plants for the coverage LP
-    (:func:`slidecert.api.search` supplies them from the simulator, which sits above
-    ``analysis`` in the import order).
+    ``runs`` are the closed-loop runs of the true plants for the coverage LP, one per
+    plant of ``spec.plants`` (:func:`slidecert.api.search` supplies them from the
+    simulator, which sits above ``analysis`` in the import order).
     """
     from slidecert.analysis.chain.certificate import NU2_FORMS
     from slidecert.errors import SpecError
@@ -152,7 +136,7 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
         why = "no certified (K_p, sigma_p): the chain cannot be evaluated"
         bl, mine = unavailable(Origin.SEARCH, mu_source, why), unavailable(Origin.SPEC, mu_source, why)
     mu0_f = float(best.mu0)
-    run_list = runs(spec)
+    run_list = tuple(runs)
     cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
                                   diverged=div)
                   for name, u, y, eta_0, div in run_list)
