@@ -33,7 +33,7 @@ from slidecert.sim.controller import (
 from slidecert.sim.families import draw_members
 from slidecert.sim.run import run
 from slidecert.spec import Spec, loads
-from slidecert.vocabulary import Law, SetMethod, Verdict
+from slidecert.vocabulary import Law, SetKind, SetMethod, Verdict
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 
@@ -145,7 +145,7 @@ def _former_to_data(cert: LmiCertificate) -> dict[str, Any]:
     ce = cert.counterexample
     return {
         "method": cert.method,
-        "controller": cert.controller,
+        "controller": cert.controller.value,
         "verdict": cert.verdict.value,
         "unit": cert.unit,
         "boxes": cert.boxes,
@@ -154,13 +154,13 @@ def _former_to_data(cert: LmiCertificate) -> dict[str, Any]:
         "exact_recheck": {"passed": cert.exact_rechecked, "failed": cert.exact_failed,
                           "method": "rational LDL^T of every vertex LMI (Q, Y, S "
                                     "rationalized from the solver's floats)"},
-        "sets": [{"name": s.name, "kind": s.kind, "verdict": s.verdict.value,
+        "sets": [{"name": s.name, "kind": s.kind.value, "verdict": s.verdict.value,
                   "boxes": {"certified": s.certified, "refuted": s.refuted,
                             "inconclusive": s.inconclusive},
                   "s_ultimate": to_data(s.s_ultimate),
                   "tracking_error": to_data(s.tracking_error),
                   "V_bar": to_data(s.V_bar),
-                  "certified_by": dict(s.certified_by),
+                  "certified_by": {m.value: n for m, n in s.certified_by.items()},
                   "counterexample": None if s.counterexample is None
                   else _ce_data(s.counterexample),
                   "notes": list(s.notes)} for s in cert.sets],
@@ -174,14 +174,14 @@ def _hand_built() -> LmiCertificate:
     ce = Counterexample(plant_set="discrete", num=None, den=None,
                         theta=(Fraction(-3, 2), Fraction(1, 3)), spectral_radius=1.25,
                         rho_lower_bound=Fraction(6, 5), spectral_radius_outside=None)
-    sets = (SetResult(name="discrete", kind="plant", verdict=Verdict.REFUTED, certified=0,
+    sets = (SetResult(name="discrete", kind=SetKind.PLANT, verdict=Verdict.REFUTED, certified=0,
                       refuted=1, inconclusive=0, s_ultimate=None, tracking_error=None,
                       V_bar=None, counterexample=ce),
-            SetResult(name="wide", kind="family", verdict=Verdict.INCONCLUSIVE, certified=3,
+            SetResult(name="wide", kind=SetKind.FAMILY, verdict=Verdict.INCONCLUSIVE, certified=3,
                       refuted=0, inconclusive=2, s_ultimate=None, tracking_error=None,
                       V_bar=Fraction(10**400), counterexample=None, notes=("a", "b"),
-                      certified_by={"ellipsoid": 2, "reaching": 1}))
-    return LmiCertificate(method="lmi", controller="robust", verdict=Verdict.REFUTED,
+                      certified_by={SetMethod.ELLIPSOID: 2, SetMethod.REACHING: 1}))
+    return LmiCertificate(method="lmi", controller=Law.ROBUST, verdict=Verdict.REFUTED,
                           unit="mm", sets=sets, exact_rechecked=3, exact_failed=1,
                           notes=("n",))
 
