@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import assert_never
 
 import numpy as np
 
@@ -44,6 +45,17 @@ def pad_plants(plants: Sequence[TruePlantARX]) -> tuple[np.ndarray, np.ndarray]:
     return a, c
 
 
+def _robust(law: Law) -> bool:
+    """The kernel's ``robust`` flag: the one place a Law becomes the numba boundary's bool."""
+    match law:  # exhaustive: mypy names this line when a Law is added
+        case Law.PTC:
+            return False  # (24)
+        case Law.ROBUST:
+            return True  # (28)-(29)
+        case _:
+            assert_never(law)
+
+
 def run_batch(ctrl: ControllerCoefficients, a: np.ndarray, c: np.ndarray,
               controller: Law, y_m: np.ndarray, *, sigma: float, y_bound: float,
               steady_start: int, eta: Eta | None = None, m0: float = 0.0,
@@ -76,7 +88,7 @@ def run_batch(ctrl: ControllerCoefficients, a: np.ndarray, c: np.ndarray,
     closed_loop(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(c, dtype=float),
                 np.asarray(ctrl.D1, dtype=float), np.asarray(ctrl.theta_u, dtype=float),
                 np.asarray(ctrl.R1, dtype=float), int(d), float(ctrl.K), float(ctrl.Phi),
-                controller is Law.ROBUST, float(sigma), float(m0), float(eta.mu),
+                _robust(controller), float(sigma), float(m0), float(eta.mu),
                 _MODE_CODE[eta.mode], W, ym_hist, ystar_lead, float(y_bound),
                 int(steady_start), rec, stats, diverged_at)
     return Batch(stats=stats, diverged_at=diverged_at, rec=rec, steady_steps=T - steady_start)

@@ -19,6 +19,7 @@ S. H. Cho, "Robust Discrete Time Tracking Control Using Sliding Surfaces", (6)-(
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import assert_never
 
 import numpy as np
 
@@ -95,7 +96,13 @@ def characteristic_polynomial(ctrl: ControllerCoefficients, true: TruePlantARX,
     B S1 u = (g D1 - R1) y + (input terms) and A_t y = C_t u, so its characteristic
     polynomial is A_t B S1 - C_t (g D1 - R1).
     """
-    g = 0.0 if law is Law.PTC else ctrl.lambda_  # (50)-(51)
+    match law:  # exhaustive: mypy names this line when a Law is added
+        case Law.PTC:
+            g = 0.0  # (24)
+        case Law.ROBUST:
+            g = ctrl.lambda_  # (28) inside the boundary layer, (50)-(51)
+        case _:
+            assert_never(law)
     A_t = np.concatenate(([1.0], true.a))
     C_t = np.concatenate(([0.0], true.c))
     fb = np.zeros(max(len(ctrl.D1), len(ctrl.R1)))

@@ -43,7 +43,6 @@ from slidecert.analysis.exact.linalg import (
     sqrt_upper,
 )
 from slidecert.analysis.lmi.lure import LureLoop
-from slidecert.vocabulary.laws import Law
 from slidecert.vocabulary.statuses import LmiStatus
 
 __all__ = ["MARGIN", "BoxLmi", "solve_box", "state_scale", "vertices"]
@@ -101,7 +100,7 @@ def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
     import cvxpy as cp
 
     nx = loop.nx
-    robust = loop.law is Law.ROBUST
+    robust = loop.has_dead_zone
     Ti = np.linalg.inv(T)
     alpha = cp.Parameter(nonneg=True)
     Qz = cp.Variable((nx, nx), symmetric=True)
@@ -174,7 +173,7 @@ def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
     nx = loop.nx
     if not is_positive_definite(Q):
         return False
-    robust = loop.law is Law.ROBUST
+    robust = loop.has_dead_zone
     if robust and (S is None or Y is None or S <= 0):
         return False
     zero = Fraction(0)

@@ -35,6 +35,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import assert_never
 
 import numpy as np
 
@@ -72,7 +73,19 @@ class LureLoop:
 
     @property
     def g(self) -> Fraction:
-        return Fraction(0) if self.law is Law.PTC else Fraction(1)
+        """Weight of the sliding term λ s + (K/Φ) ψ(s) in the law: 0 for (24), 1 for (28)."""
+        match self.law:  # exhaustive: mypy names this line when a Law is added
+            case Law.PTC:
+                return Fraction(0)
+            case Law.ROBUST:
+                return Fraction(1)
+            case _:
+                assert_never(self.law)
+
+    @property
+    def has_dead_zone(self) -> bool:
+        """ψ(s) enters the loop (g != 0): the LMIs need its sector (S-procedure)."""
+        return self.g != 0
 
     @property
     def lambda_(self) -> Fraction:

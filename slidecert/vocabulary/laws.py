@@ -8,6 +8,7 @@ S. H. Cho, "Robust Discrete Time Tracking Control Using Sliding Surfaces", (24),
 from __future__ import annotations
 
 import enum
+from typing import assert_never
 
 from slidecert.errors import SpecError
 
@@ -23,7 +24,13 @@ class Law(enum.Enum):
     @property
     def equation(self) -> str:
         """The law's equation number in the paper, e.g. ``"(24)"``."""
-        return _EQUATION[self]
+        match self:  # exhaustive: mypy names this line when a Law is added
+            case Law.PTC:
+                return "(24)"
+            case Law.ROBUST:
+                return "(28)"
+            case _:
+                assert_never(self)
 
     @classmethod
     def parse(cls, value: Law | str, field: str = "controller") -> Law:
@@ -37,5 +44,3 @@ class Law(enum.Enum):
             eqs = ", ".join(law.equation for law in cls)
             raise SpecError(field, f"{field}={value!r}: one of {names} (the laws {eqs})") from None
 
-
-_EQUATION = {Law.PTC: "(24)", Law.ROBUST: "(28)"}
