@@ -136,3 +136,25 @@ def test_polytope_needs_its_remainder_and_vertices_keep_the_integrator() -> None
     assert len(verts) == 4 * 8  # 2 generators x a box in (a_1, c_1, c_2)
     assert all(1 + v[0] + v[1] == 0 for v in verts)
     assert len(poly.vertices()) == 4 * 16
+
+
+@pytest.mark.parametrize(("num", "den"), [
+    (FAMILY_NUM, FAMILY_DEN),  # the example's family: two free coefficients
+    ([(Fraction(160), Fraction(160))], [(Fraction(2, 1000),) * 2, (Fraction(1),) * 2,
+                                        (Fraction(0),) * 2]),  # one plant: no mean-value form
+    ([(Fraction(155), Fraction(160))], [(Fraction(5, 10**6), Fraction(7, 10**6)),
+                                        (Fraction(4, 1000), Fraction(5, 1000)),
+                                        (Fraction(1),) * 2, (Fraction(0),) * 2]),
+])
+def test_enclosure_is_box_and_polytope_from_one_zoh(num, den) -> None:  # type: ignore[no-untyped-def]
+    """zoh_enclosure (one interval ZOH per box, as the LMI loop uses) gives exactly the
+    box of zoh_box and the polytope of zoh_polytope, and restores the working precision."""
+    from mpmath import iv
+
+    from slidecert.analysis.plant_sets.interval_zoh import zoh_enclosure, zoh_polytope
+
+    saved = iv.dps
+    enc = zoh_enclosure(num, den, Ts)
+    assert iv.dps == saved
+    assert enc.box == zoh_box(num, den, Ts)
+    assert enc.polytope == zoh_polytope(num, den, Ts)

@@ -34,7 +34,8 @@ from mpmath import iv
 
 from slidecert.errors import SpecError
 
-__all__ = ["IV_DPS", "Box", "DiscreteBox", "ZohPolytope", "zoh_box", "zoh_polytope"]
+__all__ = ["IV_DPS", "Box", "DiscreteBox", "ZohEnclosure", "ZohPolytope", "zoh_box",
+           "zoh_enclosure", "zoh_polytope"]
 
 IV_DPS = 40
 """Working precision (decimal digits) of the interval computation."""
@@ -273,6 +274,27 @@ def _mean_value(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
     return coeffs, free, whole, mid, n
 
 
+_MeanValue = tuple[list[Interval], list[int], list[_Dual], list[_Dual] | None, int]
+
+
+def _box_of(mv: _MeanValue) -> DiscreteBox:
+    """The box of :func:`zoh_box` from the interval ZOH of :func:`_mean_value` (at IV_DPS)."""
+    coeffs, free, whole, mid, n = mv
+    result = []
+    if mid is not None:  # mean-value form: f(mid) + J(box) (box - mid), intersected with f(box)
+        radius = [_iv(-(coeffs[i][1] - coeffs[i][0]) / 2, (coeffs[i][1] - coeffs[i][0]) / 2)
+                  for i in free]
+        for f_box, f_mid in zip(whole, mid, strict=True):
+            mv_ = f_mid.v + sum((J * r for J, r in zip(f_box.g, radius, strict=True)),
+                                iv.mpf(0))
+            lo, hi = max(mv_.a, f_box.v.a), min(mv_.b, f_box.v.b)
+            result.append(iv.mpf([lo, hi]))
+    else:
+        result = [f.v for f in whole]
+    return DiscreteBox(a=tuple(_endpoints(x) for x in result[:n]),
+                       c=tuple(_endpoints(x) for x in result[n:]))
+
+
 def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
             field: str = "families") -> DiscreteBox:
     """Box of ARX coefficients (a, c) containing the ZOH of every num(s)/den(s) in the box.
@@ -283,20 +305,7 @@ def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
     saved = iv.dps
     iv.dps = IV_DPS
     try:
-        coeffs, free, whole, mid, n = _mean_value(num, den, Ts, field)
-        result = []
-        if mid is not None:  # mean-value form: f(mid) + J(box) (box - mid), intersected with f(box)
-            radius = [_iv(-(coeffs[i][1] - coeffs[i][0]) / 2, (coeffs[i][1] - coeffs[i][0]) / 2)
-                      for i in free]
-            for f_box, f_mid in zip(whole, mid, strict=True):
-                mv = f_mid.v + sum((J * r for J, r in zip(f_box.g, radius, strict=True)),
-                                   iv.mpf(0))
-                lo, hi = max(mv.a, f_box.v.a), min(mv.b, f_box.v.b)
-                result.append(iv.mpf([lo, hi]))
-        else:
-            result = [f.v for f in whole]
-        return DiscreteBox(a=tuple(_endpoints(x) for x in result[:n]),
-                           c=tuple(_endpoints(x) for x in result[n:]))
+        return _box_of(_mean_value(num, den, Ts, field))
     finally:
         iv.dps = saved
 
@@ -345,36 +354,62 @@ class ZohPolytope:
         return out
 
 
+def _polytope_of(mv: _MeanValue) -> ZohPolytope:
+    """The polytope of :func:`zoh_polytope` from the interval ZOH of :func:`_mean_value`."""
+    coeffs, free, whole, mid, n = mv
+    if mid is None:  # one plant: the centre of its tiny enclosure, and the rest
+        vals = [_endpoints(f.v) for f in whole]
+        centre = tuple((lo + hi) / 2 for lo, hi in vals)
+        rem = tuple((lo - c, hi - c) for (lo, hi), c in zip(vals, centre, strict=True))
+        return ZohPolytope(n=n, centre=centre, generators=(), remainder=rem)
+    radius = [(coeffs[i][1] - coeffs[i][0]) / 2 for i in free]
+    centre_l, rem_l = [], []
+    J_m = []
+    for f_box, f_mid in zip(whole, mid, strict=True):
+        lo, hi = _endpoints(f_mid.v)
+        c = (lo + hi) / 2
+        jm = []
+        acc = f_mid.v - _iv(c, c)
+        for J_box, J_mid, r in zip(f_box.g, f_mid.g, radius, strict=True):
+            jlo, jhi = _endpoints(J_mid)
+            j = (jlo + jhi) / 2
+            jm.append(j)
+            acc = acc + (J_box - _iv(j, j)) * _iv(-r, r)
+        centre_l.append(c)
+        rem_l.append(_endpoints(acc))
+        J_m.append(jm)
+    gens = tuple(tuple(J_m[i][t] * radius[t] for i in range(len(whole)))
+                 for t in range(len(free)))
+    return ZohPolytope(n=n, centre=tuple(centre_l), generators=gens, remainder=tuple(rem_l))
+
+
 def zoh_polytope(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
                  field: str = "families") -> ZohPolytope:
     """The first-order polytope of :class:`ZohPolytope` for a box of continuous plants."""
     saved = iv.dps
     iv.dps = IV_DPS
     try:
-        coeffs, free, whole, mid, n = _mean_value(num, den, Ts, field)
-        if mid is None:  # one plant: the centre of its tiny enclosure, and the rest
-            vals = [_endpoints(f.v) for f in whole]
-            centre = tuple((lo + hi) / 2 for lo, hi in vals)
-            rem = tuple((lo - c, hi - c) for (lo, hi), c in zip(vals, centre, strict=True))
-            return ZohPolytope(n=n, centre=centre, generators=(), remainder=rem)
-        radius = [(coeffs[i][1] - coeffs[i][0]) / 2 for i in free]
-        centre_l, rem_l = [], []
-        J_m = []
-        for f_box, f_mid in zip(whole, mid, strict=True):
-            lo, hi = _endpoints(f_mid.v)
-            c = (lo + hi) / 2
-            jm = []
-            acc = f_mid.v - _iv(c, c)
-            for J_box, J_mid, r in zip(f_box.g, f_mid.g, radius, strict=True):
-                jlo, jhi = _endpoints(J_mid)
-                j = (jlo + jhi) / 2
-                jm.append(j)
-                acc = acc + (J_box - _iv(j, j)) * _iv(-r, r)
-            centre_l.append(c)
-            rem_l.append(_endpoints(acc))
-            J_m.append(jm)
-        gens = tuple(tuple(J_m[i][t] * radius[t] for i in range(len(whole)))
-                     for t in range(len(free)))
-        return ZohPolytope(n=n, centre=tuple(centre_l), generators=gens, remainder=tuple(rem_l))
+        return _polytope_of(_mean_value(num, den, Ts, field))
+    finally:
+        iv.dps = saved
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ZohEnclosure:
+    """Both enclosures of one box of continuous plants, from one interval ZOH."""
+
+    box: DiscreteBox  # as zoh_box
+    polytope: ZohPolytope  # as zoh_polytope
+
+
+def zoh_enclosure(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
+                  field: str = "families") -> ZohEnclosure:
+    """:func:`zoh_box` and :func:`zoh_polytope` of the same box, the interval ZOH (the
+    expensive part, :func:`_mean_value`) computed once for both."""
+    saved = iv.dps
+    iv.dps = IV_DPS
+    try:
+        mv = _mean_value(num, den, Ts, field)
+        return ZohEnclosure(box=_box_of(mv), polytope=_polytope_of(mv))
     finally:
         iv.dps = saved
