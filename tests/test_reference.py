@@ -72,3 +72,16 @@ def test_steps_argument():
     ref = _ref(revs=3)
     assert len(reference_signal(ref)) == ref.steps == 750
     np.testing.assert_array_equal(reference_signal(ref, steps=100), reference_signal(ref)[:100])
+
+
+def test_y_star_sup_is_sup_of_D1_ym():
+    """Y* = sup_k |(D1 y_m)(k)| from rest, against a direct convolution (the one Y* both the
+    chain and the search use)."""
+    from slidecert.analysis.model.reference import y_star_sup
+
+    ref = _ref()
+    D1 = (F(1), F("-0.4"), F("0.04"))  # the example's (1 - 0.2 z^-1)^2
+    y = reference_signal(ref)
+    direct = np.convolve([float(c) for c in D1], y)[:len(y)]
+    assert y_star_sup(D1, ref) == pytest.approx(float(np.max(np.abs(direct))), rel=1e-14)
+    assert y_star_sup((F(1),), ref) == float(np.max(np.abs(y)))  # D1 = 1: sup |y_m| exactly

@@ -25,11 +25,11 @@ from slidecert.analysis.chain import bounds as bd
 from slidecert.analysis.chain import conditions as cd
 from slidecert.analysis.chain.exponential import ExponentialBound, max_pole_modulus, prop3_bounds
 from slidecert.analysis.exact.interval import certain_sign
-from slidecert.analysis.exact.poly import Poly, poly_apply, poly_mul
+from slidecert.analysis.exact.poly import Poly, poly_mul
 from slidecert.analysis.model.diophantine import Diophantine, norm, solve_diophantine
 from slidecert.analysis.model.paper_values import printed_beside
 from slidecert.analysis.model.plant import Plant
-from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.reference import y_star_sup
 from slidecert.errors import SpecError
 
 __all__ = ["NU2_FORMS", "Certificate", "Verdict", "certify"]
@@ -274,10 +274,7 @@ def certify(spec: Any, *, method: str = "paper", nu_2_form: str = "derived",
     base[cd.mu] = mu_val
     C_l1 = cd.C_l1.subs(base)
 
-    # Y* = sup |y*|, y* = D1 y_m over the reference run
-    y_m = reference_signal(spec.reference)
-    y_star_seq = poly_apply(D1, y_m)
-    Y_star = float(np.max(np.abs(y_star_seq)))
+    Y_star = y_star_sup(D1, spec.reference)  # Y* = sup |y*|, y* = D1 y_m over the run
     base[cd.Y_star] = sp.Rational(Fraction(Y_star).numerator, Fraction(Y_star).denominator)
     base[cd.K] = _rat(design.K)
     base[cd.Phi] = _rat(design.Phi)

@@ -7,12 +7,15 @@ r̄ the mean of r over one revolution, w a raised-cosine ramp from 0 to 1 over
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
-__all__ = ["UNITS", "Reference", "reference_signal"]
+from slidecert.analysis.exact.poly import poly_apply
+
+__all__ = ["UNITS", "Reference", "reference_signal", "y_star_sup"]
 
 UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
 """Metres per unit."""
@@ -50,3 +53,9 @@ def reference_signal(ref: Reference, steps: int | None = None) -> np.ndarray:
     else:
         w = np.ones(total)
     return w * (rad - r_bar)
+
+
+def y_star_sup(D1: Sequence[Fraction], ref: Reference) -> float:
+    """Y* = sup_k |y*(k)|, y*(k) = D1(z^-1) y_m(k) over the whole run (zero initial
+    conditions), in ``ref.unit``: the one place the chain (36) and the search compute it."""
+    return float(np.max(np.abs(poly_apply(tuple(D1), reference_signal(ref)))))  # Y*

@@ -35,8 +35,7 @@ import numpy as np
 
 from slidecert.analysis.chain import bounds as bd
 from slidecert.analysis.chain.certificate import Verdict
-from slidecert.analysis.exact.poly import poly_apply
-from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.reference import y_star_sup
 from slidecert.analysis.search.boundary_layer import (
     BoundaryLayer,
     best_boundary_layer,
@@ -134,7 +133,7 @@ def search(spec: Any, *, nu_2_form: str = "derived",
     notes: list[str] = [f"best uses nu_2 {best.nu_2_ref} ({nu_2_form})"]
     notes += [f"{o.nu_2_form}: {b}" for o in res.optima for b in o.at_bound]
 
-    Y_star = float(np.max(np.abs(poly_apply(D1, reference_signal(spec.reference)))))  # Y*
+    Y_star = y_star_sup(D1, spec.reference)  # Y*
     if unc.mu is not None:
         mu = bd.to_sympy(unc.mu)
         mu_source = "spec"
