@@ -40,6 +40,7 @@ from slidecert.analysis.exact.poly import roots_z
 from slidecert.analysis.lmi.box import solve_box, vertices
 from slidecert.analysis.lmi.lure import (
     Law,
+    LureLoop,
     characteristic_polynomial,
     lure_loop,
     rho_lower_bound,
@@ -54,7 +55,7 @@ from slidecert.analysis.lmi.reference_bound import (
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.zoh import zoh
-from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_box, zoh_polytope
+from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
 from slidecert.errors import SpecError
 
 __all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi", "format_lmi"]
@@ -192,25 +193,23 @@ class _Outcome:
     method: str = ""  # "ellipsoid" (lmi_box) or "reaching" (lmi_reaching)
 
 
-def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
+def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
                  counters: list[int], thetas: list[list[Fraction]] | None = None,
                  ) -> tuple[_Outcome, Fraction]:
     """The invariant ellipsoid of the whole loop; for (28), the reaching certificate when
-    that fails (runs leaving the boundary layer).  ``thetas``: vertices of a polytope
-    inside ``box`` containing the members (default: the box's, a_n eliminated for an
-    integrator); v is affine in θ, so its bounds over the polytope are those at the vertices."""
-    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    that fails (runs leaving the boundary layer).  ``loop``: the set's deviation loop
+    (built once per set); ``thetas``: vertices of a polytope inside ``box`` containing the
+    members (default: the box's, a_n eliminated for an integrator); v is affine in θ, so
+    its bounds over the polytope are those at the vertices."""
+    na = loop.na
+    given = thetas is not None
     if thetas is None:
         thetas = integrator_vertices(box, na) if integrator else vertices(box)
         V = _v_bar(ctx, box, na)
-        cumsum = _cumsum(ctx, box, na)
     else:  # the members lie in the polytope and in the box: either bound holds, keep the better
         V = min(max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas),
                 _v_bar(ctx, box, na))
-        ends = [_cumsum(ctx, tuple((t, t) for t in th), na) for th in thetas]
-        box_lo, box_hi = _cumsum(ctx, box, na)
-        cumsum = (max(min(e[0] for e in ends), box_lo), min(max(e[1] for e in ends), box_hi))
-    res = solve_box(loop, box, V, _rho_max(ctx, thetas, na, L), thetas=thetas)
+    res = solve_box(loop, box, V, _rho_max(loop, thetas), thetas=thetas)
     if res.rechecked:
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=res.status,
@@ -220,6 +219,12 @@ def _certify_box(ctx: _Context, box: Box, na: int, L: int, integrator: bool,
         counters[1] += 1
     if ctx.law is not Law.ROBUST:
         return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
+    if given:  # the running sum of v is needed only here (the reaching certificate)
+        ends = [_cumsum(ctx, tuple((t, t) for t in th), na) for th in thetas]
+        box_lo, box_hi = _cumsum(ctx, box, na)
+        cumsum = (max(min(e[0] for e in ends), box_lo), min(max(e[1] for e in ends), box_hi))
+    else:
+        cumsum = _cumsum(ctx, box, na)
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
     reach = solve_reaching(loop, thetas, V, cumsum, integrator=integrator,
                            tiny=width <= 1e-20)
@@ -250,7 +255,7 @@ def _proved_radius(p: tuple[Fraction, ...]) -> tuple[float, Fraction | None]:
     return rho, (r if r > 1 and rho_lower_bound(p, r) else None)
 
 
-def _member_check(ctx: _Context, name: str, theta: list[Fraction], na: int, L: int,
+def _member_check(ctx: _Context, loop: LureLoop, name: str, theta: list[Fraction],
                   num: tuple[Fraction, ...] | None,
                   den: tuple[Fraction, ...] | None) -> Counterexample | None:
     """An exact proof that this member's loop is unstable, or None.
@@ -261,7 +266,6 @@ def _member_check(ctx: _Context, name: str, theta: list[Fraction], na: int, L: i
     bound.  (With only the inside loop unstable the ideal trajectory is unstable but the
     run may stay bounded: that member leaves its box inconclusive, not refuted.)
     """
-    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
     rho, r = _proved_radius(characteristic_polynomial(loop, theta))
     if r is None:
         return None
@@ -287,8 +291,7 @@ def _cumsum(ctx: _Context, box: Box, na: int) -> tuple[Fraction, Fraction]:
     return v_cumsum_range(ctx.enc, box, na)
 
 
-def _rho_max(ctx: _Context, thetas: list[list[Fraction]], na: int, L: int) -> float:
-    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+def _rho_max(loop: LureLoop, thetas: list[list[Fraction]]) -> float:
     best = 0.0
     for v in thetas:
         A = np.array([[float(x) for x in row] for row in loop.matrices(v)[0]])
@@ -327,11 +330,13 @@ def _volume(num: list[tuple[Fraction, Fraction]], den: list[tuple[Fraction, Frac
     return out
 
 
-def _process_box(ctx: _Context, name: str, na: int, L: int, integrator: bool,
+def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
                  bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
                  ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
     """One box of a family: its members' refutation check, then its certificate.
 
+    ``loop`` is the family's deviation loop, built once by :func:`_family`; the box's ZOH
+    enclosure (box and polytope) and its vertices are built here once and passed on.
     Returns (counterexample, outcome, V̄, [re-checks passed, failed]); module-level so
     that a worker process can run it.
     """
@@ -340,17 +345,18 @@ def _process_box(ctx: _Context, name: str, na: int, L: int, integrator: bool,
         if pden[0] == 0:
             continue
         tf = zoh(list(pnum), list(pden), ctx.Ts)
-        theta = _theta_of(tf.A, tf.B, tf.d, L)
-        ce = _member_check(ctx, name, theta, na, L, tuple(pnum), tuple(pden))
+        theta = _theta_of(tf.A, tf.B, tf.d, loop.L)
+        ce = _member_check(ctx, loop, name, theta, tuple(pnum), tuple(pden))
         if ce is not None:
             return ce, None, Fraction(0), counters
-    box = zoh_box(bnum, bden, ctx.Ts, field=name).theta
+    enclosure = zoh_enclosure(bnum, bden, ctx.Ts, field=name)
+    box = enclosure.box.theta
     thetas = None
     if any(lo != hi for lo, hi in bnum + bden):  # the first-order polytope keeps the
         # correlation of the coefficients through the physical parameters: the box's
         # corners are plants no member is near (e.g. a's from one T2, c's from another)
-        thetas = zoh_polytope(bnum, bden, ctx.Ts, field=name).vertices(integrator=integrator)
-    res, V = _certify_box(ctx, box, na, L, integrator, counters, thetas)
+        thetas = enclosure.polytope.vertices(integrator=integrator)
+    res, V = _certify_box(ctx, loop, box, integrator, counters, thetas)
     return None, res, V, counters
 
 
@@ -406,12 +412,13 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     processed = 0
     notes: list[str] = []
     mapper = mapper if mapper is not None else _Mapper()
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)  # once for every box
 
     def process_all(boxes: list[Cbox]) -> list[tuple[Counterexample | None, Any, Fraction]]:
         nonlocal processed
         processed += len(boxes)
         out = []
-        for ce, res, V, cnt in mapper.map(_process_box, [(ctx, name, na, L, integrator, b, d)
+        for ce, res, V, cnt in mapper.map(_process_box, [(ctx, name, loop, integrator, b, d)
                                                          for b, d in boxes]):
             counters[0] += cnt[0]
             counters[1] += cnt[1]
@@ -490,13 +497,14 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int])
     na, L = plant.n, plant.n + plant.d - 1 + 0
     L = max(L, plant.d + plant.m)
     theta = _theta_of(plant.A, plant.B, plant.d, L)
-    ce = _member_check(ctx, name, theta, na, L, None, None)
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)
+    ce = _member_check(ctx, loop, name, theta, None, None)
     if ce is not None:
         return SetResult(name=name, kind="plant", verdict=Verdict.REFUTED, certified=0,
                          refuted=1, inconclusive=0, s_ultimate=None, tracking_error=None,
                          V_bar=None, counterexample=ce)
     box = tuple((t, t) for t in theta)
-    res, V = _certify_box(ctx, box, na, L, sum(plant.A, Fraction(0)) == 0, counters)
+    res, V = _certify_box(ctx, loop, box, sum(plant.A, Fraction(0)) == 0, counters)
     if res.rechecked:
         return SetResult(name=name, kind="plant", verdict=Verdict.CERTIFIED, certified=1,
                          refuted=0, inconclusive=0, s_ultimate=res.s_bound,
