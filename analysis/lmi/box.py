@@ -42,6 +42,8 @@ from slidecert.analysis.exact.linalg import (
     quad_form,
     sqrt_upper,
 )
+from slidecert.analysis.lmi import budget
+from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import Law, LureLoop
 
 __all__ = ["MARGIN", "BoxLmi", "solve_box", "state_scale", "vertices"]
@@ -144,8 +146,9 @@ def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
     return prob, alpha, Qz, Y, S, T
 
 
-def _solve(built, alpha_value: float):  # type: ignore[no-untyped-def]
-    """Solve the built SDP for one α; an optimal or almost optimal status gives a candidate."""
+def _solve(built, alpha_value: float, deadline: Deadline | None = None):  # type: ignore[no-untyped-def]
+    """Solve the built SDP for one α; an optimal or almost optimal status gives a candidate.
+    The solver gets the time left before ``deadline`` (it then stops: "user_limit")."""
     import cvxpy as cp
 
     prob, alpha, Qz, Y, S, T = built
@@ -153,7 +156,7 @@ def _solve(built, alpha_value: float):  # type: ignore[no-untyped-def]
     try:
         with warnings.catch_warnings():  # "inaccurate" is a status, judged below
             warnings.simplefilter("ignore")
-            prob.solve(solver=cp.CLARABEL)
+            prob.solve(solver=cp.CLARABEL, **budget.solver_options(deadline))
     except cp.error.SolverError:
         return "solver_error", None, None, None
     if prob.status not in _CANDIDATE or Qz.value is None:
@@ -212,13 +215,16 @@ def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
 
 
 def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: Fraction,
-              rho_max: float, *, thetas: list[list[Fraction]] | None = None) -> BoxLmi:
+              rho_max: float, *, thetas: list[list[Fraction]] | None = None,
+              deadline: Deadline | None = None) -> BoxLmi:
     """Search α in (ρ_max², 1), solve the vertex SDP, rationalize and re-check exactly.
 
     ``rho_max`` is the largest spectral radius of A(θ) over the vertices (floats); the
     S-procedure needs α > ρ(A(θ))² at every vertex.  ``thetas``: the vertices of a
     polytope containing the members, used instead of the box's (e.g. with a_n eliminated
     for plants with an integrator, :func:`slidecert.analysis.lmi.reaching.integrator_vertices`).
+    ``deadline``: checked before every solve and exact re-check; once it has passed the
+    box is left undecided with status :data:`slidecert.analysis.lmi.budget.STATUS`.
     """
     exact_vertices = vertices(box) if thetas is None else thetas
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
@@ -244,29 +250,38 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
         S = Fraction(Sv) if Sv is not None else None
         return (alpha_r, Q) if _exact_check(loop, exact_vertices, V_bar, alpha_r, Q, Y, S) else None
 
+    stopped = BoxLmi(solved=False, rechecked=False, status=budget.STATUS, V_bar=V_bar)
     candidates = []
     for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
+        if budget.expired(deadline):
+            return stopped
         alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
-        st, Qx, Yx, Sv = _solve(built(MARGIN), alpha)
+        st, Qx, Yx, Sv = _solve(built(MARGIN), alpha, deadline)
         if st in _CANDIDATE and Qx is not None:
             candidates.append((float(Qx[0, 0]), alpha, Qx, Yx, Sv))
         elif not candidates:
             status = st
     candidates.sort(key=lambda c: c[0])
     for _, alpha_f, Qx, Yx, Sv in candidates[:_RECHECKS]:
+        if budget.expired(deadline):
+            return stopped
         found = exact(alpha_f, Qx, Yx, Sv)
         # rounding broke it: the same α with a stricter float LMI (the solver's tolerance is
         # relative, Q's entries are not of one size)
         for margin in _STRICTER:
             if found is not None:
                 break
-            st, Qx, Yx, Sv = _solve(built(margin), alpha_f)
+            if budget.expired(deadline):
+                return stopped
+            st, Qx, Yx, Sv = _solve(built(margin), alpha_f, deadline)
             if st in _CANDIDATE and Qx is not None:
                 found = exact(alpha_f, Qx, Yx, Sv)
         if found is not None:
             break
         status = "exact re-check failed"
     if found is None:
+        if budget.expired(deadline):  # the solver stopped at the deadline ("user_limit")
+            return stopped
         return BoxLmi(solved=status == "exact re-check failed", rechecked=False, status=status,
                       V_bar=V_bar)
     alpha_r, Q = found

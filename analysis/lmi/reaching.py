@@ -66,7 +66,9 @@ from slidecert.analysis.exact.linalg import (
     quad_form,
     sqrt_upper,
 )
+from slidecert.analysis.lmi import budget
 from slidecert.analysis.lmi.box import MARGIN, state_scale, vertices
+from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import LureLoop
 
 __all__ = ["ReachingResult", "integrator_vertices", "outside_loop", "reduced_vertices",
@@ -320,13 +322,15 @@ def reduced_vertices(loop: LureLoop, thetas: list[list[Fraction]], *, integrator
 
 def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
                    cumsum: tuple[Fraction, Fraction], *, integrator: bool,
-                   tiny: bool = False) -> ReachingResult:
+                   tiny: bool = False, deadline: Deadline | None = None) -> ReachingResult:
     """The reaching certificate for the box whose exact vertices are ``thetas``.
 
     ``integrator``: every member has A_t(1) = 0 and ``thetas`` satisfy it
     (:func:`integrator_vertices`); otherwise the whole-state variant is tried.
     ``cumsum`` = (lo, hi) encloses Σ_{j<k} v(j) over the run and the box.  ``tiny``: the float
     SDP is posed at the vertices' centre only (the exact re-check still takes them all).
+    ``deadline``: checked before every solve and exact re-check; once it has passed the
+    result is not a certificate, with status :data:`slidecert.analysis.lmi.budget.STATUS`.
     """
     import cvxpy as cp
 
@@ -370,18 +374,23 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     status, found = "infeasible", None
     T = _balance(fverts, float(V_bar), float(K))
     Tq = [[Fraction(float(x)) for x in row] for row in T]
+    stopped = ReachingResult(rechecked=False, solved=False, mode=mode, status=budget.STATUS)
     for margin in _MARGINS:
+        if budget.expired(deadline):
+            return stopped
         built = _build(fverts, float(V_bar), float(K), e0, None if pull is None else float(pull),
                        float(sigma_min) or None, T, margin)
         prob, alpha, Qv, beta = built
         cands = []
         for t in np.geomspace(0.6, 0.003, _ALPHA_STEPS):
+            if budget.expired(deadline):
+                return stopped
             a = float(Fraction(1 - t * (1 - rho ** 2)).limit_denominator(10 ** 6))
             alpha.value = a
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    prob.solve(solver=cp.CLARABEL)
+                    prob.solve(solver=cp.CLARABEL, **budget.solver_options(deadline))
             except cp.error.SolverError:
                 status = "solver_error"
                 continue
@@ -391,6 +400,8 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
                 status = str(prob.status)
         cands.sort(key=lambda c: c[0])
         for _, a, Qf, bf in cands[:_RECHECKS]:
+            if budget.expired(deadline):
+                return stopped
             Qp = [[Fraction(float(x)) for x in row] for row in (Qf + Qf.T) / 2]
             Q = mat_mul(mat_mul(Tq, Qp), [list(r) for r in zip(*Tq, strict=True)])
             bet = [max(Fraction(float(b)), Fraction(0)) for b in bf]
@@ -401,6 +412,8 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
         if found is not None:
             break
     if found is None:
+        if budget.expired(deadline):  # the solver stopped at the deadline ("user_limit")
+            return stopped
         return ReachingResult(rechecked=False, solved=status == "exact re-check failed",
                               status=status, mode=mode)
     Q, alpha_r, beta_r = found

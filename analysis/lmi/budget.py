@@ -1,0 +1,80 @@
+"""The wall-time budget of ``certify --method lmi``: one deadline on the monotonic clock.
+
+The branch and bound of :mod:`slidecert.analysis.lmi.certificate` checks the deadline
+before each box and each level, and the box solvers (:mod:`slidecert.analysis.lmi.box`,
+:mod:`slidecert.analysis.lmi.reaching`) check it before each SDP solve and each exact
+re-check and hand the time left to Clarabel (its ``time_limit`` setting), so one slow box
+overruns the budget by at most one cvxpy canonicalisation and one exact re-check.  Worker
+processes still running at the deadline are stopped (:class:`certificate._Mapper`).  A box
+stopped this way is undecided, never certified; its status is :data:`STATUS`.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import time
+from dataclasses import dataclass
+
+from slidecert.errors import SpecError
+
+__all__ = ["STATUS", "TIME_LIMIT", "Deadline", "check_time_limit"]
+
+TIME_LIMIT = 600.0
+"""Default budget in seconds of ``certify --method lmi`` (the whole spec, one law).  The
+example spec takes 51 s (24) and 101 s (28) wall with two workers on a quiet 2-core
+machine, and about three times that under load: 600 s lets it finish with margin, and
+still ends a run on a family that needs far more (a 3rd-order family with 4 free
+coefficients took 1028 s) in ten minutes."""
+
+STATUS = "time limit"
+"""Status of a box (and reason of a set) stopped by the budget."""
+
+_MIN_SOLVER_SECONDS = 0.01
+"""Time handed to the solver when the deadline is (almost) reached: it stops at once."""
+
+
+def check_time_limit(value: object, field: str = "time_limit") -> float:
+    """The budget in seconds, a finite real > 0; else a SpecError naming ``field``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise SpecError(field, f"time_limit={value!r} is not a number of seconds")
+    seconds = float(value)
+    if not math.isfinite(seconds) or seconds <= 0:
+        raise SpecError(field, f"time_limit={value!r} must be a finite number of seconds > 0 "
+                        "(the wall-time budget of certify --method lmi)")
+    return seconds
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Deadline:
+    """A budget of ``seconds`` that runs out at ``at`` (``time.monotonic()``, which is
+    system-wide on Linux, so a forked worker process reads the same clock)."""
+
+    seconds: float
+    at: float
+
+    @classmethod
+    def after(cls, seconds: float) -> Deadline:
+        return cls(seconds=seconds, at=time.monotonic() + seconds)
+
+    def remaining(self) -> float:
+        return self.at - time.monotonic()
+
+    def expired(self) -> bool:
+        return self.remaining() <= 0
+
+    def note(self) -> str:
+        return (f"{STATUS} of {self.seconds:g} s reached: the branch and bound stopped, the "
+                "boxes it had not decided are inconclusive")
+
+
+def expired(deadline: Deadline | None) -> bool:
+    """True when there is a deadline and it has passed."""
+    return deadline is not None and deadline.expired()
+
+
+def solver_options(deadline: Deadline | None) -> dict[str, float]:
+    """Clarabel's ``time_limit`` for the time left (no option without a deadline)."""
+    if deadline is None:
+        return {}
+    return {"time_limit": max(deadline.remaining(), _MIN_SOLVER_SECONDS)}
