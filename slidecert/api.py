@@ -25,26 +25,28 @@ def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
 @overload
 def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
-            with_audit: bool = True, max_boxes: int | None = None) -> Certificate: ...
+            with_audit: bool = True, max_boxes: int | None = None,
+            time_limit: float | None = None) -> Certificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: Literal["lmi"], nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
-            with_audit: bool = True, max_boxes: int | None = None) -> LmiCertificate: ...
+            with_audit: bool = True, max_boxes: int | None = None,
+            time_limit: float | None = None) -> LmiCertificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
-            with_audit: bool = True,
-            max_boxes: int | None = None) -> Certificate | LmiCertificate: ...
+            with_audit: bool = True, max_boxes: int | None = None,
+            time_limit: float | None = None) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: str = "robust",
             with_audit: bool = True, max_boxes: int | None = None,
-            ) -> Certificate | LmiCertificate:
+            time_limit: float | None = None) -> Certificate | LmiCertificate:
     """The certificate of ``spec``; with the audit, the verdicts of the claims it rests on.
 
     Parameters
@@ -64,14 +66,20 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         Attach the audit's verdict of each claim in ``rests_on`` (memoised on disk by
         :mod:`slidecert.audit_cache`; the first call decides them, about 10 s).
     max_boxes
-        For ``method="lmi"``: the branch-and-bound budget of boxes per family.
+        For ``method="lmi"``: the branch-and-bound budget of boxes per family (default
+        :data:`slidecert.analysis.lmi.certificate.MAX_BOXES`).
+    time_limit
+        For ``method="lmi"``: the wall-time budget in seconds, finite and > 0 (default
+        :data:`slidecert.analysis.lmi.budget.TIME_LIMIT`, 600 s); when it runs out the
+        result is ``inconclusive`` with the boxes decided so far and ``time_limit_reached``.
+        A bad value raises SpecError.
     """
     if method == "lmi":
-        from slidecert.analysis.lmi.certificate import certify_lmi
+        from slidecert.analysis.lmi.certificate import MAX_BOXES, TIME_LIMIT, certify_lmi
 
-        if max_boxes is None:
-            return certify_lmi(spec, controller=controller)
-        return certify_lmi(spec, controller=controller, max_boxes=max_boxes)
+        return certify_lmi(spec, controller=controller,
+                           max_boxes=MAX_BOXES if max_boxes is None else max_boxes,
+                           time_limit=TIME_LIMIT if time_limit is None else time_limit)
     from slidecert.analysis.chain.certificate import certify as _certify
 
     cert = _certify(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)

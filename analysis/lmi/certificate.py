@@ -20,7 +20,12 @@ continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``
    boundary layer, (50), and far outside it), shown exactly by a Jury test on the scaled
    characteristic polynomial, refute the set; such a member is the counterexample;
 5. otherwise the box is split along its widest (relative) coefficient, up to a budget of
-   boxes; boxes left are ``inconclusive``.
+   boxes (``max_boxes`` per family, each box solved at most once) and a wall-time budget
+   (``time_limit`` for the whole spec, :mod:`slidecert.analysis.lmi.budget`); boxes left
+   are ``inconclusive``.  When the time runs out the boxes decided so far are kept, the
+   rest are inconclusive and the set says ``time limit`` (a set whose every box was
+   already certified stays certified: only its refinement, which tightens the bound,
+   stopped).
 
 A set is certified when all its boxes are, refuted when one member is a counterexample,
 inconclusive otherwise; the spec's verdict is refuted if one set is, certified if all are.
@@ -37,7 +42,9 @@ import numpy as np
 
 from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.exact.poly import roots_z
+from slidecert.analysis.lmi import budget
 from slidecert.analysis.lmi.box import solve_box, vertices
+from slidecert.analysis.lmi.budget import TIME_LIMIT, Deadline
 from slidecert.analysis.lmi.lure import (
     Law,
     LureLoop,
@@ -58,7 +65,8 @@ from slidecert.analysis.model.zoh import zoh
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
 from slidecert.errors import SpecError
 
-__all__ = ["Counterexample", "LmiCertificate", "SetResult", "certify_lmi", "format_lmi"]
+__all__ = ["TIME_LIMIT", "Counterexample", "LmiCertificate", "SetResult", "certify_lmi",
+           "format_lmi"]
 
 V_FLOOR = 1e-4
 """Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
@@ -66,6 +74,9 @@ MAX_BOXES = 64
 """Default budget of boxes per family in the branch and bound."""
 REFINE = 8
 """Default number of refinement splits of the loosest certified box (tightens the bound)."""
+_GRACE = 1.0
+"""Seconds past the deadline the parent waits for boxes in worker processes (each stops
+itself at its next solve) before it stops the processes."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -97,6 +108,7 @@ class SetResult:
     counterexample: Counterexample | None
     notes: tuple[str, ...] = ()
     certified_by: dict[str, int] = field(default_factory=dict)  # boxes per certificate kind
+    time_limit_reached: bool = False  # the wall-time budget stopped this set's boxes
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -111,6 +123,8 @@ class LmiCertificate:
     exact_rechecked: int  # certified boxes, each re-checked exactly
     exact_failed: int  # boxes whose float solution did not survive the exact re-check
     notes: tuple[str, ...] = field(default=())
+    time_limit: float | None = None  # the wall-time budget in seconds
+    time_limit_reached: bool = False  # ... and it stopped the branch and bound of some set
 
     @property
     def boxes(self) -> dict[str, int]:
@@ -156,8 +170,11 @@ class LmiCertificate:
                       "certified_by": dict(s.certified_by),
                       "counterexample": None if s.counterexample is None
                       else _ce_data(s.counterexample),
-                      "notes": list(s.notes)} for s in self.sets],
+                      "notes": list(s.notes),
+                      "time_limit_reached": s.time_limit_reached} for s in self.sets],
             "notes": list(self.notes),
+            "time_limit": self.time_limit,
+            "time_limit_reached": self.time_limit_reached,
         }
 
 
@@ -192,15 +209,24 @@ class _Outcome:
     s_bound: Fraction | None = None
     method: str = ""  # "ellipsoid" (lmi_box) or "reaching" (lmi_reaching)
 
+    @property
+    def stopped(self) -> bool:
+        """Left undecided by the wall-time budget."""
+        return self.status == budget.STATUS
+
+
+_STOPPED = _Outcome(rechecked=False, solved=False, status=budget.STATUS)
+
 
 def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
                  counters: list[int], thetas: list[list[Fraction]] | None = None,
-                 ) -> tuple[_Outcome, Fraction]:
+                 deadline: Deadline | None = None) -> tuple[_Outcome, Fraction]:
     """The invariant ellipsoid of the whole loop; for (28), the reaching certificate when
     that fails (runs leaving the boundary layer).  ``loop``: the set's deviation loop
     (built once per set); ``thetas``: vertices of a polytope inside ``box`` containing the
     members (default: the box's, a_n eliminated for an integrator); v is affine in θ, so
-    its bounds over the polytope are those at the vertices."""
+    its bounds over the polytope are those at the vertices.  ``deadline``: past it, the
+    box is left undecided (:data:`_STOPPED`)."""
     na = loop.na
     given = thetas is not None
     if thetas is None:
@@ -209,7 +235,7 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
     else:  # the members lie in the polytope and in the box: either bound holds, keep the better
         V = min(max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas),
                 _v_bar(ctx, box, na))
-    res = solve_box(loop, box, V, _rho_max(loop, thetas), thetas=thetas)
+    res = solve_box(loop, box, V, _rho_max(loop, thetas), thetas=thetas, deadline=deadline)
     if res.rechecked:
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=res.status,
@@ -217,6 +243,8 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
                         method="ellipsoid"), V
     if res.solved:
         counters[1] += 1
+    if res.status == budget.STATUS or budget.expired(deadline):
+        return _STOPPED, V
     if ctx.law is not Law.ROBUST:
         return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
     if given:  # the running sum of v is needed only here (the reaching certificate)
@@ -227,7 +255,7 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
         cumsum = _cumsum(ctx, box, na)
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
     reach = solve_reaching(loop, thetas, V, cumsum, integrator=integrator,
-                           tiny=width <= 1e-20)
+                           tiny=width <= 1e-20, deadline=deadline)
     if reach.rechecked:
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=reach.status,
@@ -235,6 +263,8 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
                         method="reaching"), V
     if reach.solved:
         counters[1] += 1
+    if reach.status == budget.STATUS:
+        return _STOPPED, V
     return _Outcome(rechecked=False, solved=res.solved or reach.solved,
                     status=f"{res.status}; reaching: {reach.status}"), V
 
@@ -332,15 +362,18 @@ def _volume(num: list[tuple[Fraction, Fraction]], den: list[tuple[Fraction, Frac
 
 def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
                  bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+                 deadline: Deadline | None = None,
                  ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
     """One box of a family: its members' refutation check, then its certificate.
 
     ``loop`` is the family's deviation loop, built once by :func:`_family`; the box's ZOH
     enclosure (box and polytope) and its vertices are built here once and passed on.
     Returns (counterexample, outcome, V̄, [re-checks passed, failed]); module-level so
-    that a worker process can run it.
+    that a worker process can run it.  Past ``deadline`` the outcome is :data:`_STOPPED`.
     """
     counters = [0, 0]
+    if budget.expired(deadline):
+        return None, _STOPPED, Fraction(0), counters
     for pnum, pden in _corners(bnum, bden):
         if pden[0] == 0:
             continue
@@ -349,6 +382,8 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
         ce = _member_check(ctx, loop, name, theta, tuple(pnum), tuple(pden))
         if ce is not None:
             return ce, None, Fraction(0), counters
+    if budget.expired(deadline):
+        return None, _STOPPED, Fraction(0), counters
     enclosure = zoh_enclosure(bnum, bden, ctx.Ts, field=name)
     box = enclosure.box.theta
     thetas = None
@@ -356,7 +391,7 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
         # correlation of the coefficients through the physical parameters: the box's
         # corners are plants no member is near (e.g. a's from one T2, c's from another)
         thetas = enclosure.polytope.vertices(integrator=integrator)
-    res, V = _certify_box(ctx, loop, box, integrator, counters, thetas)
+    res, V = _certify_box(ctx, loop, box, integrator, counters, thetas, deadline)
     return None, res, V, counters
 
 
@@ -369,7 +404,10 @@ def _ignore_sigint() -> None:
 class _Mapper:
     """Boxes processed in worker processes (``SLIDECERT_WORKERS``, default the CPU count,
     at most 4; 1 = in this process; forked where the platform can).  Each box is
-    independent and deterministic, so the results are those of a serial run, in order."""
+    independent and deterministic, so the results are those of a serial run, in order.
+
+    With a deadline, a box not back :data:`_GRACE` s after it is None (undecided) and the
+    worker processes are stopped (terminated), so none keeps running past the budget."""
 
     def __init__(self) -> None:
         import os
@@ -378,38 +416,54 @@ class _Mapper:
         self.workers = int(env) if env.isdigit() and int(env) > 0 else min(4, os.cpu_count() or 1)
         self._pool: Any = None
 
-    def map(self, fn: Any, items: list[tuple[Any, ...]]) -> list[Any]:
-        if self.workers <= 1 or len(items) < 2:
+    def map(self, fn: Any, items: list[tuple[Any, ...]],
+            deadline: Deadline | None = None) -> list[Any]:
+        if self.workers <= 1 or len(items) < 2:  # fn itself stops at the deadline
             return [fn(*it) for it in items]
         if self._pool is None:
             import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
 
             # fork where there is one (Linux): a spawned worker re-imports the caller's
             # __main__, which breaks any script that calls certify_lmi at top level
             methods = multiprocessing.get_all_start_methods()
             ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                             initializer=_ignore_sigint)
-        futures = [self._pool.submit(fn, *it) for it in items]
-        return [f.result() for f in futures]
+            self._pool = ctx.Pool(processes=self.workers, initializer=_ignore_sigint)
+        pending = [self._pool.apply_async(fn, it) for it in items]
+        out: list[Any] = []
+        for i, r in enumerate(pending):
+            r.wait(None if deadline is None else max(deadline.remaining(), 0.0) + _GRACE)
+            if not r.ready():  # past the deadline: keep what is back, stop the rest
+                out += [q.get() if q.ready() else None for q in pending[i:]]
+                self.close(terminate=True)
+                return out
+            out.append(r.get())
+        return out
 
-    def close(self) -> None:
+    def close(self, *, terminate: bool = False) -> None:
+        """Stop the worker processes: after their boxes, or at once (``terminate``)."""
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+            pool, self._pool = self._pool, None
+            if terminate:
+                pool.terminate()
+            else:
+                pool.close()
+            pool.join()
 
 
 def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             den: list[tuple[Fraction, Fraction]], kind: str, max_boxes: int,
-            counters: list[int], refine: int = 0, mapper: _Mapper | None = None) -> SetResult:
+            counters: list[int], refine: int = 0, mapper: _Mapper | None = None,
+            deadline: Deadline | None = None) -> SetResult:
     """Branch and bound over the continuous box (breadth first, a level at a time); then
-    refine the loosest certified boxes."""
+    refine the loosest certified boxes.  At most ``max_boxes`` boxes are solved (at
+    least the whole box); past ``deadline`` no box is started or split, the boxes decided
+    are kept and the rest are inconclusive."""
     n = len(den) - 1
     na, L = n, n
     integrator = den[-1] == (0, 0)  # every member has a pole at s = 0, so A_t(1) = 0
     Cbox = tuple[list[tuple[Fraction, Fraction]], list[tuple[Fraction, Fraction]]]
     processed = 0
+    stopped = False  # the deadline stopped a box or the search
     notes: list[str] = []
     mapper = mapper if mapper is not None else _Mapper()
     loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)  # once for every box
@@ -417,9 +471,13 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     def process_all(boxes: list[Cbox]) -> list[tuple[Counterexample | None, Any, Fraction]]:
         nonlocal processed
         processed += len(boxes)
-        out = []
-        for ce, res, V, cnt in mapper.map(_process_box, [(ctx, name, loop, integrator, b, d)
-                                                         for b, d in boxes]):
+        out: list[tuple[Counterexample | None, Any, Fraction]] = []
+        for r in mapper.map(_process_box, [(ctx, name, loop, integrator, b, d, deadline)
+                                           for b, d in boxes], deadline):
+            if r is None:  # its worker was stopped at the deadline
+                out.append((None, _STOPPED, Fraction(0)))
+                continue
+            ce, res, V, cnt = r
             counters[0] += cnt[0]
             counters[1] += cnt[1]
             out.append((ce, res, V))
@@ -429,6 +487,10 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     leaves: list[tuple[Cbox, Any, Fraction, bool]] = []  # (box, result, V, refinable)
     undecided: list[Cbox] = []
     while queue:
+        if budget.expired(deadline):  # no box of this level is started
+            stopped = True
+            undecided += queue
+            break
         level, queue = queue, []
         for k, ((bnum, bden), (ce, res, V)) in enumerate(zip(level, process_all(level), strict=True)):
             if ce is not None:
@@ -438,9 +500,14 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
                                  certified=len(leaves), refuted=1,
                                  inconclusive=len(undecided) + len(level) - k - 1 + len(queue),
                                  s_ultimate=None, tracking_error=None, V_bar=None,
-                                 counterexample=ce, notes=tuple(notes))
+                                 counterexample=ce, notes=tuple(notes),
+                                 time_limit_reached=stopped)
             if res.rechecked:
                 leaves.append(((bnum, bden), res, V, True))
+                continue
+            if res.stopped or budget.expired(deadline):  # undecided, and not split
+                stopped = True
+                undecided.append((bnum, bden))
                 continue
             splittable = any(lo != hi for lo, hi in bnum + bden)
             # the budget of a serial run: boxes processed (this whole level included) plus
@@ -454,6 +521,11 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     # the parent's certificate stays valid if a child fails
     refined = 0
     while not undecided and processed + 2 <= max_boxes and refined < refine:
+        if budget.expired(deadline):
+            stopped = True
+            notes.append("the time limit stopped the refinement (every box was already "
+                         "certified; the bound is that of the boxes refined so far)")
+            break
         refined += 1
         refinable = [i for i, leaf in enumerate(leaves) if leaf[3]]
         if not refinable:
@@ -470,6 +542,9 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             leaves[i:i + 1] = [(child, res, V, True) for child, _, res, V in kids]
         else:
             leaves[i] = ((bnum, bden), parent, Vp, False)
+    if stopped and undecided:
+        assert deadline is not None
+        notes.append(deadline.note())
     total = _volume(num, den)
     covered = sum((_volume(*leaf[0]) for leaf in leaves), Fraction(0))
     if undecided:
@@ -489,10 +564,12 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     return SetResult(name=name, kind=kind, verdict=verdict, certified=len(leaves), refuted=0,
                      inconclusive=len(undecided), s_ultimate=s_max if ok else None,
                      tracking_error=e_max if ok else None, V_bar=v_max, counterexample=None,
-                     notes=tuple(dict.fromkeys(notes)), certified_by=by)
+                     notes=tuple(dict.fromkeys(notes)), certified_by=by,
+                     time_limit_reached=stopped)
 
 
-def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int]) -> SetResult:
+def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
+                    deadline: Deadline | None = None) -> SetResult:
     """An explicit plant given by exact discrete coefficients: a one-point box."""
     na, L = plant.n, plant.n + plant.d - 1 + 0
     L = max(L, plant.d + plant.m)
@@ -504,7 +581,15 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int])
                          refuted=1, inconclusive=0, s_ultimate=None, tracking_error=None,
                          V_bar=None, counterexample=ce)
     box = tuple((t, t) for t in theta)
-    res, V = _certify_box(ctx, loop, box, sum(plant.A, Fraction(0)) == 0, counters)
+    res, V = ((_STOPPED, Fraction(0)) if budget.expired(deadline) else
+              _certify_box(ctx, loop, box, sum(plant.A, Fraction(0)) == 0, counters,
+                           deadline=deadline))
+    if res.stopped:
+        assert deadline is not None
+        return SetResult(name=name, kind="plant", verdict=Verdict.INCONCLUSIVE, certified=0,
+                         refuted=0, inconclusive=1, s_ultimate=None, tracking_error=None,
+                         V_bar=None, counterexample=None, notes=(deadline.note(),),
+                         time_limit_reached=True)
     if res.rechecked:
         return SetResult(name=name, kind="plant", verdict=Verdict.CERTIFIED, certified=1,
                          refuted=0, inconclusive=0, s_ultimate=res.s_bound,
@@ -517,8 +602,18 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int])
 
 def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_BOXES,
                 refine: int = REFINE, include_plants: bool = True,
-                include_families: bool = True) -> LmiCertificate:
-    """The LMI certificate of every true plant and family of ``spec`` for one law."""
+                include_families: bool = True, time_limit: float = TIME_LIMIT) -> LmiCertificate:
+    """The LMI certificate of every true plant and family of ``spec`` for one law.
+
+    ``max_boxes``: boxes solved per family (>= 1); ``time_limit``: the wall-time budget in
+    seconds of the whole call (finite, > 0; default :data:`TIME_LIMIT`): when it runs out
+    the branch and bound stops, the boxes decided so far are kept, the others are
+    inconclusive and the sets stopped say so (``time_limit_reached``, a note).
+    """
+    deadline = Deadline.after(budget.check_time_limit(time_limit))
+    if isinstance(max_boxes, bool) or not isinstance(max_boxes, int) or max_boxes < 1:
+        raise SpecError("max_boxes", f"max_boxes={max_boxes!r} must be an integer >= 1 "
+                        "(boxes solved per family)")
     try:
         law = Law(controller)
     except ValueError:
@@ -538,15 +633,19 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
             pl = tp.plant
             if pl.continuous_num is not None and pl.continuous_den is not None:
                 sets.append(_family(ctx, tp.name, [(c, c) for c in pl.continuous_num],
-                                    [(c, c) for c in pl.continuous_den], "plant", 1, counters))
+                                    [(c, c) for c in pl.continuous_den], "plant", 1, counters,
+                                    deadline=deadline))
             else:
-                sets.append(_discrete_plant(ctx, tp.name, pl, counters))
+                sets.append(_discrete_plant(ctx, tp.name, pl, counters, deadline))
     if include_families:
         mapper = _Mapper()
         try:
             for fam in spec.families:
                 sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), "family",
-                                    max_boxes, counters, refine, mapper))
+                                    max_boxes, counters, refine, mapper, deadline))
+        except BaseException:  # (Ctrl-C included) no worker keeps running
+            mapper.close(terminate=True)
+            raise
         finally:
             mapper.close()
     if any(s.verdict is Verdict.REFUTED for s in sets):
@@ -563,10 +662,14 @@ def certify_lmi(spec: Any, *, controller: str = "robust", max_boxes: int = MAX_B
                      "sgn s, (43)): the global sector fails; the region |s - G x| <= Phi is used, "
                      "and a box it cannot certify gets the reaching certificate (an ellipsoid "
                      "for the loop without its offset mode, and the pull K sgn s on the offset)")
+    reached = any(s.time_limit_reached for s in sets)
+    if reached:
+        notes.append(deadline.note())
     return LmiCertificate(method="lmi", controller=law.value, verdict=verdict,
                           unit=spec.reference.unit, sets=tuple(sets),
                           exact_rechecked=counters[0], exact_failed=counters[1],
-                          notes=tuple(notes))
+                          notes=tuple(notes), time_limit=deadline.seconds,
+                          time_limit_reached=reached)
 
 
 def format_lmi(cert: LmiCertificate) -> str:
@@ -604,5 +707,8 @@ def format_lmi(cert: LmiCertificate) -> str:
     for note in cert.notes:
         lines.append(f"note: {note}")
     lines.append("")
-    lines.append(f"verdict: {cert.verdict.value}")
+    stopped = [s.name for s in cert.sets if s.time_limit_reached]
+    lines.append(f"verdict: {cert.verdict.value}" + (
+        f" ({budget.STATUS} of {cert.time_limit:g} s reached in: {', '.join(stopped)})"
+        if stopped and cert.time_limit is not None else ""))
     return "\n".join(lines)

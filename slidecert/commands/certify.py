@@ -21,6 +21,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-boxes", type=int, default=None,
                    help="for --method lmi: budget of boxes per family in the branch and bound "
                         "(default 64; the example's family needs about 200 with --controller robust)")
+    p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
+                   help="for --method lmi: wall-time budget of the whole run (default 600); "
+                        "when it runs out the branch and bound stops and the result is "
+                        "inconclusive, with the boxes decided so far")
     p.add_argument("--no-audit", action="store_true",
                    help="do not attach the audit's verdicts of the claims the chain rests on")
     p.add_argument("--sigma-p", type=str, default=None,
@@ -122,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
             raise SpecError("--sigma-p", f"sigma_p={args.sigma_p} must lie in (0, 1) "
                             "(Proposition 3)")
     # an option of the other method would be silently ignored: say so instead
-    wrong = ([("--controller", args.controller), ("--max-boxes", args.max_boxes)]
+    wrong = ([("--controller", args.controller), ("--max-boxes", args.max_boxes),
+              ("--time-limit", args.time_limit)]
              if args.method == "paper" else
              [("--sigma-p", args.sigma_p), ("--nu2-form", args.nu2_form),
               ("--no-audit", "" if args.no_audit else None)])
@@ -132,12 +137,15 @@ def run(args: argparse.Namespace) -> int:
             raise SpecError(option, f"applies to --method {other} only (the {args.method} "
                             f"method would ignore {option} {value}".rstrip() + ")")
     if args.method == "lmi":
+        from slidecert.analysis.lmi.budget import check_time_limit
         from slidecert.analysis.lmi.certificate import format_lmi
 
         if args.max_boxes is not None and args.max_boxes < 1:
             raise SpecError("--max-boxes", f"max_boxes={args.max_boxes} must be >= 1")
+        if args.time_limit is not None:
+            check_time_limit(args.time_limit, "--time-limit")
         lmi = api.certify(spec, method="lmi", controller=args.controller or "robust",
-                          max_boxes=args.max_boxes)
+                          max_boxes=args.max_boxes, time_limit=args.time_limit)
         sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
         return 0 if lmi.verdict is Verdict.CERTIFIED else 1
     try:
