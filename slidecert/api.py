@@ -70,7 +70,7 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         :data:`slidecert.analysis.lmi.certificate.MAX_BOXES`).
     time_limit
         For ``method="lmi"``: the wall-time budget in seconds, finite and > 0 (default
-        :data:`slidecert.analysis.lmi.budget.TIME_LIMIT`, 600 s); when it runs out the
+        :data:`slidecert.analysis.lmi.budget.TIME_LIMIT`, 1200 s); when it runs out the
         result is ``inconclusive`` with the boxes decided so far and ``time_limit_reached``.
         A bad value raises SpecError.
     """

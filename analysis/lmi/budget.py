@@ -20,12 +20,13 @@ from slidecert.errors import SpecError
 
 __all__ = ["STATUS", "TIME_LIMIT", "Deadline", "check_time_limit"]
 
-TIME_LIMIT = 600.0
+TIME_LIMIT = 1200.0
 """Default budget in seconds of ``certify --method lmi`` (the whole spec, one law).  The
 example spec takes 51 s (24) and 101 s (28) wall with two workers on a quiet 2-core
-machine, and about three times that under load: 600 s lets it finish with margin, and
-still ends a run on a family that needs far more (a 3rd-order family with 4 free
-coefficients took 1028 s) in ten minutes."""
+machine, and 231 s and 540 s on the same machine shared with five other jobs (load 6-9):
+1200 s lets it finish with twice that margin, and still ends a run on a family that
+needs far more (a 3rd-order family with 4 free coefficients took 1028 s on a quiet
+machine and ended inconclusive) in twenty minutes."""
 
 STATUS = "time limit"
 """Status of a box (and reason of a set) stopped by the budget."""

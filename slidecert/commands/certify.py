@@ -22,7 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="for --method lmi: budget of boxes per family in the branch and bound "
                         "(default 64; the example's family needs about 200 with --controller robust)")
     p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
-                   help="for --method lmi: wall-time budget of the whole run (default 600); "
+                   help="for --method lmi: wall-time budget of the whole run (default 1200); "
                         "when it runs out the branch and bound stops and the result is "
                         "inconclusive, with the boxes decided so far")
     p.add_argument("--no-audit", action="store_true",
