@@ -130,5 +130,8 @@ def format_lmi(cert: LmiCertificate) -> str:
     for note in cert.notes:
         lines.append(f"note: {note}")
     lines.append("")
-    lines.append(f"verdict: {cert.verdict.value}")
+    stopped = [s.name for s in cert.sets if s.time_limit_reached]
+    lines.append(f"verdict: {cert.verdict.value}" + (
+        f" (time limit of {cert.time_limit:g} s reached in: {', '.join(stopped)})"
+        if stopped and cert.time_limit is not None else ""))
     return "\n".join(lines)
