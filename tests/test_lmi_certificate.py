@@ -163,8 +163,11 @@ def _former_to_data(cert: LmiCertificate) -> dict[str, Any]:
                   "certified_by": {m.value: n for m, n in s.certified_by.items()},
                   "counterexample": None if s.counterexample is None
                   else _ce_data(s.counterexample),
-                  "notes": list(s.notes)} for s in cert.sets],
+                  "notes": list(s.notes),
+                  "time_limit_reached": s.time_limit_reached} for s in cert.sets],
         "notes": list(cert.notes),
+        "time_limit": cert.time_limit,
+        "time_limit_reached": cert.time_limit_reached,
     }
 
 

@@ -18,13 +18,15 @@ from slidecert.analysis.chain.certificate import Verdict
 from slidecert.analysis.lmi import certificate as lmi_certificate
 from slidecert.analysis.lmi.box import solve_box
 from slidecert.analysis.lmi.budget import STATUS, Deadline
-from slidecert.analysis.lmi.certificate import certify_lmi, format_lmi
-from slidecert.analysis.lmi.lure import Law, lure_loop
+from slidecert.analysis.lmi.certificate import certify_lmi
+from slidecert.analysis.lmi.lure import lure_loop
 from slidecert.analysis.lmi.reaching import integrator_vertices, solve_reaching
 from slidecert.analysis.plant_sets.interval_zoh import zoh_box
 from slidecert.cli import main
+from slidecert.commands.tables import format_lmi
 from slidecert.errors import SpecError
 from slidecert.spec import Spec, loads
+from slidecert.vocabulary import Law
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 TEXT = EXAMPLE.read_text()
@@ -101,7 +103,7 @@ def test_time_limit_5_stops_a_family_that_needs_more(tmp_path: Path, monkeypatch
     assert out["time_limit_reached"] is True
     assert fam["verdict"] == "inconclusive"
     assert fam["time_limit_reached"] is True
-    assert any(STATUS in note for note in fam["notes"])
+    assert any(STATUS.value in note for note in fam["notes"])
     assert fam["boxes"]["inconclusive"] >= 1
     assert fam["boxes"]["refuted"] == 0
     assert out["exact_recheck"]["passed"] >= fam["boxes"]["certified"]
