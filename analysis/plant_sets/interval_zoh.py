@@ -28,13 +28,13 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any
+from typing import Any, Literal
 
 from mpmath import iv
 
 from slidecert.errors import SpecError
 
-__all__ = ["IV_DPS", "Box", "DiscreteBox", "ZohPolytope", "zoh_box", "zoh_polytope"]
+__all__ = ["IV_DPS", "Backend", "Box", "DiscreteBox", "ZohPolytope", "zoh_box", "zoh_polytope"]
 
 IV_DPS = 40
 """Working precision (decimal digits) of the interval computation."""
@@ -42,6 +42,12 @@ _TAYLOR_TERMS = 30
 
 Interval = tuple[Fraction, Fraction]
 Box = tuple[Interval, ...]
+Backend = Literal["flint", "mpmath"]
+
+
+def _check_backend(backend: str) -> None:
+    if backend != "mpmath":
+        raise SpecError("backend", f"backend={backend!r} is not one of 'flint', 'mpmath'")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -239,9 +245,9 @@ def _dot(row: Sequence[_Dual], vec: Sequence[_Dual]) -> _Dual:
     return acc
 
 
-def _mean_value(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
-                field: str) -> tuple[list[Interval], list[int], list[_Dual], list[_Dual] | None, int]:
-    """(coeffs, free, f over the box with J(box), f at the centre with J(centre), n)."""
+def _prepare(num: Sequence[Interval], den: Sequence[Interval],
+             field: str) -> tuple[list[Interval], list[int], int, int]:
+    """(coeffs, free, len(num) without leading zeros, n), the members' order checked."""
     den = list(den)
     num = list(num)
     while num and num[0] == (0, 0):
@@ -254,6 +260,13 @@ def _mean_value(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
         raise SpecError(f"{field}.continuous.num", "the members must be strictly proper, order >= 1")
     coeffs = list(num) + den
     free = [i for i, (lo, hi) in enumerate(coeffs) if lo != hi]
+    return coeffs, free, len(num), n
+
+
+def _mean_value(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
+                field: str) -> tuple[list[Interval], list[int], list[_Dual], list[_Dual] | None, int]:
+    """(coeffs, free, f over the box with J(box), f at the centre with J(centre), n)."""
+    coeffs, free, n_num, n = _prepare(num, den, field)
     k = len(free)
 
     def duals(point: bool) -> list[_Dual]:
@@ -268,18 +281,27 @@ def _mean_value(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
             out.append(_Dual(val, g))
         return out
 
-    whole = _zoh_duals(duals(False)[:len(num)], duals(False)[len(num):], Ts, k)
-    mid = _zoh_duals(duals(True)[:len(num)], duals(True)[len(num):], Ts, k) if k else None
+    whole = _zoh_duals(duals(False)[:n_num], duals(False)[n_num:], Ts, k)
+    mid = _zoh_duals(duals(True)[:n_num], duals(True)[n_num:], Ts, k) if k else None
     return coeffs, free, whole, mid, n
 
 
 def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
-            field: str = "families") -> DiscreteBox:
+            field: str = "families", backend: Backend = "flint") -> DiscreteBox:
     """Box of ARX coefficients (a, c) containing the ZOH of every num(s)/den(s) in the box.
 
     ``num`` and ``den`` are intervals on coefficients in descending powers of s (as in
     :class:`slidecert.spec.Family`); degenerate intervals give a single plant.
+    ``backend``: ``"flint"`` (Arb balls, :mod:`.arb_zoh`) or ``"mpmath"`` (``mpmath.iv``,
+    the same algorithm ~50x slower, kept as the oracle of the tests and the bench).
     """
+    if backend == "flint":
+        from slidecert.analysis.plant_sets import arb_zoh
+
+        coeffs, free, n_num, n = _prepare(num, den, field)
+        res = arb_zoh.box_intervals(coeffs, free, n_num, Ts)
+        return DiscreteBox(a=tuple(res[:n]), c=tuple(res[n:]))
+    _check_backend(backend)
     saved = iv.dps
     iv.dps = IV_DPS
     try:
@@ -346,8 +368,26 @@ class ZohPolytope:
 
 
 def zoh_polytope(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
-                 field: str = "families") -> ZohPolytope:
-    """The first-order polytope of :class:`ZohPolytope` for a box of continuous plants."""
+                 field: str = "families", backend: Backend = "flint") -> ZohPolytope:
+    """The first-order polytope of :class:`ZohPolytope` for a box of continuous plants.
+
+    ``backend`` as in :func:`zoh_box`.
+    """
+    if backend == "flint":
+        from slidecert.analysis.plant_sets import arb_zoh
+
+        coeffs, free, n_num, n = _prepare(num, den, field)
+        if not free:  # one plant: the centre of its tiny enclosure, and the rest
+            vals = arb_zoh.box_intervals(coeffs, free, n_num, Ts)
+            centre = tuple((lo + hi) / 2 for lo, hi in vals)
+            rem = tuple((lo - c, hi - c) for (lo, hi), c in zip(vals, centre, strict=True))
+            return ZohPolytope(n=n, centre=centre, generators=(), remainder=rem)
+        centre_l, J_m, rem_l = arb_zoh.polytope_parts(coeffs, free, n_num, Ts)
+        radius = [(coeffs[i][1] - coeffs[i][0]) / 2 for i in free]
+        gens = tuple(tuple(J_m[i][t] * radius[t] for i in range(len(centre_l)))
+                     for t in range(len(free)))
+        return ZohPolytope(n=n, centre=tuple(centre_l), generators=gens, remainder=tuple(rem_l))
+    _check_backend(backend)
     saved = iv.dps
     iv.dps = IV_DPS
     try:
