@@ -107,3 +107,86 @@ def test_rationalize_is_exact_and_symmetrizes():
     R = rationalize(np.array([[0.1, 0.2], [0.4, 1.0]]), symmetric=True)
     assert R[0][0] == F(0.1)
     assert R[0][1] == R[1][0] == (F(0.2) + F(0.4)) / 2
+
+
+# --- python-flint (the default) against the Fraction oracle -------------------------------
+
+big_entries = st.fractions(min_value=-10**6, max_value=10**6, max_denominator=2**60)
+
+
+@st.composite
+def symmetric_family(draw, max_n=9):
+    """Symmetric matrices of every kind: Gram matrices of full or deficient rank (PSD with
+    zero pivots), shifted ones (indefinite or PD), and zero rows/columns."""
+    n = draw(st.integers(1, max_n))
+    r = draw(st.integers(0, n))
+    B = [[draw(big_entries) for _ in range(n)] for _ in range(r)]
+    G = [[sum((B[k][i] * B[k][j] for k in range(r)), F(0)) for j in range(n)] for i in range(n)]
+    shift = draw(st.sampled_from([F(0), F(0), F(1, 10**9), F(-1, 10**9), F(-1)]))
+    z = draw(st.integers(-1, n - 1))  # a zero row and column, or none
+    return [[(G[i][j] + (shift if i == j else 0)) * (0 if z in (i, j) else 1) for j in range(n)]
+            for i in range(n)]
+
+
+@given(symmetric_family())
+def test_flint_definiteness_equals_fraction(M):
+    """PD and PSD verdicts of FLINT equal the Fraction LDLᵀ's on PD, PSD-singular and
+    indefinite rational matrices with 60-bit denominators."""
+    assert is_positive_definite(M) is is_positive_definite(M, backend="fraction")
+    assert is_positive_semidefinite(M) is is_positive_semidefinite(M, backend="fraction")
+
+
+@given(square(max_n=7), st.data())
+def test_flint_numbers_equal_fraction(M, data):
+    """solve, quad_form and mat_mul return the same rationals in both backends."""
+    n = len(M)
+    b = [data.draw(big_entries) for _ in range(n)]
+    assert quad_form(M, b) == quad_form(M, b, backend="fraction")
+    assert mat_mul(M, transpose(M)) == mat_mul(M, transpose(M), backend="fraction")
+    try:
+        x = solve(M, b, backend="fraction")
+    except ZeroDivisionError:
+        with pytest.raises(ZeroDivisionError):
+            solve(M, b)
+    else:
+        assert solve(M, b) == x
+
+
+def _lyapunov_matrix():  # type: ignore[no-untyped-def]
+    """Q of a solved, exactly re-checked LMI box: plant (63) under (24), as the LMI tests do."""
+    from pathlib import Path
+
+    from slidecert.analysis.lmi.box import solve_box
+    from slidecert.analysis.lmi.lure import Law, lure_loop
+    from slidecert.spec import load
+
+    spec = load(Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml")
+    pl = next(tp.plant for tp in spec.plants if tp.name == "parameter (63)")
+    box = tuple((t, t) for t in list(pl.A[1:]) + list(pl.B))
+    res = solve_box(lure_loop(spec.plant, spec.design, Law.PTC, 2, 2), box, F(1, 10), 0.93)
+    assert res.Q is not None
+    return res.Q
+
+
+def test_perturbed_lyapunov_matrix_is_rejected_by_both():
+    """The smallest change of Q[n][n] that breaks Q ≻ 0 (minus its last LDLᵀ pivot: singular)
+    is rejected as PD by both backends, and one 2^-300 further (indefinite) also as PSD."""
+    from slidecert.analysis.exact.linalg import _ldl_pivots
+
+    Q = _lyapunov_matrix()
+    n = len(Q)
+    assert n >= 4
+    pivots = _ldl_pivots(Q)
+    assert pivots is not None
+    for backend in ("flint", "fraction"):
+        assert is_positive_definite(Q, backend=backend)
+        singular = [list(r) for r in Q]
+        singular[n - 1][n - 1] -= pivots[-1]
+        assert not is_positive_definite(singular, backend=backend)
+        assert is_positive_semidefinite(singular, backend=backend)
+        indefinite = [list(r) for r in singular]
+        indefinite[n - 1][n - 1] -= F(1, 2**300)
+        assert not is_positive_semidefinite(indefinite, backend=backend)
+        off = [list(r) for r in Q]  # one off-diagonal entry: no longer symmetric
+        off[0][1] += F(1, 2**300)
+        assert not is_positive_semidefinite(off, backend=backend)
