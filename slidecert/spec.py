@@ -39,6 +39,17 @@ from slidecert.analysis.model.plant import (
 from slidecert.analysis.model.reference import UNITS, Reference
 from slidecert.analysis.model.spec import Family, SimulationSettings, Spec, TruePlant
 from slidecert.errors import SpecError
+from slidecert.limits import (
+    MAX_CONTINUOUS_ORDER,
+    MAX_DELAY,
+    MAX_ORDER,
+    NESTING_DEPTH,
+    NUMBER_DIGITS,
+    NUMBER_EXPONENT,
+    REFERENCE_STEPS,
+    SPEC_FILE_BYTES,
+    check_nesting,
+)
 
 __all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "load", "loads", "parse"]
 
@@ -46,8 +57,6 @@ NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""
 SEMI_AXES_RANGE = (Fraction(1, 10**9), Fraction(10**9))
 """Accepted semi-axes of the ellipse reference, in mm (a nanometre to a thousand km)."""
-MAX_ORDER = 40
-"""Largest plant order accepted (keeps exact arithmetic and ZOH affordable)."""
 
 _SCHEMA: dict[str, set[str]] = {
     "": {"title", "plant", "design", "uncertainty", "reference", "plants", "families",
@@ -112,11 +121,49 @@ def _number(value: Any, path: str) -> Fraction:
         raise SpecError(path, f"{value} is not a finite number")
     if isinstance(value, float) and not math.isfinite(value):
         raise SpecError(path, f"{value} is not a finite number")
+    _check_literal(value, path)
     x = Fraction(value)
     if x != 0 and not NUMBER_RANGE[0] <= abs(x) <= NUMBER_RANGE[1]:
         raise SpecError(path, f"{fmt_g(x)} is outside the range +-[1e-300, 1e300] that "
                         "slidecert handles (values also enter double-precision simulation)")
     return x
+
+
+def _check_literal(value: int | Decimal | float, path: str) -> None:
+    """Refuse a literal whose exact rational would be huge, before building it: an exponent
+    beyond 10^+-NUMBER_EXPONENT (``1e999999999``) or more than NUMBER_DIGITS digits."""
+    if isinstance(value, Decimal) and value != 0:
+        digits = len(value.as_tuple().digits)
+        if digits > NUMBER_DIGITS:
+            raise SpecError(path, f"a number of {digits} significant digits: at most "
+                            f"{NUMBER_DIGITS} are accepted (slidecert.limits.NUMBER_DIGITS)")
+        if not -NUMBER_EXPONENT <= value.adjusted() <= NUMBER_EXPONENT:
+            raise SpecError(path, f"{value:.6e} is outside the range +-[1e-{NUMBER_EXPONENT}, "
+                            f"1e{NUMBER_EXPONENT}] that slidecert handles (values also enter "
+                            "double-precision simulation)")
+    elif isinstance(value, int) and value.bit_length() > 4 * NUMBER_DIGITS:
+        raise SpecError(path, f"an integer of about {int(value.bit_length() * 0.30103)} digits: "
+                        f"at most {NUMBER_DIGITS} are accepted (slidecert.limits.NUMBER_DIGITS)")
+
+
+def number_from_text(text: str, field: str, name: str) -> Fraction:
+    """The exact value of a number given on the command line (``--sigma-p 0.999``, ``1/3``),
+    with the spec's limits checked before the rational is built."""
+    try:
+        if "/" in text:
+            if len(text) > 2 * NUMBER_DIGITS + 1:
+                raise SpecError(field, f"a fraction of {len(text)} characters: at most "
+                                f"{NUMBER_DIGITS} digits each side (slidecert.limits.NUMBER_DIGITS)")
+            value: Decimal | Fraction = Fraction(text)
+        else:
+            value = Decimal(text.strip())
+    except (ValueError, ZeroDivisionError, ArithmeticError):
+        raise SpecError(field, f"{name}={text!r} is not a number") from None
+    if isinstance(value, Decimal):
+        if not value.is_finite():
+            raise SpecError(field, f"{name}={text!r} is not a finite number")
+        _check_literal(value, field)
+    return Fraction(value)
 
 
 def _int(value: Any, path: str, lo: int = 0, hi: int = 10**9) -> int:
@@ -145,6 +192,17 @@ def _string(value: Any, path: str) -> str:
 
 # --- sections -----------------------------------------------------------------------
 
+def _check_continuous_order(den: list[Any], path: str) -> None:
+    order = len(den) - 1
+    while order > 0 and den[len(den) - 1 - order] == 0:  # leading zeros are refused later
+        order -= 1
+    if order > MAX_CONTINUOUS_ORDER:
+        raise SpecError(path, f"a continuous plant of order {order}: at most "
+                        f"{MAX_CONTINUOUS_ORDER} are accepted (slidecert.limits."
+                        "MAX_CONTINUOUS_ORDER: its high-precision ZOH takes minutes beyond); "
+                        f"give a discrete model A, B, d (order <= {MAX_ORDER}) or reduce the model")
+
+
 def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
                 nominal: bool) -> Plant | None:
     has_cont = "continuous" in t
@@ -159,6 +217,7 @@ def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
                 raise SpecError(f"{path}.continuous.{key}", f"missing required key {key!r}")
         num = _numbers(c["num"], f"{path}.continuous.num")
         den = _numbers(c["den"], f"{path}.continuous.den", min_len=2)
+        _check_continuous_order(den, f"{path}.continuous.den")
         if den[0] == 0:
             raise SpecError(f"{path}.continuous.den[0]", "the leading coefficient is 0: the "
                             "denominator's degree is the plant's order (descending powers "
@@ -173,7 +232,7 @@ def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
                 raise SpecError(f"{path}.{key}", f"missing required key {key!r} (discrete model (1))")
         A = _numbers(t["A"], f"{path}.A", min_len=2)
         B = _numbers(t["B"], f"{path}.B")
-        d = _int(t["d"], f"{path}.d", lo=-10**6, hi=64)
+        d = _int(t["d"], f"{path}.d", lo=-10**6, hi=MAX_DELAY)
         if B[0] == 0:
             raise SpecError(f"{path}.B", "b0 = 0: the paper assumes b0 != 0 (model (1)); "
                             "fold leading zeros of B into the delay d")
@@ -262,8 +321,9 @@ def _read_reference(t: Mapping[str, Any]) -> Reference:
     ramp = _int(t.get("ramp_revs", 1), "reference.ramp_revs", lo=0, hi=10**4)
     if ramp >= revs:
         raise SpecError("reference.ramp_revs", f"ramp_revs={ramp} must be < revolutions={revs}")
-    if N * revs > 10**7:
-        raise SpecError("reference.revolutions", f"{N * revs} steps: at most 10^7 are allowed")
+    if N * revs > REFERENCE_STEPS:
+        raise SpecError("reference.revolutions", f"{N * revs} steps: at most {REFERENCE_STEPS:.0e} "
+                        "are allowed (slidecert.limits.REFERENCE_STEPS)")
     return Reference(kind=kind, semi_axes=(axes[0], axes[1]), points_per_rev=N,
                      revolutions=revs, ramp_revs=ramp, unit=unit)
 
@@ -320,6 +380,10 @@ def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
                 raise SpecError(f"{path}.continuous.{key}", f"orders above {MAX_ORDER} are refused")
             lists[key] = tuple(_interval(v, f"{path}.continuous.{key}[{j}]")
                                for j, v in enumerate(c[key]))
+        if len(lists["den"]) - 1 > MAX_CONTINUOUS_ORDER:
+            raise SpecError(f"{path}.continuous.den", f"a continuous family of order "
+                            f"{len(lists['den']) - 1}: at most {MAX_CONTINUOUS_ORDER} are accepted "
+                            "(slidecert.limits.MAX_CONTINUOUS_ORDER)")
         lo, hi = lists["den"][0]
         if lo <= 0 <= hi:
             raise SpecError(f"{path}.continuous.den[0]",
@@ -369,16 +433,39 @@ def loads(text: str) -> Spec:
         data = tomllib.loads(text, parse_float=Decimal)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError("", f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SpecError("", f"arrays/tables nested too deep for the TOML reader: at most "
+                        f"{NESTING_DEPTH} levels are accepted (slidecert.limits.NESTING_DEPTH)"
+                        ) from None
+    except ValueError:  # int(): an integer literal over Python's 4300 digits
+        raise SpecError(_long_literal_line(text), "an integer literal of more than 4300 digits "
+                        f"(too long to read); at most {NUMBER_DIGITS} digits are accepted "
+                        "(slidecert.limits.NUMBER_DIGITS)") from None
+    check_nesting(data)
     return parse(data, sha256=hashlib.sha256(text.encode()).hexdigest())
 
 
+def _long_literal_line(text: str) -> str:
+    """``line N`` of the first run of more than NUMBER_DIGITS digits in ``text``."""
+    import re
+
+    m = re.search(r"\d[\d_]{" + str(NUMBER_DIGITS) + ",}", text)
+    return f"line {text.count(chr(10), 0, m.start()) + 1}" if m else ""
+
+
 def load(path: str | Path) -> Spec:
-    """Read and validate a spec file."""
+    """Read and validate a spec file (at most ``SPEC_FILE_BYTES`` are read)."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with p.open("rb") as fh:
+            raw = fh.read(SPEC_FILE_BYTES + 1)
     except OSError as exc:
         raise SpecError("", f"cannot read spec file {str(p)!r}: {exc.strerror}") from None
+    if len(raw) > SPEC_FILE_BYTES:
+        raise SpecError("", f"spec file {str(p)!r} is larger than {SPEC_FILE_BYTES} bytes "
+                        "(slidecert.limits.SPEC_FILE_BYTES); a spec is a few kB of TOML")
+    try:
+        text = raw.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")  # as read_text
     except UnicodeDecodeError:
         raise SpecError("", f"spec file {str(p)!r} is not UTF-8 text") from None
     return loads(text)

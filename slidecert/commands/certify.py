@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from fractions import Fraction
 
 from slidecert.vocabulary.laws import Law
 
@@ -34,16 +33,13 @@ def run(args: argparse.Namespace) -> int:
     from slidecert import api
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
-    from slidecert.spec import load
+    from slidecert.spec import load, number_from_text
     from slidecert.vocabulary.verdicts import Verdict
 
     spec = load(args.spec)
     sigma_p = None
     if args.sigma_p is not None:
-        try:
-            sigma_p = Fraction(args.sigma_p)
-        except (ValueError, ZeroDivisionError):
-            raise SpecError("--sigma-p", f"sigma_p={args.sigma_p!r} is not a number") from None
+        sigma_p = number_from_text(args.sigma_p, "--sigma-p", "sigma_p")
         if not 0 < sigma_p < 1:
             raise SpecError("--sigma-p", f"sigma_p={args.sigma_p} must lie in (0, 1) "
                             "(Proposition 3)")
