@@ -14,8 +14,11 @@ P - GᵀPG ⪰ 0 (both checked exactly) gives, for the state x_N = (h(N), ..., h
           \\le \\sigma_p^{-N} \\sqrt{(e_1^T P^{-1} e_1)(x_N^T P x_N)} =: T_N .
 
 When T_N <= max_{k<N} |h(k)| σ_p^{-k} the finite maximum *is* K_p^* (``minimal``);
-otherwise the horizon doubles, up to ``max_horizon``, and the reported K_p is the
-rigorous max(M_N, T_N) (``minimal = False``).
+otherwise the horizon doubles, up to ``max_horizon`` and while the exact integers of
+h(k) stay within ``slidecert.limits.EXACT_IMPULSE_BITS`` bits (their length grows
+linearly with k, and the cost of a horizon with its square: a sampling zero near -1 in
+B needs thousands of steps), and the reported K_p is the rigorous max(M_N, T_N)
+(``minimal = False``).
 
 References
 ----------
@@ -45,6 +48,7 @@ from slidecert.analysis.exact.linalg import (
     transpose,
 )
 from slidecert.analysis.exact.poly import Poly, poly_mul, roots_z, schur_stable, trim
+from slidecert.limits import EXACT_IMPULSE_BITS
 
 __all__ = ["ExponentialBound", "exponential_bound", "impulse_response", "max_pole_modulus",
            "poles_inside", "prop3_bounds"]
@@ -192,6 +196,10 @@ def exponential_bound(num: Poly, den: Poly, sigma_p: Fraction, *, name: str = "h
     c_term = solve(P, e1)[0]  # e1ᵀ P^-1 e1
     p, s = sigma_p.numerator, sigma_p.denominator
     N = max(len(num), q) + 1
+    # bits that h(k)'s exact integers (and sigma_p^k) gain per step, at most
+    Ni, Di = _integerize(num, den)
+    step_bits = (max(abs(c).bit_length() for c in Di) + (q + 1).bit_length()
+                 + max(p.bit_length(), s.bit_length()))
     while True:
         g, D0 = _impulse_integers(num, den, N + 1)
         # correctly rounded float ratios |h(k)|/σ_p^k = |g_k| s^k / (D0^(k+1) p^k)
@@ -217,7 +225,7 @@ def exponential_bound(num: Poly, den: Poly, sigma_p: Fraction, *, name: str = "h
                                     attained_at=best_k, horizon=N,
                                     tail_bound=math.nextafter(math.sqrt(float(T2)), math.inf),
                                     pole_modulus=r_max, lyapunov_checked=True)
-        if 2 * N > max_horizon:
+        if 2 * N > max_horizon or 2 * N * step_bits > EXACT_IMPULSE_BITS:
             T_up = sqrt_upper(T2)
             K = max(M_N, T_up)
             return ExponentialBound(name=name, sigma_p=sigma_p, K_p=K, minimal=False,
