@@ -15,7 +15,9 @@ limit                       value                           why
 ``MAX_ORDER``               40 (discrete A, B)              exact arithmetic on the model
 ``MAX_CONTINUOUS_ORDER``    12 (continuous den)             the high-precision ZOH (see below)
 ``MAX_DELAY``               64 steps                        the Diophantine equation (6)
+``B_FLOOR``                 max |b_i| >= 10^-100            K_p ~ 1/|b_0| stays a double
 ``ZOH_TIME``                20 s per continuous model       the ZOH's precision schedule
+``MIN_POLE_TS``             |p| Ts >= 10^-13, fastest pole  poles told apart from z = 1
 ``REFERENCE_STEPS``         10^7 steps                      one run's length
 ``MEMORY_BYTES``            1 GiB                           estimated before a simulation
 ``TRACE_BYTES_PER_STEP``    160 bytes per step and run      the recorded signals of a run
@@ -35,8 +37,9 @@ from typing import Any
 
 from slidecert.errors import SlidecertError, SpecError
 
-__all__ = ["EXACT_IMPULSE_BITS", "MAX_CONTINUOUS_ORDER", "MAX_DELAY", "MAX_ORDER", "MEMORY_BYTES",
-           "MONTE_CARLO_TIME_LIMIT", "NESTING_DEPTH", "NUMBER_DIGITS", "NUMBER_EXPONENT",
+__all__ = ["B_FLOOR", "EXACT_IMPULSE_BITS", "MAX_CONTINUOUS_ORDER", "MAX_DELAY", "MAX_ORDER",
+           "MEMORY_BYTES", "MIN_POLE_TS", "MONTE_CARLO_TIME_LIMIT", "NESTING_DEPTH",
+           "NUMBER_DIGITS", "NUMBER_EXPONENT",
            "REFERENCE_STEPS", "SEARCH_TIME_LIMIT", "SPEC_FILE_BYTES", "TRACE_BYTES_PER_STEP",
            "ZOH_TIME", "Deadline", "TimeLimitReached", "check_memory", "check_nesting",
            "fmt_bytes", "parse_time_limit"]
@@ -56,8 +59,16 @@ MAX_CONTINUOUS_ORDER = 12
 per precision) takes about 3 s at order 10 and over a minute at order 20."""
 MAX_DELAY = 64
 """Largest delay d of a discrete model (steps)."""
+B_FLOOR = 10**-100
+"""Smallest max |b_i| of a nominal model (A monic): the bounds of Proposition 3 grow like
+1/|b_0| and their squares must stay inside double precision."""
 ZOH_TIME = 20.0
 """Wall time (s) one high-precision ZOH may take before it is refused."""
+MIN_POLE_TS = 10**-13
+"""Smallest |p| Ts of the plant's fastest nonzero pole: below it every discrete pole
+e^(p Ts) lies within 1e-13 of z = 1, which double precision (the simulation, the float
+choice of sigma_p) resolves to three digits at most; far below (Ts = 1e-200) even the
+ZOH's 60 digits cannot tell the plant from a chain of integrators."""
 REFERENCE_STEPS = 10**7
 """Longest reference (points_per_rev x revolutions)."""
 MEMORY_BYTES = 2**30

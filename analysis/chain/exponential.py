@@ -197,7 +197,7 @@ def exponential_bound(num: Poly, den: Poly, sigma_p: Fraction, *, name: str = "h
     p, s = sigma_p.numerator, sigma_p.denominator
     N = max(len(num), q) + 1
     # bits that h(k)'s exact integers (and sigma_p^k) gain per step, at most
-    Ni, Di = _integerize(num, den)
+    _, Di = _integerize(num, den)
     step_bits = (max(abs(c).bit_length() for c in Di) + (q + 1).bit_length()
                  + max(p.bit_length(), s.bit_length()))
     while True:

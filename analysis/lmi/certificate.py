@@ -54,7 +54,7 @@ from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.spec import Spec
-from slidecert.analysis.model.zoh import zoh
+from slidecert.analysis.model.zoh import ZohRefused, zoh
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_box, zoh_polytope
 from slidecert.errors import SpecError
 from slidecert.vocabulary.laws import Law
@@ -542,9 +542,13 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     if include_families:
         mapper = _Mapper()
         try:
-            for fam in spec.families:
-                sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), SetKind.FAMILY,
-                                    max_boxes, counters, refine, mapper))
+            for i, fam in enumerate(spec.families):
+                try:
+                    sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den), SetKind.FAMILY,
+                                        max_boxes, counters, refine, mapper))
+                except ZohRefused as exc:  # a member outside what the exact ZOH handles
+                    raise SpecError(f"families[{i}].continuous.den", f"a member of family "
+                                    f"{fam.name!r}: {exc}") from None
         finally:
             mapper.close()
     if any(s.verdict is Verdict.REFUTED for s in sets):

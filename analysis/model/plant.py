@@ -26,8 +26,9 @@ from slidecert.analysis.exact.poly import (
     schur_stable,
     trim,
 )
-from slidecert.analysis.model.zoh import ZOH_ERROR, zoh
+from slidecert.analysis.model.zoh import ZOH_ERROR, ZohRefused, check_pole_ts, zoh
 from slidecert.errors import SpecError
+from slidecert.limits import B_FLOOR, MAX_CONTINUOUS_ORDER
 
 __all__ = ["Plant", "SlidecertWarning", "check_nominal", "plant_from_continuous",
            "plant_from_discrete", "plant_from_transfer_function"]
@@ -130,8 +131,18 @@ def plant_from_continuous(num: Sequence[object], den: Sequence[object], Ts: obje
         raise SpecError(f"{field_prefix}.continuous.num",
                         f"deg num={len(nump) - 1} >= deg den={len(denp) - 1}: the plant must be "
                         "strictly proper so that its ZOH equivalent has a delay d >= 1")
+    if len(denp) - 1 > MAX_CONTINUOUS_ORDER:
+        raise SpecError(f"{field_prefix}.continuous.den", f"a continuous plant of order "
+                        f"{len(denp) - 1}: at most {MAX_CONTINUOUS_ORDER} are accepted "
+                        "(slidecert.limits.MAX_CONTINUOUS_ORDER: its high-precision ZOH takes "
+                        "minutes beyond); give a discrete model A, B, d")
     try:
+        check_pole_ts(denp, ts)
         tf = zoh(nump, denp, ts)
+    except ZohRefused as exc:
+        if exc.about == "Ts":
+            raise SpecError("plant.Ts", str(exc)) from None
+        raise SpecError(f"{field_prefix}.continuous.den", str(exc)) from None
     except ValueError as exc:  # too stiff for Ts, or ill-conditioned beyond MAX_DPS digits
         raise SpecError(f"{field_prefix}.continuous.den", str(exc)) from None
     _check_range(tf.A, f"{field_prefix}.continuous.den", "the ZOH model's A")
@@ -189,6 +200,13 @@ def check_nominal(plant: Plant, field_prefix: str = "plant") -> None:
         raise SpecError(f"{field_prefix}.d", f"d={plant.d} < 1: the model (1) has d >= 1")
     if not plant.B or plant.B[0] == 0:
         raise SpecError(f"{field_prefix}.B", "b0 = 0: the paper assumes b0 != 0 (model (1))")
+    gain = max(abs(c) for c in plant.B)
+    if gain < Fraction(B_FLOOR):
+        where = (f"{field_prefix}.continuous.num" if plant.continuous_num is not None
+                 else f"{field_prefix}.B")
+        raise SpecError(where, f"max |b_i| = {fmt_g(gain)} of the discrete model (A monic) is "
+                        f"below {B_FLOOR:g} (slidecert.limits.B_FLOOR): K_p of A/(D1 B) grows "
+                        "like 1/|b_0| and leaves double precision; rescale the units of u or y")
     if len(plant.B) > 1:
         g = poly_gcd(plant.A, plant.B)
         if len(g) > 1:
@@ -206,9 +224,35 @@ def check_nominal(plant: Plant, field_prefix: str = "plant") -> None:
         if not schur_stable(plant.B):
             z = plant.zeros()
             bad = z[np.abs(z) >= 1 - 1e-12]
+            _sampling_zero(plant, bad if bad.size else z, field_prefix)
             raise SpecError(f"{field_prefix}.B",
                             f"B has a zero at z={_fmt_roots(bad if bad.size else z)} on or outside "
                             "the unit circle: (24) cancels it (the paper assumes a minimum-phase plant)")
+
+
+def _sampling_zero(plant: Plant, bad: np.ndarray, field_prefix: str) -> None:
+    """Refuse a continuous plant whose ZOH model is non-minimum-phase only through the
+    sampling zeros of the ZOH: the user wrote num/den, not B.
+
+    A continuous plant of relative degree r has r - 1 sampling zeros; as Ts -> 0 they
+    tend to the roots of the Euler-Frobenius polynomial, and for r >= 3 one of them lies
+    outside the unit circle (-3.73 for r = 3).  The continuous zeros map to e^(z Ts), so
+    when num has no zero in Re s >= 0 the zero outside is a sampling zero.
+    """
+    if plant.continuous_num is None or plant.continuous_den is None or plant.Ts is None:
+        return
+    r = (len(plant.continuous_den) - 1) - (len(plant.continuous_num) - 1)
+    cz = np.roots([float(c) for c in plant.continuous_num]) if len(plant.continuous_num) > 1 \
+        else np.array([])
+    if r < 3 or (cz.size and np.any(cz.real >= 0)):
+        return
+    raise SpecError(f"{field_prefix}.continuous",
+                    f"the ZOH model at Ts={fmt_g(plant.Ts)} s has a zero at z={_fmt_roots(bad)} "
+                    f"outside the unit circle: a sampling zero of the ZOH (relative degree "
+                    f"r={r} of num/den gives r-1={r - 1} sampling zeros; for r >= 3 one of them "
+                    "lies outside, near -3.73 for r=3, as Ts -> 0); (24) cancels B, and the "
+                    "paper assumes a minimum-phase model: use a nominal model of relative "
+                    "degree <= 2 (e.g. drop a fast pole) or a longer Ts")
 
 
 def _fmt_roots(r: np.ndarray) -> str:

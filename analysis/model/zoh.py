@@ -22,13 +22,16 @@ from __future__ import annotations
 
 import functools
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
 import mpmath
 
-__all__ = ["DPS", "ZOH_ERROR", "DiscreteTF", "zoh"]
+from slidecert.limits import MAX_CONTINUOUS_ORDER, MIN_POLE_TS, ZOH_TIME
+
+__all__ = ["DPS", "ZOH_ERROR", "DiscreteTF", "ZohRefused", "check_pole_ts", "zoh"]
 
 DPS = 60
 """Starting precision (decimal digits) of the ZOH computation."""
@@ -36,11 +39,25 @@ DPS_STEP = 30
 """Extra digits per refinement; the result is accepted when two precisions agree."""
 MAX_DPS = 600
 """Largest precision tried before giving up (ValueError)."""
+DPS_COST_EXPONENT = 1.6
+"""An evaluation at p digits is assumed to cost (p / p_prev)^1.6 times the previous one
+(mpmath's multiplication at these sizes); the next precision is not started when it
+would end past ``slidecert.limits.ZOH_TIME``."""
 ZOH_ERROR = Fraction(1, 10**45)
 """Bound on the relative error of each returned coefficient: two successive precisions
 agree to it, the second having DPS_STEP more digits."""
 MAX_POLE_TS = 10**4
 """Refuse plants whose poles may satisfy |p| Ts > MAX_POLE_TS (e^(p Ts) < 10^-4000)."""
+
+
+class ZohRefused(ValueError):
+    """The plant is outside what the high-precision ZOH handles (too stiff for Ts, too
+    high an order, no agreement within MAX_DPS digits or ZOH_TIME seconds); ``about``
+    is the spec key at fault, ``"continuous.den"`` or ``"Ts"``."""
+
+    def __init__(self, message: str, about: str = "continuous.den") -> None:
+        super().__init__(message)
+        self.about = about
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -91,7 +108,9 @@ def _zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction,
     Ts = 1e-3 kept only 24 correct digits of B).  The numerator is computed for the
     normalised num (largest coefficient 1) and scaled back exactly, so a tiny or huge
     gain costs no digits.  Raises ``ValueError`` for a plant too stiff for ``Ts``
-    (|pole| Ts may exceed ``MAX_POLE_TS``) or when no precision up to ``MAX_DPS`` agrees.
+    (|pole| Ts may exceed ``MAX_POLE_TS``), for an order above
+    ``slidecert.limits.MAX_CONTINUOUS_ORDER``, when no precision up to ``MAX_DPS`` agrees,
+    or when the next precision would end past ``slidecert.limits.ZOH_TIME`` seconds.
     """
     num = [Fraction(c) for c in num]
     den = [Fraction(c) for c in den]
@@ -104,30 +123,64 @@ def _zoh(num: Sequence[Fraction], den: Sequence[Fraction], Ts: Fraction,
         raise ValueError("the continuous plant must be strictly proper with order >= 1")
     if Ts <= 0:
         raise ValueError(f"Ts={float(Ts):g} must be > 0")
+    if n > MAX_CONTINUOUS_ORDER:
+        raise ZohRefused(f"order {n} > {MAX_CONTINUOUS_ORDER} (slidecert.limits."
+                         "MAX_CONTINUOUS_ORDER): the high-precision ZOH would take minutes")
     # Fujiwara: every pole p has |p| <= 2 max_j |den_j/den_0|^(1/j)
     log_bound = max((_log10(c / den[0]) / j for j, c in enumerate(den) if j and c),
                     default=-math.inf)
     if log_bound > -math.inf and math.log10(2) + log_bound + _log10(Ts) > math.log10(
             MAX_POLE_TS):
-        raise ValueError(f"the poles may reach |p| ~ {2 * 10**min(log_bound, 300):.3g} rad/s: "
+        raise ZohRefused(f"the poles may reach |p| ~ {2 * 10**min(log_bound, 300):.3g} rad/s: "
                          f"|p| Ts > {MAX_POLE_TS} at Ts={float(Ts):g}, too stiff for a ZOH model "
                          "(its discrete pole e^(p Ts) is below any usable precision)")
     gain = max(abs(c) for c in num)
     unit_num = [c / gain for c in num]
     dps = start_dps
+    start = time.monotonic()
     prev = _zoh_at(unit_num, den, Ts, dps)
+    last = time.monotonic() - start
     while True:
+        elapsed = time.monotonic() - start
+        if elapsed + last * ((dps + DPS_STEP) / dps) ** DPS_COST_EXPONENT > ZOH_TIME:
+            raise ZohRefused(f"the ZOH did not settle to {float(ZOH_ERROR):g} relative within "
+                             f"the time limit {ZOH_TIME:g} s (slidecert.limits.ZOH_TIME; order "
+                             f"{n}, {dps} digits reached after {elapsed:.1f} s): an "
+                             "ill-conditioned plant (poles spread over many decades, or "
+                             "repeated) -- give a discrete model A, B, d")
+        t0 = time.monotonic()
         dps += DPS_STEP
         cur = _zoh_at(unit_num, den, Ts, dps)
+        last = time.monotonic() - t0
         if cur is not None and _agree(prev, cur):
             # rounded back to DPS digits (relative 1e-60, far inside ZOH_ERROR): the
             # rationals stay as compact as a single DPS-digit evaluation's
             A = _keep_integrators(tuple(_round(c) for c in cur.A), _zero_poles(den))
             return DiscreteTF(A=A, B=tuple(gain * _round(c) for c in cur.B), d=cur.d)
         if dps >= MAX_DPS:
-            raise ValueError(f"the ZOH did not settle to {float(ZOH_ERROR):g} relative within "
+            raise ZohRefused(f"the ZOH did not settle to {float(ZOH_ERROR):g} relative within "
                              f"{MAX_DPS} digits (ill-conditioned plant)")
         prev = cur
+
+
+def check_pole_ts(den: Sequence[Fraction], Ts: Fraction) -> None:
+    """Refuse (ZohRefused, ``about="Ts"``) a Ts too small for the plant's poles: every
+    nonzero pole with |p| Ts below ``slidecert.limits.MIN_POLE_TS`` (Fujiwara's bound
+    |p| <= 2 max_j |den_j/den_0|^(1/j) on the poles other than s = 0)."""
+    den = [Fraction(c) for c in den]
+    while den and den[0] == 0:
+        den.pop(0)
+    slow = list(den[:len(den) - _zero_poles(den)])  # poles at s = 0 are exact (z = 1)
+    if len(slow) > 1:
+        fast = max(_log10(c / slow[0]) / j for j, c in enumerate(slow) if j and c)
+        bound = math.log10(2) + fast + _log10(Ts)
+        if bound < math.log10(MIN_POLE_TS):
+            raise ZohRefused(f"Ts={float(Ts):g} too small for the plant's poles: every nonzero "
+                             f"pole has |p| Ts < 1e{math.ceil(bound)} (below "
+                             f"{MIN_POLE_TS:g}, slidecert.limits.MIN_POLE_TS), so every discrete "
+                             "pole e^(p Ts) lies that close to z = 1, where double precision "
+                             "(and, further down, the ZOH's digits) cannot tell the plant from "
+                             "a chain of integrators; give a longer Ts", about="Ts")
 
 
 def _zero_poles(den: Sequence[Fraction]) -> int:
