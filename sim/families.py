@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -41,11 +42,35 @@ def allocate(families: Sequence[Family], total: int) -> list[int]:
     return [int(x) for x in counts]
 
 
-def zoh_batch(num: np.ndarray, den: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+def _augmented(den: np.ndarray, Ts: float) -> np.ndarray:
+    """The stack of augmented matrices [[A_c, B_c], [0, 0]] Ts of the rows of ``den``."""
+    N, nd = den.shape
+    n = nd - 1
+    den_m = den / den[:, :1]
+    M = np.zeros((N, n + 1, n + 1))
+    M[:, 0, :n] = -den_m[:, 1:]
+    for i in range(1, n):
+        M[:, i, i - 1] = 1.0
+    M[:, 0, n] = 1.0
+    return M * Ts
+
+
+def zoh_scaling(den: np.ndarray, Ts: float, chunk: int) -> int:
+    """The scaling exponent :func:`expm_batch` picks for all rows of ``den`` at once,
+    computed ``chunk`` rows at a time (a batched ZOH then equals the whole one)."""
+    j = 0
+    for lo in range(0, den.shape[0], chunk):
+        j = max(j, _scale_exponent(_augmented(den[lo:lo + chunk], Ts)))
+    return j
+
+
+def zoh_batch(num: np.ndarray, den: np.ndarray, Ts: float,
+              scaling: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """ZOH of num(s)/den(s) for a batch (rows; descending powers of s, strictly proper).
 
     Returns (a, c): den_d(z) = z^n + a_1 z^{n-1} + ... and num_d(z) = c_1 z^{n-1} + ... + c_n,
-    i.e. y(k) = -Σ a_i y(k-i) + Σ c_j u(k-j).
+    i.e. y(k) = -Σ a_i y(k-i) + Σ c_j u(k-j).  ``scaling`` fixes the exponent of the
+    scaling and squaring (default: the batch's own, see :func:`zoh_scaling`).
     """
     N, nd = den.shape
     n = nd - 1
@@ -61,7 +86,7 @@ def zoh_batch(num: np.ndarray, den: np.ndarray, Ts: float) -> tuple[np.ndarray, 
     for i in range(1, n):
         M[:, i, i - 1] = 1.0
     M[:, 0, n] = 1.0
-    E = expm_batch(M * Ts)
+    E = expm_batch(M * Ts, scaling=scaling)
     Ad, Bd = E[:, :n, :n], E[:, :n, n]
     C = num_m  # y = Σ num_m[j] x_j for the canonical form with states s^{n-1}..s^0 of x
     poles = np.linalg.eigvals(Ad)
@@ -72,14 +97,18 @@ def zoh_batch(num: np.ndarray, den: np.ndarray, Ts: float) -> tuple[np.ndarray, 
     return a, c
 
 
-def expm_batch(M: np.ndarray, terms: int = 20) -> np.ndarray:
+def _scale_exponent(M: np.ndarray) -> int:
+    norms = np.max(np.sum(np.abs(M), axis=-2), axis=-1)
+    return int(max(0, np.ceil(np.log2(max(float(np.max(norms)), 1e-300) / 0.5)))) if M.size else 0
+
+
+def expm_batch(M: np.ndarray, terms: int = 20, scaling: int | None = None) -> np.ndarray:
     """exp(M) for a stack of small matrices: scaling and squaring with a Taylor series.
 
     The scaling makes ||M / 2^j||_1 <= 1/2, where 20 Taylor terms leave a truncation error
     below 2^-20 / 20! ~ 4e-25 (relative), far under double rounding.
     """
-    norms = np.max(np.sum(np.abs(M), axis=-2), axis=-1)
-    j = int(max(0, np.ceil(np.log2(max(float(np.max(norms)), 1e-300) / 0.5)))) if M.size else 0
+    j = _scale_exponent(M) if scaling is None else scaling
     X = M / 2.0**j
     E = np.broadcast_to(np.eye(M.shape[-1]), M.shape).copy()
     term = E.copy()
@@ -101,8 +130,16 @@ def _poly_from_roots(r: np.ndarray) -> np.ndarray:
     return p.real
 
 
-def draw_members(families: Sequence[Family], total: int, Ts: float, seed: int) -> Draw:
-    """Draw ``total`` members from the families (uniform, independent coefficients)."""
+ZOH_CHUNK = 65536
+"""Members discretised per zoh_batch call (the deadline is checked between calls)."""
+
+
+def draw_members(families: Sequence[Family], total: int, Ts: float, seed: int,
+                 deadline: Any = None) -> Draw:
+    """Draw ``total`` members from the families (uniform, independent coefficients).
+
+    ``deadline`` (a :class:`slidecert.limits.Deadline`) is checked between batches of
+    ``ZOH_CHUNK`` members; the draw itself does not depend on the batching."""
     if not families:
         raise SpecError("families", "--monte-carlo needs at least one [[families]] table in the "
                         "spec (name, samples, continuous = { num, den } with [lo, hi] intervals); "
@@ -129,10 +166,15 @@ def draw_members(families: Sequence[Family], total: int, Ts: float, seed: int) -
         hi_d = np.array([float(hi) for _, hi in f.den])
         num = lo_n + (hi_n - lo_n) * rng.random((cnt, len(f.num)))
         den = lo_d + (hi_d - lo_d) * rng.random((cnt, len(f.den)))
-        a, c = zoh_batch(num, den, Ts)
+        scaling = zoh_scaling(den, Ts, ZOH_CHUNK)
+        for lo in range(0, cnt, ZOH_CHUNK):
+            if deadline is not None:
+                deadline.check(f"Monte-Carlo: {start + lo} of {total} members drawn, none run")
+            a, c = zoh_batch(num[lo:lo + ZOH_CHUNK], den[lo:lo + ZOH_CHUNK], Ts, scaling)
+            sl = slice(start + lo, start + min(cnt, lo + ZOH_CHUNK))
+            a_all[sl, :a.shape[1]] = a
+            c_all[sl, :c.shape[1]] = c
         sl = slice(start, start + cnt)
-        a_all[sl, :a.shape[1]] = a
-        c_all[sl, :c.shape[1]] = c
         fam[sl] = i
         num_all[sl, nmax - num.shape[1]:] = num
         den_all[sl, dmax - den.shape[1]:] = den

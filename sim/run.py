@@ -55,11 +55,17 @@ class Trace:
 
     COLUMNS = ("k", "y_m", "y", "u", "s", "e", "m", "eta_2")
 
-    def to_csv(self, path: object) -> None:
-        """Write columns k,y_m,y,u,s,e,m,eta_2 (the --trace-dir format)."""
-        cols = np.column_stack([getattr(self, name) for name in self.COLUMNS])
-        np.savetxt(str(path), cols, delimiter=",", header=",".join(self.COLUMNS), comments="",
-                   fmt=["%d"] + ["%.17g"] * (len(self.COLUMNS) - 1))
+    def to_csv(self, path: object, *, chunk: int = 65536) -> None:
+        """Write columns k,y_m,y,u,s,e,m,eta_2 (the --trace-dir format), ``chunk`` rows at a
+        time (a long run is never formatted whole in memory)."""
+        fmt = ["%d"] + ["%.17g"] * (len(self.COLUMNS) - 1)
+        T = len(self.k)
+        with open(str(path), "w") as fh:
+            fh.write(",".join(self.COLUMNS) + "\n")
+            for lo in range(0, T, chunk):
+                cols = np.column_stack([getattr(self, name)[lo:lo + chunk]
+                                        for name in self.COLUMNS])
+                np.savetxt(fh, cols, delimiter=",", fmt=fmt)
 
 
 def _ro(x: np.ndarray) -> np.ndarray:

@@ -25,6 +25,12 @@ from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.spec import Spec
 from slidecert.errors import SpecError
+from slidecert.limits import (
+    MONTE_CARLO_BYTES_PER_MEMBER_VALUE,
+    TRACE_BYTES_PER_STEP,
+    Deadline,
+    check_memory,
+)
 from slidecert.vocabulary.laws import Law
 
 from .batch import Batch, run_batch
@@ -42,6 +48,10 @@ __all__ = ["MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResu
 
 MC_CHUNK = 8192
 """Monte-Carlo members per kernel call (bounds the memory of one call)."""
+MC_CHUNK_STEPS = MC_CHUNK * 2500
+"""Member-steps per kernel call: a reference longer than 2500 steps runs fewer members
+per call, so that one call's memory (random eta is members x steps) and time stay
+bounded and the ``--time-limit`` is checked between calls."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -170,7 +180,8 @@ def _resolve_eta(spec: Spec, eta_mode: EtaMode | str | None, mu: float | None, s
 def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "both",
              monte_carlo: int = 0, seed: int = 0, eta_mode: EtaMode | str | None = None,
              mu: float | None = None, design: Design | None = None,
-             crosscheck: bool = True, certificate: Certificate | None = None) -> SimulationResult:
+             crosscheck: bool = True, certificate: Certificate | None = None,
+             time_limit: float | None = None) -> SimulationResult:
     """Run every (true plant, controller) pair of ``spec``; optionally a Monte-Carlo sweep.
 
     Parameters
@@ -195,6 +206,12 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     certificate : Certificate, optional
         The certificate to compare with (default: ``certify(spec)``, the paper's chain;
         with ``design`` given, the certificate of the spec with that design).
+    time_limit : float, optional
+        Wall-time budget (s) of the Monte-Carlo sweep; past it
+        :class:`~slidecert.limits.TimeLimitReached` says how many members ran.
+
+    The memory the runs need (their traces, the Monte-Carlo draw) is estimated first
+    and refused past ``slidecert.limits.MEMORY_BYTES``.
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise SpecError("seed", f"seed={seed!r} must be an integer >= 0")
@@ -212,6 +229,17 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
         if not plants:
             names = ", ".join(repr(tp.name) for tp in spec.plants)
             raise SpecError("plant", f"no true plant named {plant!r}; the spec has {names}")
+    T = spec.reference.steps
+    check_memory("reference.revolutions", len(plants) * len(ctrls) * T * TRACE_BYTES_PER_STEP,
+                 f"{len(plants) * len(ctrls)} run(s) of {T} steps (points_per_rev x revolutions) "
+                 "with their traces", "shorten the reference or run fewer with plant / "
+                 "controller (--plant, --controller)")
+    if monte_carlo and spec.families:
+        na = max(len(f.den) for f in spec.families)
+        values = 3 * na + max(len(f.num) for f in spec.families) + na * na + 1 + 10 * len(ctrls)
+        check_memory("monte_carlo", monte_carlo * values * MONTE_CARLO_BYTES_PER_MEMBER_VALUE,
+                     f"{monte_carlo} Monte-Carlo members (the draw, its ZOH and the statistics)",
+                     "draw fewer members")
     runs = tuple(run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs))
                  for tp in plants for c in ctrls)
     checks: tuple[BoundCheck, ...] = ()
@@ -224,20 +252,21 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
         verdict = str(getattr(certificate.verdict, "value", certificate.verdict))
         checks = tuple(ch for r in runs if r.trace is not None
                        for ch in check_bounds(r.trace, certificate, spec.plant))
-    T = spec.reference.steps
     steady = min(T, spec.simulation.steady_revs * spec.reference.points_per_rev)
     mc = None
     if monte_carlo:
         if spec.plant.Ts is None:
             raise SpecError("plant.Ts", "Monte-Carlo families are continuous: the nominal "
                             "plant needs Ts")
-        draw = draw_members(spec.families, monte_carlo, float(spec.plant.Ts), seed)
+        deadline = Deadline(time_limit)
+        draw = draw_members(spec.families, monte_carlo, float(spec.plant.Ts), seed, deadline)
         mc = MonteCarloResult(
             members=monte_carlo, seed=seed, families=tuple(f.name for f in spec.families),
             members_per_family=tuple(int(np.sum(draw.family == i))
                                      for i in range(len(spec.families))),
             plant_steps=monte_carlo * T * len(ctrls),
-            by_controller=tuple(_monte_carlo(spec, des, c, draw, seed, eta) for c in ctrls))
+            by_controller=tuple(_monte_carlo(spec, des, c, draw, seed, eta, deadline)
+                                for c in ctrls))
     return SimulationResult(title=spec.title, unit=spec.reference.unit, steps=T,
                             steady_steps=steady, Phi=float(des.Phi), K=float(des.K),
                             eta_mode=eta.mode, mu=eta.mu, runs=runs, monte_carlo=mc,
@@ -245,15 +274,19 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
 
 
 def _monte_carlo(spec: Spec, design: Design, controller: Law, draw: Draw, seed: int,
-                 eta: Eta) -> MonteCarloSummary:
+                 eta: Eta, deadline: Deadline | None = None) -> MonteCarloSummary:
     total = draw.a.shape[0]
     coeffs = controller_coefficients(spec.plant, design)
     T = spec.reference.steps
     y_m = reference_signal(spec.reference, T + coeffs.d)
     steady_start = max(0, T - spec.simulation.steady_revs * spec.reference.points_per_rev)
     parts: list[Batch] = []
-    for lo in range(0, total, MC_CHUNK):
-        sl = slice(lo, min(total, lo + MC_CHUNK))
+    chunk = max(1, min(MC_CHUNK, MC_CHUNK_STEPS // max(T, 1)))
+    for lo in range(0, total, chunk):
+        if deadline is not None:
+            deadline.check(f"Monte-Carlo: {lo} of {total} members run under "
+                           f"{controller.value}, nothing is concluded from a partial sweep")
+        sl = slice(lo, min(total, lo + chunk))
         parts.append(run_batch(coeffs, draw.a[sl], draw.c[sl], controller, y_m,
                                sigma=float(spec.uncertainty.sigma),
                                y_bound=float(spec.simulation.divergence_bound),

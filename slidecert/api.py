@@ -111,7 +111,7 @@ def true_plant_runs(spec: Spec, simulation: SimulationResult | None = None) -> l
 def search(spec: Spec, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Sequence[Run] | None = None) -> SearchResult:
+           runs: Sequence[Run] | None = None, time_limit: float | None = None) -> SearchResult:
     """The design search (:func:`slidecert.analysis.search.chain_search.search`).
 
     Parameters
@@ -128,9 +128,21 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
         ``"exponential"`` (the exact modal bound); the tighter certified one is kept.
     runs
         The closed-loop runs of the true plants for the coverage LP, one per
-        ``spec.plants``; by default :func:`true_plant_runs` simulates them.
+        ``spec.plants``; by default :func:`true_plant_runs` simulates them, after their
+        memory is estimated and refused past ``slidecert.limits.MEMORY_BYTES``.
+    time_limit
+        Wall-time budget (s) of the search; past it
+        :class:`~slidecert.limits.TimeLimitReached` says what was computed.
     """
     from slidecert.analysis.search.chain_search import search as _search
+    from slidecert.limits import SEARCH_BYTES_PER_STEP, check_memory
 
-    return _search(spec, nu_2_form=nu_2_form, forms=forms, methods=methods,
-                   runs=true_plant_runs(spec) if runs is None else runs)
+    if runs is None:
+        check_memory("reference.revolutions",
+                     len(spec.plants) * spec.reference.steps * SEARCH_BYTES_PER_STEP,
+                     f"the coverage runs of {len(spec.plants)} true plants of "
+                     f"{spec.reference.steps} steps (points_per_rev x revolutions)",
+                     "shorten the reference")
+        runs = true_plant_runs(spec)
+    return _search(spec, nu_2_form=nu_2_form, forms=forms, methods=methods, runs=runs,
+                   time_limit=time_limit)

@@ -21,6 +21,7 @@ limit                       value                           why
 ``REFERENCE_STEPS``         10^7 steps                      one run's length
 ``MEMORY_BYTES``            1 GiB                           estimated before a simulation
 ``TRACE_BYTES_PER_STEP``    160 bytes per step and run      the recorded signals of a run
+``SEARCH_BYTES_PER_STEP``   400 bytes per step and plant    the search's coverage runs
 ``EXACT_IMPULSE_BITS``      2^16 bits                       the exact K_p horizon (Prop. 3)
 ==========================  ==============================  =================================
 
@@ -39,8 +40,8 @@ from slidecert.errors import SlidecertError, SpecError
 
 __all__ = ["B_FLOOR", "EXACT_IMPULSE_BITS", "MAX_CONTINUOUS_ORDER", "MAX_DELAY", "MAX_ORDER",
            "MEMORY_BYTES", "MIN_POLE_TS", "MONTE_CARLO_TIME_LIMIT", "NESTING_DEPTH",
-           "NUMBER_DIGITS", "NUMBER_EXPONENT",
-           "REFERENCE_STEPS", "SEARCH_TIME_LIMIT", "SPEC_FILE_BYTES", "TRACE_BYTES_PER_STEP",
+           "NUMBER_DIGITS", "NUMBER_EXPONENT", "REFERENCE_STEPS", "SEARCH_BYTES_PER_STEP",
+           "SEARCH_TIME_LIMIT", "SPEC_FILE_BYTES", "TRACE_BYTES_PER_STEP",
            "ZOH_TIME", "Deadline", "TimeLimitReached", "check_memory", "check_nesting",
            "fmt_bytes", "parse_time_limit"]
 
@@ -76,6 +77,9 @@ MEMORY_BYTES = 2**30
 TRACE_BYTES_PER_STEP = 160
 """Bytes one recorded run holds per step: 6 recorded signals in the kernel and 9
 read-only arrays of the Trace (8 bytes each), with room for the cross-check's temporaries."""
+SEARCH_BYTES_PER_STEP = 400
+"""Bytes the search holds per step and true plant (the run, eta along it, the coverage
+LP's basis); 210 measured on the example at 250,000 steps."""
 MONTE_CARLO_BYTES_PER_MEMBER_VALUE = 16
 """Bytes per stored value of a Monte-Carlo member (the draw and its ZOH temporaries)."""
 EXACT_IMPULSE_BITS = 2**16

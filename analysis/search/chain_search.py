@@ -100,22 +100,27 @@ def _best_sigma_coverage(spec: Spec, run: Run, sweep: Sequence[SigmaPoint],
 def search(spec: Spec, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Sequence[Run]) -> SearchResult:
+           runs: Sequence[Run], time_limit: float | None = None) -> SearchResult:
     """Run the design search on a spec (see the module docstring).
 
     ``runs`` are the closed-loop runs of the true plants for the coverage LP, one per
     plant of ``spec.plants`` (:func:`slidecert.api.search` supplies them from the
-    simulator, which sits above ``analysis`` in the import order).
+    simulator, which sits above ``analysis`` in the import order).  ``time_limit`` (s)
+    bounds the wall time: past it :class:`~slidecert.limits.TimeLimitReached` says what
+    was computed.
     """
     from slidecert.analysis.chain.certificate import NU2_FORMS
     from slidecert.errors import SpecError
+    from slidecert.limits import Deadline
+
+    deadline = Deadline(time_limit)
 
     if nu_2_form not in NU2_FORMS:
         raise SpecError("nu_2_form", f"nu_2_form={nu_2_form!r}: one of {', '.join(NU2_FORMS)}")
     forms = tuple(dict.fromkeys((nu_2_form, *forms)))
     D1 = spec.design.D1
     unc = spec.uncertainty
-    res = maximise_mu0(spec.plant, D1, unc, forms=forms, methods=methods)
+    res = maximise_mu0(spec.plant, D1, unc, forms=forms, methods=methods, deadline=deadline)
     best = next(o for o in res.optima if o.nu_2_form == nu_2_form)
     notes: list[str] = [f"best uses nu_2 {best.nu_2_ref} ({nu_2_form})"]
     notes += [f"{o.nu_2_form}: {b}" for o in res.optima for b in o.at_bound]
@@ -136,10 +141,13 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
         why = "no certified (K_p, sigma_p): the chain cannot be evaluated"
         bl, mine = unavailable(Origin.SEARCH, mu_source, why), unavailable(Origin.SPEC, mu_source, why)
     mu0_f = float(best.mu0)
+    deadline.check("search: the mu0 optimum is computed, the coverage of the true plants is not")
     run_list = tuple(runs)
     cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
                                   diverged=div)
                   for name, u, y, eta_0, div in run_list)
+    deadline.check("search: the mu0 optimum and the coverage at its sigma are computed, the "
+                   "coverage at each plant's best sigma is not")
     sweep = [p for p in res.mu0_frontier
              if p.nu_2_form == nu_2_form and p.sigma >= SWEEP_FROM][::SWEEP_STRIDE]
     cover_best = tuple(c if c.covered is not False else _best_sigma_coverage(spec, r, sweep, c)

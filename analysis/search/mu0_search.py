@@ -136,14 +136,21 @@ def _golden(f: Callable[[float], float], lo: float, hi: float, iters: int) -> fl
 
 def maximise_mu0(plant: Plant, D1: Poly, unc: Uncertainty, *, forms: tuple[str, ...] = ("derived",
                  "printed"), methods: tuple[str, ...] = ("lmi", "exponential"),
-                 grid: int = 16, sigma_grid: int = 400, refine: int = 16) -> Mu0Search:
-    """Maximise μ0 = d0_max/ν2 over σ and the certified frontier σ_p -> K_p (see module)."""
+                 grid: int = 16, sigma_grid: int = 400, refine: int = 16,
+                 deadline: Any = None) -> Mu0Search:
+    """Maximise μ0 = d0_max/ν2 over σ and the certified frontier σ_p -> K_p (see module).
+
+    ``deadline`` (a :class:`slidecert.limits.Deadline`) is checked before each new point
+    of the frontier; past it :class:`~slidecert.limits.TimeLimitReached` is raised."""
     rho_1, rho_2 = rho_values(plant, D1, unc)
     r = max(max_pole_modulus(den) for _, _, den in prop3_filters(plant.A, plant.B, D1))
     cache: dict[float, FrontierPoint] = {}
 
     def point(t: float) -> FrontierPoint | None:
         if t not in cache:
+            if deadline is not None:
+                deadline.check(f"search: {len(cache)} points of the K_p frontier computed, "
+                               "no design concluded")
             sp_val = Fraction(r + t * (1 - r)).limit_denominator(10**15)
             try:
                 cache[t] = frontier_point(plant.A, plant.B, D1, sp_val, methods=methods)

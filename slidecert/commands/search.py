@@ -12,7 +12,12 @@ __all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from slidecert.limits import SEARCH_TIME_LIMIT, parse_time_limit
+
     parser.add_argument("spec", help="spec file (TOML)")
+    parser.add_argument("--time-limit", type=parse_time_limit, default=SEARCH_TIME_LIMIT,
+                        metavar="SECONDS", help="wall-time budget (default "
+                        f"{SEARCH_TIME_LIMIT:g} s); past it the search ends with 'time limit'")
     parser.add_argument("--nu2-form", choices=("derived", "printed"), default="derived",
                         help="nu_2 form of 'best': (A.15) line 1 (derived, default) or (22)")
 
@@ -23,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from slidecert.spec import load
 
     spec = load(args.spec)
-    result = search(spec, nu_2_form=args.nu2_form)
+    result = search(spec, nu_2_form=args.nu2_form, time_limit=args.time_limit)
     if args.json:
         print(dumps(result))
     else:

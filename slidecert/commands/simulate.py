@@ -14,13 +14,19 @@ import sys
 
 from slidecert.vocabulary.laws import Law
 
-__all__ = ["add_arguments", "format_result", "run"]
+__all__ = ["SeedIgnored", "add_arguments", "format_result", "run"]
+
+
+class SeedIgnored(UserWarning):
+    """``--seed`` was given where nothing is random."""
 
 MAX_MONTE_CARLO = 10**7
 """Most Monte-Carlo members one local run draws (as for ``families.samples``)."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from slidecert.limits import MONTE_CARLO_TIME_LIMIT, parse_time_limit
+
     p.add_argument("spec", help="spec file (TOML)")
     p.add_argument("--plant", default=None, help="only the true plant of this name")
     p.add_argument("--controller", choices=[*(law.value for law in Law), "both"], default="both",
@@ -29,8 +35,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="write one CSV per run: k,y_m,y,u,s,e,m,eta_2")
     p.add_argument("--monte-carlo", type=int, default=None, metavar="N",
                    help="draw N members in total (1 <= N <= 10^7) from the spec's [[families]]")
-    p.add_argument("--seed", type=int, default=0,
-                   help="seed (an integer >= 0) of the draw and of random eta")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed (an integer >= 0) of the draw and of random eta (default 0)")
+    p.add_argument("--time-limit", type=parse_time_limit, default=None, metavar="SECONDS",
+                   help="wall-time budget of --monte-carlo (default "
+                        f"{MONTE_CARLO_TIME_LIMIT:g} s); past it the run ends with 'time limit'")
     p.add_argument("--eta", choices=["none", "random", "adversarial"], default="none",
                    help="additive modelling error |eta(k)| <= mu m(k) (A2) on every run")
     p.add_argument("--mu", type=float, default=None,
@@ -134,20 +143,29 @@ def _trace_names(runs: object) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    import warnings
     from contextlib import ExitStack
 
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
+    from slidecert.limits import MONTE_CARLO_TIME_LIMIT
     from slidecert.outputs import output_dir, writing
     from slidecert.sim import simulate
     from slidecert.spec import load
 
     spec = load(args.spec)
+    if args.time_limit is not None and args.monte_carlo is None:
+        raise SpecError("--time-limit", "applies to --monte-carlo N only (the single runs are "
+                        "bounded by the reference's length)")
+    if args.seed is not None and args.monte_carlo is None and args.eta != "random":
+        warnings.warn(f"--seed {args.seed} is ignored: nothing is random without --monte-carlo "
+                      "or --eta random", SeedIgnored, stacklevel=1)
+    seed = 0 if args.seed is None else args.seed
     if args.monte_carlo is not None and not 1 <= args.monte_carlo <= MAX_MONTE_CARLO:
         raise SpecError("--monte-carlo", f"N={args.monte_carlo} must lie in [1, 10^7] (members drawn "
                         "from [[families]]; leave the option out for no Monte-Carlo sweep)")
-    if args.seed < 0:
-        raise SpecError("--seed", f"seed={args.seed} must be an integer >= 0")
+    if seed < 0:
+        raise SpecError("--seed", f"seed={seed} must be an integer >= 0")
     if args.mu is not None and not (math.isfinite(args.mu) and args.mu >= 0):
         raise SpecError("--mu", f"mu={args.mu} must be a finite number >= 0 (A2)")
     if args.mu is not None and args.eta == "none":
@@ -164,11 +182,15 @@ def run(args: argparse.Namespace) -> int:
                    if args.figures is not None else None)
         try:
             res = simulate(spec, plant=args.plant, controller=args.controller,
-                           monte_carlo=args.monte_carlo or 0, seed=args.seed,
-                           eta_mode=args.eta, mu=args.mu, crosscheck=not args.no_crosscheck)
+                           monte_carlo=args.monte_carlo or 0, seed=seed,
+                           eta_mode=args.eta, mu=args.mu, crosscheck=not args.no_crosscheck,
+                           time_limit=(args.time_limit or MONTE_CARLO_TIME_LIMIT)
+                           if args.monte_carlo else None)
         except SpecError as exc:
             if args.plant is not None and exc.field == "plant":  # the name came from --plant
                 raise SpecError("--plant", exc.message) from None
+            if exc.field == "monte_carlo":
+                raise SpecError("--monte-carlo", exc.message) from None
             raise
         if traces is not None:
             with writing("--trace-dir", args.trace_dir):
