@@ -65,6 +65,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    from slidecert.outputs import cleanup_on_sigterm
+
+    cleanup_on_sigterm()
     if not args.command:
         sys.stderr.write("slidecert: usage error: a SUBCOMMAND is required, one of "
                          f"{', '.join(modules)} (`slidecert --help` describes them)\n")

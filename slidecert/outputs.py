@@ -18,7 +18,27 @@ from pathlib import Path
 
 from slidecert.errors import SpecError
 
-__all__ = ["output_dir", "writing"]
+__all__ = ["cleanup_on_sigterm", "output_dir", "writing"]
+
+
+class Terminated(SystemExit):
+    """SIGTERM arrived: raised in the main thread so that every ``with`` block unwinds
+    (staging directories, temporary figure directories, worker pools) before the exit."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated(128 + signum)
+
+
+def cleanup_on_sigterm() -> None:
+    """Make SIGTERM unwind like an exception (exit status 143) instead of killing the
+    process with its ``.slidecert-*`` staging and ``/tmp/slidecert-fig-*`` directories
+    left behind.  A no-op outside the main thread."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)
 
 
 def _missing_ancestors(p: Path) -> list[Path]:
@@ -61,10 +81,14 @@ def output_dir(path: str | os.PathLike[str], option: str) -> Iterator[Path]:
         raise SpecError(option, "the directory name is empty")
     p = Path(path)
     where = str(p)
-    if p.exists() and not p.is_dir():
-        raise SpecError(option, f"{where!r} exists and is not a directory "
-                        "(give a directory to write into)")
-    created = _missing_ancestors(p)
+    try:
+        if p.exists() and not p.is_dir():
+            raise SpecError(option, f"{where!r} exists and is not a directory "
+                            "(give a directory to write into)")
+        created = _missing_ancestors(p)
+    except OSError as exc:  # a name too long for the file system, a loop of links
+        raise SpecError(option, f"cannot write into directory {where[:80]!r}"
+                        f"{'...' if len(where) > 80 else ''}: {_why(exc)}") from None
     try:
         p.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(prefix=".slidecert-", dir=p))

@@ -16,6 +16,7 @@ import difflib
 import hashlib
 import math
 import tomllib
+import warnings
 from collections.abc import Mapping
 from decimal import Decimal
 from fractions import Fraction
@@ -51,7 +52,8 @@ from slidecert.limits import (
     check_nesting,
 )
 
-__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "load", "loads", "parse"]
+__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference", "load", "loads",
+           "number_from_text", "parse"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""
@@ -72,6 +74,10 @@ _SCHEMA: dict[str, set[str]] = {
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
              "design": ["Phi", "K"], "uncertainty": ["sigma"]}
+
+
+class ZeroReference(UserWarning):
+    """The spec's reference is zero at every step (an ellipse with equal semi-axes)."""
 
 
 # --- low-level field readers -------------------------------------------------------
@@ -309,6 +315,11 @@ def _read_reference(t: Mapping[str, Any]) -> Reference:
                         f"mm: each must lie in [{fmt_g(lo)}, {fmt_g(hi)}] mm (the reference "
                         "y_m is computed in double precision, (b cos)^2 + (a sin)^2 must not "
                         "overflow)")
+    if axes[0] == axes[1]:
+        warnings.warn(f"reference.semi_axes: equal semi-axes [{fmt_g(axes[0])}, "
+                      f"{fmt_g(axes[1])}] mm make a circle, and y_m = r(theta) - r_bar (Section 4) "
+                      "is then zero at every step: a zero reference, nothing is tracked",
+                      ZeroReference, stacklevel=2)
     unit = _string(t.get("unit", "um"), "reference.unit")
     if unit not in UNITS:
         micro = unit.replace("\u00b5", "u").replace("\u03bc", "u")  # micro sign, Greek mu
@@ -384,6 +395,10 @@ def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
             raise SpecError(f"{path}.continuous.den", f"a continuous family of order "
                             f"{len(lists['den']) - 1}: at most {MAX_CONTINUOUS_ORDER} are accepted "
                             "(slidecert.limits.MAX_CONTINUOUS_ORDER)")
+        if all(lo <= 0 <= hi for lo, hi in lists["num"]):
+            raise SpecError(f"{path}.continuous.num", "every coefficient's interval contains 0: "
+                            "the family has the member num = 0, with no input path (its ZOH "
+                            "model has B = 0, and b0 != 0 fails, model (1))")
         lo, hi = lists["den"][0]
         if lo <= 0 <= hi:
             raise SpecError(f"{path}.continuous.den[0]",

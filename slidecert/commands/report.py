@@ -52,6 +52,12 @@ def run(args: argparse.Namespace) -> int:
         if target.is_dir() and not target.is_symlink():
             raise SpecError("-o", f"{str(target)!r} is a directory: the report's {name} cannot "
                             "be written there")
+    figures = Path(args.output) / "figures"
+    if (figures.exists() or figures.is_symlink()) and (figures.is_symlink()
+                                                      or not figures.is_dir()):
+        raise SpecError("-o", f"{str(figures)!r} exists and is not a directory: the report "
+                        "writes its figures there; it is left as it is (move it away or "
+                        "choose another -o)")
     with output_dir(args.output, "-o"):
         result = build_report(spec, args.output, timeout=args.timeout,
                               with_simulation=not args.no_simulation,
