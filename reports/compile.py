@@ -104,7 +104,7 @@ def _run(cmd: list[str], cwd: Path, deadline: float) -> int:
                             start_new_session=True)
     try:
         return proc.wait(timeout=max(deadline - time.monotonic(), 0.1))
-    except subprocess.TimeoutExpired:
+    except BaseException:  # the timeout, or SIGTERM/Ctrl-C unwinding the command
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
         raise
