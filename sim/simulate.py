@@ -184,6 +184,9 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
              time_limit: float | None = None) -> SimulationResult:
     """Run every (true plant, controller) pair of ``spec``; optionally a Monte-Carlo sweep.
 
+    The memory the runs need (their traces, the Monte-Carlo draw) is estimated first
+    and refused past ``slidecert.limits.MEMORY_BYTES``.
+
     Parameters
     ----------
     spec : Spec
@@ -209,9 +212,6 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     time_limit : float, optional
         Wall-time budget (s) of the Monte-Carlo sweep; past it
         :class:`~slidecert.limits.TimeLimitReached` says how many members ran.
-
-    The memory the runs need (their traces, the Monte-Carlo draw) is estimated first
-    and refused past ``slidecert.limits.MEMORY_BYTES``.
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise SpecError("seed", f"seed={seed!r} must be an integer >= 0")
