@@ -21,8 +21,9 @@ from slidecert.analysis.exact.poly import poly_mul
 from slidecert.analysis.model import zoh as zoh_module
 from slidecert.analysis.model.plant import plant_from_continuous
 from slidecert.errors import SpecError
-from slidecert.sim import Controller, run
+from slidecert.sim import run
 from slidecert.spec import load, loads
+from slidecert.vocabulary.laws import Law
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "cho_noncircular.toml"
 TEXT = EXAMPLE.read_text(encoding="utf-8")
@@ -220,7 +221,7 @@ def test_monte_carlo_members_refused_before_drawing(capsys: pytest.CaptureFixtur
 def test_trace_csv_in_chunks_equals_whole(tmp_path: Path) -> None:
     """The CSV written in chunks is byte for byte the one written at once."""
     spec = load(EXAMPLE)
-    tr = run(spec, None, Controller.ROBUST)
+    tr = run(spec, None, Law.ROBUST)
     tr.to_csv(tmp_path / "a.csv", chunk=7)
     tr.to_csv(tmp_path / "b.csv", chunk=10**9)
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
