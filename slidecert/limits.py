@@ -9,7 +9,7 @@ nothing heavy, so the CLI and the spec reader may use it freely.
 limit                       value                           why
 ==========================  ==============================  =================================
 ``SPEC_FILE_BYTES``         1 MB                            the spec is read with this cap
-``NESTING_DEPTH``           16 arrays/tables                the deepest a valid spec needs is 4
+``NESTING_DEPTH``           16 arrays/tables                the deepest a valid spec needs is 6
 ``NUMBER_DIGITS``           100 significant digits          exact rationals stay small
 ``NUMBER_EXPONENT``         10^-300 .. 10^300               checked on the literal (1e999999999)
 ``MAX_ORDER``               40 (discrete A, B)              exact arithmetic on the model
@@ -48,7 +48,7 @@ __all__ = ["B_FLOOR", "EXACT_IMPULSE_BITS", "MAX_CONTINUOUS_ORDER", "MAX_DELAY",
 SPEC_FILE_BYTES = 1_000_000
 """Largest spec file read (bytes); ``/dev/zero`` is refused after reading this much."""
 NESTING_DEPTH = 16
-"""Deepest nesting of arrays and tables in a spec (a valid spec needs 4)."""
+"""Deepest nesting of arrays and tables in a spec (a valid spec needs 6: families[0].continuous.den[0][1])."""
 NUMBER_DIGITS = 100
 """Most significant digits of a number literal (exact rationals stay affordable)."""
 NUMBER_EXPONENT = 300
