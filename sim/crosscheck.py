@@ -4,7 +4,8 @@ For each bound the worst observed ratio (observed / bound; <= 1 means it holds, 
 for (49) and (58)) and its step are reported.  A bound counts as *claimed* for a run
 only if
 
-- the certificate's verdict is ``certified``, and
+- every required condition of the certificate holds (``conditions_hold``: the chain
+  claims its bounds; whether the chain is a proof is the audit's question), and
 - the run satisfies A2 with the certificate's μ: max_k |η(k)|/m(k) <= μ, with η the
   modelling error (1) of the nominal model along the run (:func:`modelling_error`), and
 - the bound is about the loop that was run: (21) and Proposition 1 hold for any
@@ -105,7 +106,9 @@ def _num(x: Any) -> float:
 
 def crosscheck(trace: Trace, certificate: Certificate, nominal: Plant) -> tuple[BoundCheck, ...]:
     """Compare every bound of the paper chain's ``certificate`` with the run ``trace``."""
-    certified = certificate.verdict is Verdict.CERTIFIED
+    # the chain claims its bounds when its conditions hold (whether the chain is a proof
+    # is the audit's question: a violated claimed bound is evidence that it is not)
+    certified = certificate.conditions_hold is True
     mu = _num(certificate.mu)
     mu_obs, mu_step = observed_mu(trace, nominal)
     a2 = mu_obs <= mu * (1 + RATIO_SLACK)

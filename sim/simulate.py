@@ -10,6 +10,10 @@ document is its JSON).  Statistics, in the reference unit:
   (``inside_boundary_layer``; the claim (58));
 - ``spectral_radius``: of the loop where it is linear (the robust law: inside the
   boundary layer, (50)).
+
+``diverged_unexpectedly`` lists the runs (and the Monte-Carlo members, per family and
+law) that diverged although the spec does not mark their plant or family
+``expect_diverge = true``; ``slidecert simulate`` exits 1 when it is not empty.
 """
 
 from __future__ import annotations
@@ -58,6 +62,7 @@ class RunResult:
     diverged: bool
     diverged_at: int | None
     spectral_radius: float
+    expect_diverge: bool = False  # the spec marks this plant as expected to diverge
     trace: Trace | None = field(default=None, repr=False, compare=False)
 
 
@@ -77,6 +82,7 @@ class MonteCarloSummary:
     worst_member: int | None  # index of the largest RMS error among non-diverged members
     worst_member_num: tuple[float, ...] | None
     worst_member_den: tuple[float, ...] | None
+    diverged_unexpectedly: int = 0  # diverged members of families without expect_diverge
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -107,6 +113,7 @@ class SimulationResult:
     monte_carlo: MonteCarloResult | None = None
     certificate_verdict: str | None = None  # None: no cross-check was asked for
     checks: tuple[BoundCheck, ...] = ()
+    diverged_unexpectedly: tuple[str, ...] = ()  # "plant (law) at k=...", see the docstring
 
     @property
     def violated_claims(self) -> tuple[BoundCheck, ...]:
@@ -212,8 +219,9 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
         if not plants:
             names = ", ".join(repr(tp.name) for tp in spec.plants)
             raise SpecError("plant", f"no true plant named {plant!r}; the spec has {names}")
-    runs = tuple(run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs))
-                 for tp in plants for c in ctrls)
+    runs = tuple(dataclasses.replace(
+        run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs)),
+        expect_diverge=tp.expect_diverge) for tp in plants for c in ctrls)
     checks: tuple[BoundCheck, ...] = ()
     verdict = None
     if crosscheck:
@@ -238,10 +246,17 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                                      for i in range(len(spec.families))),
             plant_steps=monte_carlo * T * len(ctrls),
             by_controller=tuple(_monte_carlo(spec, des, c, draw, seed, eta) for c in ctrls))
+    unexpected = [f"{r.plant} ({r.controller.value}) at k={r.diverged_at}" for r in runs
+                  if r.diverged and not r.expect_diverge]
+    if mc is not None:
+        unexpected += [f"{s.diverged_unexpectedly} of {s.members} Monte-Carlo members "
+                       f"({s.controller.value})" for s in mc.by_controller
+                       if s.diverged_unexpectedly]
     return SimulationResult(title=spec.title, unit=spec.reference.unit, steps=T,
                             steady_steps=steady, Phi=float(des.Phi), K=float(des.K),
                             eta_mode=eta.mode, mu=eta.mu, runs=runs, monte_carlo=mc,
-                            certificate_verdict=verdict, checks=checks)
+                            certificate_verdict=verdict, checks=checks,
+                            diverged_unexpectedly=tuple(unexpected))
 
 
 def _monte_carlo(spec: Spec, design: Design, controller: Law, draw: Draw, seed: int,
@@ -265,6 +280,8 @@ def _monte_carlo(spec: Spec, design: Design, controller: Law, draw: Draw, seed: 
                                                   float(design.Phi))
     ok = ~diverged
     worst = int(np.nanargmax(rms)) if ok.any() else None
+    expected = np.array([f.expect_diverge for f in spec.families], dtype=bool)
+    unexpected = int(np.sum(diverged & ~expected[draw.family])) if len(expected) else 0
 
     def _max(x: np.ndarray) -> float:
         return float(np.max(x[ok])) if ok.any() else math.nan
@@ -276,4 +293,5 @@ def _monte_carlo(spec: Spec, design: Design, controller: Law, draw: Draw, seed: 
         worst_peak_error=_max(peak_e), worst_peak_u=_max(peak_u),
         worst_max_abs_s_steady=_max(peak_s), worst_member=worst,
         worst_member_num=None if worst is None else tuple(float(x) for x in draw.num[worst]),
-        worst_member_den=None if worst is None else tuple(float(x) for x in draw.den[worst]))
+        worst_member_den=None if worst is None else tuple(float(x) for x in draw.den[worst]),
+        diverged_unexpectedly=unexpected)

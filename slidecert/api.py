@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import importlib.util
 from collections.abc import Sequence
 from fractions import Fraction
@@ -67,7 +66,9 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         ``"ptc"`` or ``"robust"``).
     with_audit
         Attach the audit's verdict of each claim in ``rests_on`` (memoised on disk by
-        :mod:`slidecert.audit_cache`; the first call decides them, about 10 s).
+        :mod:`slidecert.audit_cache`; the first call decides them, about 10 s) and decide
+        the verdict with them (``certified`` only when every one ``holds``); without the
+        audit a chain whose conditions hold is ``conditions hold, chain not audited``.
     max_boxes
         For ``method="lmi"``: the branch-and-bound budget of boxes per family.
     """
@@ -81,10 +82,12 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
 
     cert = _certify(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
     if with_audit and importlib.util.find_spec("slidecert.proofs.audit") is not None:
+        from slidecert.analysis.chain.certificate import with_audit as _with_audit
         from slidecert.audit_cache import cached_verdicts
 
-        verdicts = cached_verdicts(cert.rests_on, spec.uncertainty.norm, _audit_verdicts)
-        cert = dataclasses.replace(cert, rests_on_verdicts=tuple(verdicts.items()))
+        # the verdict is `certified` only when every claim the chain rests on holds
+        cert = _with_audit(cert, cached_verdicts(cert.rests_on, spec.uncertainty.norm,
+                                                 _audit_verdicts))
     return cert
 
 

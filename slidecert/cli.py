@@ -1,7 +1,17 @@
 """The command line: ``slidecert SUBCOMMAND ...``, a thin shell over library calls.
 
-Exit status: 0 the result is positive; 1 computed but negative; 2 bad input or usage
-(one line on stderr naming the field and the assumption, never a traceback).
+Exit status, the same for every command (the README's table):
+
+- 0: the question is answered yes (certified, every claimed bound held and no run
+  diverged unexpectedly, a design found and every plant covered, the audit or the
+  report produced);
+- 1: answered no or not proved (refuted, inconclusive, ``conditions hold, chain
+  unsound``, a claimed bound violated, a run diverged on a plant not marked
+  ``expect_diverge``, a solver or TeX that failed);
+- 2: bad input or usage (one line on stderr naming the field and the assumption);
+- 3: an internal error, i.e. a bug: one line on stderr, the traceback only with the
+  global ``--debug`` flag;
+- 130: interrupted (Ctrl-C).
 
 Each subcommand lives in ``slidecert/commands/<name>.py`` and provides
 ``add_arguments(parser)`` and ``run(args) -> int``; heavy imports happen inside ``run``.
@@ -15,6 +25,7 @@ import importlib
 import importlib.util
 import os
 import sys
+import traceback
 import warnings
 from collections.abc import Sequence
 from typing import Any, TextIO
@@ -44,6 +55,8 @@ def _build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
     from slidecert import __version__
 
     parser.add_argument("--version", action="version", version=f"slidecert {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error (exit 3), print the traceback")
     sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
     modules: dict[str, object] = {}
     for name, help_text in COMMANDS.items():
@@ -53,6 +66,9 @@ def _build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
         mod = importlib.import_module(modname)
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.add_argument("--json", action="store_true", help="print the result as one JSON document")
+        # also after the subcommand; SUPPRESS keeps the global flag's value when absent here
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="on an internal error (exit 3), print the traceback")
         mod.add_arguments(p)
         modules[name] = mod
     return parser, modules
@@ -90,14 +106,37 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             sys.stderr.write("slidecert: interrupted\n")
             status = 130
+        except Exception as exc:  # a bug: one line, the traceback only when asked for
+            status = _internal_error(exc, debug=args.debug)
         finally:
             sys.stdout = real_stdout
-    if status != 2:  # bad input is exactly one line: the error, not the warnings before it
+    if status not in (2, 3):  # bad input, a bug: one line, not the warnings before it
         for w in caught:
             if (issubclass(w.category, UserWarning)
                     and w.category.__module__.startswith("slidecert")):
                 sys.stderr.write(f"slidecert: warning: {w.message}\n")
     return status
+
+
+INTERNAL_MESSAGE_CHARS = 300
+"""Longest exception text on the one line of an internal error."""
+
+
+def _internal_error(exc: BaseException, *, debug: bool) -> int:
+    """Exit status 3: ``slidecert: internal error: TYPE: MESSAGE (...)`` on one line; with
+    ``--debug`` the traceback first."""
+    if debug:
+        traceback.print_exception(exc, file=sys.stderr)
+    try:
+        text = " ".join(str(exc).split())
+    except Exception:  # a str() that fails is still an internal error
+        text = ""
+    if len(text) > INTERNAL_MESSAGE_CHARS:
+        text = text[:INTERNAL_MESSAGE_CHARS - 1] + "…"
+    what = type(exc).__name__ + (f": {text}" if text else "")
+    hint = "" if debug else " (run with --debug for the traceback)"
+    sys.stderr.write(f"slidecert: internal error: {what}{hint}\n")
+    return 3
 
 
 class _OutputError(Exception):

@@ -57,8 +57,8 @@ _SCHEMA: dict[str, set[str]] = {
     "design": {"D1", "D1_roots", "Phi", "K", "lambda", "eta0"},
     "uncertainty": {"sigma", "norm", "mu", "rho1", "rho2", "sigma_p"},
     "reference": {"kind", "semi_axes", "points_per_rev", "revolutions", "ramp_revs", "unit"},
-    "plants": {"name", "continuous", "A", "B", "d"},
-    "families": {"name", "samples", "continuous"},
+    "plants": {"name", "continuous", "A", "B", "d", "expect_diverge"},
+    "families": {"name", "samples", "continuous", "expect_diverge"},
     "simulation": {"divergence_bound", "steady_revs"},
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
@@ -135,6 +135,12 @@ def _numbers(value: Any, path: str, *, min_len: int = 1) -> list[Fraction]:
     if len(value) > MAX_ORDER + 1:
         raise SpecError(path, f"{len(value)} coefficients: orders above {MAX_ORDER} are refused")
     return [_number(v, f"{path}[{i}]") for i, v in enumerate(value)]
+
+
+def _bool(value: Any, path: str) -> bool:
+    if not isinstance(value, bool):
+        raise SpecError(path, f"expected a boolean (true or false), got {_shown(value)}")
+    return value
 
 
 def _string(value: Any, path: str) -> str:
@@ -282,7 +288,9 @@ def _read_plants(items: Any, nominal: Plant) -> tuple[TruePlant, ...]:
             raise SpecError(f"{path}.name", f"duplicate plant name {name!r}")
         names.add(name)
         model = _read_model(t, path, nominal.Ts, "plants", nominal=False)
-        out.append(TruePlant(name=name, plant=model or nominal, is_nominal=model is None))
+        out.append(TruePlant(name=name, plant=model or nominal, is_nominal=model is None,
+                             expect_diverge=_bool(t.get("expect_diverge", False),
+                                                  f"{path}.expect_diverge")))
     return tuple(out)
 
 
@@ -330,7 +338,9 @@ def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
             raise SpecError(f"{path}.continuous.num", "the family's plants must be strictly proper")
         out.append(Family(name=_string(t.get("name", f"family {i}"), f"{path}.name"),
                           samples=_int(t.get("samples", 100), f"{path}.samples", lo=1, hi=10**7),
-                          num=lists["num"], den=lists["den"]))
+                          num=lists["num"], den=lists["den"],
+                          expect_diverge=_bool(t.get("expect_diverge", False),
+                                               f"{path}.expect_diverge")))
     return tuple(out)
 
 

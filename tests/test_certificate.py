@@ -105,12 +105,15 @@ def test_example_is_refuted_by_47(example_cert):
 
 
 def test_verdict_flips_at_mu_max_design(example_cert):
-    """Just below mu_max_design the chain certifies the design, just above it refutes it."""
+    """Just below mu_max_design the chain's conditions hold, just above it they refute the
+    design (unaudited, holding conditions are not a certificate: chain not audited)."""
     mu_max = float(example_cert.mu_max_design)
     assert 0 < mu_max < float(example_cert.mu0)
     below = certify(loads(_with_mu(mu_max * 0.99)))
     above = certify(loads(_with_mu(mu_max * 1.01)))
-    assert below.verdict is Verdict.CERTIFIED
+    assert below.conditions_hold is True
+    assert below.verdict is Verdict.NOT_AUDITED
+    assert above.conditions_hold is False
     assert above.verdict is Verdict.REFUTED
     assert all(c.holds for c in below.conditions if c.required)
 
@@ -157,7 +160,8 @@ def test_chain_identities_for_generated_plants(data):
     assert float(c.C_l1) > 0
     req = [x.holds for x in c.conditions if x.required]
     expected = (Verdict.REFUTED if False in req else
-                Verdict.CERTIFIED if all(req) else Verdict.INCONCLUSIVE)
+                Verdict.NOT_AUDITED if all(req) else Verdict.INCONCLUSIVE)
+    assert c.conditions_hold is (False if False in req else True if all(req) else None)
     assert c.verdict is expected
 
 
@@ -169,12 +173,15 @@ def test_cli_json_equals_api(capsys):
     assert json.loads(out) == to_data(api.certify(loads(TEXT)))
 
 
-def test_cli_certified_exit_zero(tmp_path, capsys, example_cert):
-    """A design the chain certifies exits 0 and says so."""
+def test_cli_conditions_hold_chain_unsound_exit_one(tmp_path, capsys, example_cert):
+    """A design whose conditions hold, on a chain that rests on claims the audit refutes
+    (Proposition 2, (30), (58), the Theorem), is not certified: exit 1, and it says why."""
     path = tmp_path / "small_mu.toml"
     path.write_text(_with_mu(float(example_cert.mu_max_design) * 0.5))
-    assert main(["certify", str(path)]) == 0
-    assert "verdict: certified" in capsys.readouterr().out
+    assert main(["certify", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "verdict: conditions hold, chain unsound" in out
+    assert "Proposition 2 (invalid)" in out
 
 
 def test_bad_sigma_p_is_a_spec_error(capsys):

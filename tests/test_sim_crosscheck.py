@@ -49,7 +49,7 @@ def test_observed_mu_of_injected_eta(spec: Spec) -> None:
 def test_certified_bounds_hold_under_adversarial_eta(spec: Spec) -> None:
     """Certified design, nominal plant, adversarial η at the certified μ: every claimed bound holds."""
     cert = certify(spec)
-    assert cert.verdict.value == "certified"
+    assert cert.conditions_hold is True  # the chain claims its bounds
     tr = run(spec, "nominal", Law.ROBUST,
              eta=Eta(mode=EtaMode.ADVERSARIAL, mu=float(cert.mu)))
     checks = crosscheck(tr, cert, spec.plant)
@@ -119,7 +119,11 @@ def test_cli_json_equals_api_json(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert len(api["runs"]) == 6
     assert set(api["runs"][0]) == {"plant", "controller", "rms_error", "peak_error", "peak_u",
                                    "max_abs_s_steady", "inside_boundary_layer", "diverged",
-                                   "diverged_at", "spectral_radius"}
+                                   "diverged_at", "spectral_radius", "expect_diverge"}
+    # order (64) diverges under (24), as the paper's Fig. 7 shows; the spec marks it expected
+    assert api["diverged_unexpectedly"] == []
+    assert [(r["plant"], r["controller"]) for r in api["runs"] if r["diverged"]] == [
+        ("order (64)", "ptc")]
     files = sorted(p.name for p in tmp_path.iterdir())
     assert len(files) == 6
     first = (tmp_path / files[0]).read_text().splitlines()

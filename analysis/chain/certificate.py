@@ -5,15 +5,21 @@ evaluated exactly (rationals and square roots) except Y* = sup|D1 y_m|, which is
 computed from the floating-point reference; margins are judged at 30 digits with a
 tolerance that accounts for that, and a decided sign is then proved by an interval
 enclosure of the exact margin (:mod:`.interval`), or the condition is left undecided.
-The verdict is ``certified`` only when every required condition holds by a margin the
-numbers resolve, ``refuted`` when one fails by such a margin, ``inconclusive`` otherwise.
-What the certificate rests on (the paper's claims it uses) is recorded in ``rests_on``;
-the audit decides those.
+The conditions decide ``conditions_hold``: ``True`` when every required condition holds
+by a margin the numbers resolve, ``False`` when one fails by such a margin (the verdict
+is ``refuted``), ``None`` otherwise (``inconclusive``).  What the certificate rests on
+(the paper's claims it uses) is recorded in ``rests_on``; the audit decides those, and
+:func:`chain_verdict` combines both into ``verdict``: ``certified`` only when the
+conditions hold *and* every claim the chain rests on ``holds``; ``conditions hold, chain
+unsound`` when the conditions hold but a claim is ``typo``, ``invalid``, ``undecided`` or
+missing from the audit; ``conditions hold, chain not audited`` when no audit was
+attached (:func:`certify` alone; :func:`with_audit` attaches one).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 import numpy as np
@@ -33,7 +39,7 @@ from slidecert.errors import SpecError
 from slidecert.vocabulary.statuses import MuSource
 from slidecert.vocabulary.verdicts import Verdict
 
-__all__ = ["NU2_FORMS", "Certificate", "certify"]
+__all__ = ["NU2_FORMS", "Certificate", "certify", "chain_verdict", "with_audit"]
 
 NU2_FORMS = {"derived": (bd.nu_2_derived, "(A.15).1"), "printed": (bd.nu_2_printed, "(22)")}
 """ν2 forms: name -> (expression, equation it comes from)."""
@@ -90,7 +96,8 @@ class Certificate:
     steady_band: sp.Expr
     mu_max_design: sp.Expr  # sup of mu for which this design passes (47), (47) corrected, (58)
     conditions: tuple[cd.Condition, ...]
-    verdict: Verdict
+    conditions_hold: bool | None  # every required condition holds (None: not resolved)
+    verdict: Verdict  # chain_verdict(conditions_hold, rests_on, rests_on_verdicts)
     rests_on: tuple[str, ...]
     rests_on_verdicts: tuple[tuple[str, str], ...] = ()  # (ref, audit verdict), when audited
     notes: tuple[str, ...] = field(default=())
@@ -146,6 +153,7 @@ class Certificate:
             "steady_band": self.steady_band,
             "mu_max_design": self.mu_max_design,
             "conditions": self.conditions,
+            "conditions_hold": self.conditions_hold,
             "verdict": self.verdict,
             "paper_printed": [{"name": name, "printed": printed, "recomputed": value}
                               for name, printed, value in printed_beside(self.plant)],
@@ -294,12 +302,8 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     ]
     mu_design = _mu_max_design(base)
     required = [c for c in conds if c.required]
-    if any(c.holds is False for c in required):
-        verdict = Verdict.REFUTED
-    elif all(c.holds is True for c in required):
-        verdict = Verdict.CERTIFIED
-    else:
-        verdict = Verdict.INCONCLUSIVE
+    conditions_hold = (False if any(c.holds is False for c in required) else
+                       True if all(c.holds is True for c in required) else None)
     if design.lambda_given is not None:
         notes.append(f"lambda={float(design.lambda_given):g} as given agrees with (51)")
     rests_on = tuple(sorted({*_CHAIN_CLAIMS, nu_2_ref, "Proposition 1"}, key=_ref_key))
@@ -316,8 +320,48 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         K=design.K, Phi=design.Phi, eta0=eta0, lambda_=lam,
         s_decrease_region=cd.s_region_expr.subs(base) if stable_chain else sp.oo,
         steady_band=band,
-        mu_max_design=mu_design, conditions=tuple(conds), verdict=verdict, rests_on=rests_on,
+        mu_max_design=mu_design, conditions=tuple(conds), conditions_hold=conditions_hold,
+        verdict=chain_verdict(conditions_hold, rests_on, None), rests_on=rests_on,
         notes=tuple(notes))
+
+
+def chain_verdict(conditions_hold: bool | None, rests_on: tuple[str, ...],
+                  audited: Mapping[str, str] | None) -> Verdict:
+    """The verdict of the chain: its conditions, and the audit of the claims it rests on.
+
+    Parameters
+    ----------
+    conditions_hold
+        Whether every required condition (41)-(58) holds (``None``: not resolved).
+    rests_on
+        The paper's claims the chain uses.
+    audited
+        The audit's verdict (``"holds"``, ``"typo"``, ``"invalid"``, ``"undecided"``) of
+        each claim, or ``None`` when the claims were not audited.
+
+    Returns
+    -------
+    ``refuted`` when a condition fails, ``inconclusive`` when one is not resolved; when
+    they all hold, ``certified`` only if every claim in ``rests_on`` holds, ``conditions
+    hold, chain unsound`` if one does not (or the audit has no verdict for it), and
+    ``conditions hold, chain not audited`` without an audit.
+    """
+    if conditions_hold is None:
+        return Verdict.INCONCLUSIVE
+    if not conditions_hold:
+        return Verdict.REFUTED
+    if audited is None:
+        return Verdict.NOT_AUDITED
+    if all(audited.get(ref) == "holds" for ref in rests_on):
+        return Verdict.CERTIFIED
+    return Verdict.CHAIN_UNSOUND
+
+
+def with_audit(cert: Certificate, audited: Mapping[str, str]) -> Certificate:
+    """``cert`` with the audit's verdicts of the claims it rests on, and its verdict decided
+    by :func:`chain_verdict`."""
+    return replace(cert, rests_on_verdicts=tuple(audited.items()),
+                   verdict=chain_verdict(cert.conditions_hold, cert.rests_on, audited))
 
 
 def _mu_max_design(base: dict[sp.Symbol, sp.Expr]) -> sp.Expr:

@@ -27,6 +27,7 @@ class TruePlant:
     name: str
     plant: Plant
     is_nominal: bool = False
+    expect_diverge: bool = False  # a divergence is expected: simulate does not exit 1 for it
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -37,6 +38,7 @@ class Family:
     samples: int
     num: tuple[tuple[Fraction, Fraction], ...]
     den: tuple[tuple[Fraction, Fraction], ...]
+    expect_diverge: bool = False  # diverged Monte-Carlo members do not make simulate exit 1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

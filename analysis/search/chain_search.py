@@ -10,11 +10,15 @@
    closed-loop run of the robust law (28) with the spec's design (simulated by
    ``slidecert.sim.run``), at the best σ, against the best μ0.
 
-``status`` is ``certified`` when the best (K_p, σ_p) is exactly re-checked and the
-chosen boundary layer satisfies every required condition by a resolved margin;
-``refuted`` when no boundary layer is admissible (the failing condition and its
-margin are in ``boundary_layer.failure``); ``inconclusive`` otherwise (a solver
-status other than optimal, a failed exact re-check, an unresolved margin).
+``status`` (of the design) is ``certified`` when the best (K_p, σ_p) is exactly
+re-checked and the chosen boundary layer satisfies every required condition by a
+resolved margin; ``refuted`` when no boundary layer is admissible (the failing
+condition and its margin are in ``boundary_layer.failure``); ``inconclusive`` otherwise
+(a solver status other than optimal, a failed exact re-check, an unresolved margin).
+``verdict`` answers the whole question, a design *and* every true plant covered: it is
+``status`` when that is not ``certified``; else ``certified`` when every plant is
+covered, ``refuted`` when one is not, ``inconclusive`` when a coverage is undecided.
+The exit status of ``slidecert search`` follows ``verdict``.
 
 The ν2 form of ``best`` is (A.15) line 1 (``derived``) unless asked otherwise: the
 printed (22) drops terms of its own derivation (for d = 1 it reads ν2 = 1); both
@@ -74,6 +78,30 @@ class SearchResult:
     @property
     def all_covered(self) -> bool:
         return all(c.covered is True for c in self.coverage)
+
+    @property
+    def not_covered(self) -> tuple[str, ...]:
+        """The true plants whose μ_needed exceeds μ0 (``covered`` is False)."""
+        return tuple(c.plant for c in self.coverage if c.covered is False)
+
+    @property
+    def verdict(self) -> Verdict:
+        """A design and every true plant covered (see the module docstring)."""
+        if self.status is not Verdict.CERTIFIED:
+            return self.status
+        if self.all_covered:
+            return Verdict.CERTIFIED
+        return Verdict.REFUTED if self.not_covered else Verdict.INCONCLUSIVE
+
+    def __json__(self) -> dict[str, object]:
+        """The document of ``search --json``: the fields, then ``all_covered`` and the
+        ``verdict`` the exit status follows."""
+        from dataclasses import fields
+
+        doc: dict[str, object] = {f.name: getattr(self, f.name) for f in fields(self)
+                                  if f.name != "notes"}
+        doc |= {"all_covered": self.all_covered, "verdict": self.verdict, "notes": self.notes}
+        return doc
 
 
 SWEEP_FROM, SWEEP_STRIDE = 0.5, 5

@@ -1,7 +1,8 @@
 """``slidecert search SPEC``: best μ0, an admissible boundary layer, "is my plant covered?".
 
-Exit status 0 when the search is ``certified`` and every true plant of the spec is
-covered (its μ_needed <= μ0); 1 otherwise (computed, but negative); 2 bad input.
+Exit status 0 when the verdict is ``certified``: the design search is ``certified`` and
+every true plant of the spec is covered (its μ_needed <= μ0); 1 otherwise (computed, but
+negative or undecided); 2 bad input.  The first line printed is that verdict.
 """
 
 from __future__ import annotations
@@ -28,7 +29,20 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(result))
     else:
         print(render(result))
-    return 0 if result.status.value == "certified" and result.all_covered else 1
+    return 0 if result.verdict.value == "certified" else 1
+
+
+def _verdict_line(r: object) -> str:
+    """The answer the exit status follows: a design, and every true plant covered."""
+    v = r.verdict.value  # type: ignore[attr-defined]
+    if r.status.value != "certified":  # type: ignore[attr-defined]
+        return f"{v} (no certified design)"
+    missing = r.not_covered  # type: ignore[attr-defined]
+    if missing:
+        return f"{v} (design certified; not covered by its mu0: {', '.join(missing)})"
+    if v != "certified":
+        return f"{v} (design certified; the coverage of a plant is undecided)"
+    return f"{v} (design certified; every true plant covered)"
 
 
 def render(result: object) -> str:
@@ -37,7 +51,8 @@ def render(result: object) -> str:
 
     r = result  # typed loosely: heavy imports stay inside run()
     b = r.best  # type: ignore[attr-defined]
-    lines = [f"status: {r.status.value}",  # type: ignore[attr-defined]
+    lines = [f"verdict: {_verdict_line(r)}",
+             f"design: {r.status.value}",  # type: ignore[attr-defined]
              f"best mu0 = {float(b.mu0):.6g}  (nu_2 {b.nu_2_ref}, sigma = {float(b.sigma):.6g}, "
              f"sigma_p = {float(b.sigma_p):.9g}, K_p = {float(b.K_p):.6g}; "
              f"pole modulus of A/(D1 B) = {r.pole_modulus:.9g})"]  # type: ignore[attr-defined]

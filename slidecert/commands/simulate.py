@@ -2,8 +2,9 @@
 [--monte-carlo N --seed S] [--eta none|random|adversarial --mu X] [--figures DIR]
 [--figure-format pdf|png|svg] [--no-crosscheck]``.
 
-Exit 0 when no bound the certificate claims is violated by a run; 1 when one is (said
-loudly on stderr); 2 for bad input.
+Exit 0 when no bound the certificate claims is violated by a run and no run diverged
+(except on a plant or family the spec marks ``expect_diverge = true``); 1 when a claimed
+bound is violated or a run diverged unexpectedly (each said on stderr); 2 for bad input.
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ def format_result(res: object) -> str:
              f"{'':<18} {'':<7} {'[' + u + ']':>10} {'[' + u + ']':>10} {'':>10} "
              f"{'[' + u + ']':>10}"]
     for r in res.runs:
-        div = f"at {r.diverged_at}" if r.diverged else "no"
+        div = (f"at {r.diverged_at}" + (" (exp.)" if r.expect_diverge else "")
+               if r.diverged else "no")
         lines.append(f"{r.plant:<18} {r.controller.value:<7} {_f(r.rms_error):>10} "
                      f"{_f(r.peak_error):>10} {_f(r.peak_u):>10} {_f(r.max_abs_s_steady):>10} "
                      f"{'yes' if r.inside_boundary_layer else 'no':>7} {div:>9} "
@@ -99,8 +101,8 @@ def _format_checks(res: object) -> list[str]:
         table[(c.ref, c.plant, c.controller)] = f"{_f(c.worst_ratio, '.3g')}{mark}"
     w = 16
     lines = ["", f"cross-check: worst observed / bound (certificate verdict: "
-             f"{res.certificate_verdict}; '!' violated, '*' claimed = certified and A2 holds "
-             "on the run)",
+             f"{res.certificate_verdict}; '!' violated, '*' claimed = the chain's conditions "
+             "hold and A2 holds on the run)",
              f"  {'bound':<14}" + "".join(f"{p[:w - 1]:>{w}}" for p, _ in runs),
              f"  {'':<14}" + "".join(f"{c.value:>{w}}" for _, c in runs)]
     for ref in refs:
@@ -110,11 +112,11 @@ def _format_checks(res: object) -> list[str]:
     lines.append("")
     if bad:
         lines.append(f"CLAIMED BOUNDS VIOLATED: {len(bad)}")
-    elif res.certificate_verdict == "certified":
+    elif any(c.claimed for c in res.checks):
         lines.append("no claimed bound is violated")
     else:
-        lines.append("no bound is claimed (the design is not certified): the ratios are "
-                     "information")
+        lines.append("no bound is claimed (the chain's conditions do not hold, or A2 fails "
+                     "on the runs): the ratios are information")
     return lines
 
 
@@ -182,10 +184,11 @@ def run(args: argparse.Namespace) -> int:
                 make_figures(spec, figures, fmt=args.figure_format or "pdf")
     print(dumps(res) if args.json else format_result(res))
     bad = res.violated_claims
-    if bad:
-        for c in bad:
-            sys.stderr.write(f"slidecert: VIOLATED: {c.ref} ({c.statement}) on plant {c.plant!r}"
-                             f" under {c.controller.value}: worst ratio {c.worst_ratio:.6g} at "
-                             f"k={c.worst_step}, although the certificate claims it\n")
-        return 1
-    return 0
+    for c in bad:
+        sys.stderr.write(f"slidecert: VIOLATED: {c.ref} ({c.statement}) on plant {c.plant!r}"
+                         f" under {c.controller.value}: worst ratio {c.worst_ratio:.6g} at "
+                         f"k={c.worst_step}, although the certificate claims it\n")
+    for what in res.diverged_unexpectedly:
+        sys.stderr.write(f"slidecert: DIVERGED: {what} (mark the plant or family "
+                         "expect_diverge = true in the spec if that is expected)\n")
+    return 1 if bad or res.diverged_unexpectedly else 0

@@ -87,11 +87,16 @@ def format_certificate(cert: Certificate) -> str:
     verdict = _word(cert.verdict)
     lines.append("")
     lines.append(f"verdict: {verdict}")
-    unsound = [ref for ref, v in cert.rests_on_verdicts if _word(v) in ("invalid", "undecided")]
-    if unsound and verdict == "certified":
-        lines.append("WARNING: this verdict is the paper's chain, and the chain rests on claims the "
-                     "audit finds invalid or cannot decide: " + ", ".join(unsound) + ". It is not a "
-                     "proof for the robust law (28); see `slidecert certify --method lmi`.")
+    audited = {ref: _word(v) for ref, v in cert.rests_on_verdicts}
+    if verdict == "conditions hold, chain unsound":
+        weak = [f"{ref} ({audited.get(ref, 'not decided')})" for ref in cert.rests_on
+                if audited.get(ref) != "holds"]
+        lines.append("every condition holds, but the chain rests on claims the audit does not "
+                     "prove: " + ", ".join(weak) + ". It is not a proof for the robust law (28); "
+                     "see `slidecert certify --method lmi`.")
+    elif verdict == "conditions hold, chain not audited":
+        lines.append("every condition holds, but the claims the chain rests on were not audited "
+                     "(--no-audit): the chain is not shown to be a proof.")
     return "\n".join(lines)
 
 

@@ -13,6 +13,10 @@ class Verdict(enum.Enum):
     CERTIFIED = "certified"  # every required condition holds, proved
     REFUTED = "refuted"  # a required condition fails, or a counterexample
     INCONCLUSIVE = "inconclusive"  # neither (a solver status, a budget, an undecided step)
+    # the paper's chain only (certify --method paper): its conditions hold, but it is not
+    # shown to be a proof
+    CHAIN_UNSOUND = "conditions hold, chain unsound"  # a claim it rests on is not `holds`
+    NOT_AUDITED = "conditions hold, chain not audited"  # the claims were not decided
 
 
 class ClaimVerdict(enum.Enum):
