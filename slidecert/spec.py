@@ -277,6 +277,9 @@ def _read_reference(t: Mapping[str, Any]) -> Reference:
 def _read_plants(items: Any, nominal: Plant) -> tuple[TruePlant, ...]:
     if not isinstance(items, list):
         raise SpecError("plants", "expected an array of tables [[plants]]")
+    if not items:  # simulate would run nothing and report that no bound failed
+        raise SpecError("plants", "an empty array: give at least one [[plants]] table, or leave "
+                        "the key out to simulate the nominal plant")
     out: list[TruePlant] = []
     names: set[str] = set()
     for i, raw in enumerate(items):

@@ -368,3 +368,14 @@ def test_debug_changes_nothing_without_an_error(short: Path,
     plain = _run(["certify", str(short), "--no-audit"], capsys)
     debug = _run(["--debug", "certify", str(short), "--no-audit"], capsys)
     assert plain == debug
+
+
+def test_simulate_2_no_true_plant(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`plants = []` is bad input: simulate would run nothing and exit 0 (found by the fuzz
+    test); leaving the key out simulates the nominal plant."""
+    head = SHORT.partition("[[plants]]")[0]
+    path = _write(tmp_path, "empty.toml",
+                  "plants = []\n" + head + "[simulation]\nsteady_revs = 1\n")
+    status, _, err = _run(["simulate", str(path)], capsys)
+    assert (status, err.count("\n")) == (2, 1)
+    assert "plants: an empty array" in err
