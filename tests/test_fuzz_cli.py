@@ -34,6 +34,7 @@ import signal
 import time
 import tomllib
 from collections.abc import Iterator
+from decimal import Decimal
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +58,16 @@ MAX_EXPONENT = 12
 """Magnitudes are scaled by 10^k, |k| <= this; beyond, KNOWN LIMIT (huge numbers: a
 nominal gain <= 1e-150 overflows, limits item 1) and the unbounded time of extreme
 time constants (limits item 2)."""
+
+# Not generated either, KNOWN LIMIT (limits item 1; today exit 3, one line):
+# - an integer literal over 4,300 digits (ValueError of int()): integers here stay under
+#   40 digits;
+# - a float literal with a huge exponent such as 1e999999999 (hangs in Fraction): floats
+#   are written with repr(), within the double range;
+# - deeply nested arrays or tables (RecursionError in tomllib): at most 3 levels below.
+# Nor the unbounded-time plants of limits item 2 (continuous nominals of order 30-40, a
+# slow pole at Ts = 0.4 ms, Ts = 1e-6): orders change by one coefficient per mutation and
+# magnitudes by at most 10^MAX_EXPONENT; a run past TIME_BOUND still fails the test.
 
 STATS: dict[str, int] = {"examples": 0}
 """Examples run and their exit statuses (bench/bench_fuzz.py prints them)."""
@@ -177,6 +188,23 @@ def _is_reference_size(path: tuple[Any, ...]) -> bool:
     return path[:1] == ("reference",) and path[-1:] in (("points_per_rev",), ("revolutions",))
 
 
+def _slower_sampling(path: tuple[Any, ...], old: Any, new: Any) -> bool:
+    """KNOWN LIMIT (unbounded time, limits item 2): the change makes a continuous plant slower
+    against Ts -- a larger leading or smaller lower coefficient of ``den``, a smaller ``Ts``
+    -- so the ZOH's sampling zero nears -1 and the exact K_p tail of (31) runs for minutes
+    (issue 12: T1 = 0.02 s instead of 0.002 s takes 13.6 s, 0.05 s over 65 s)."""
+    if not (_numeric(old) and _numeric(new)) or math.isnan(new):
+        return False
+    if path[-1:] == ("Ts",):
+        return 0 < abs(new) < abs(old)
+    if "den" not in path:
+        return False
+    index = path[path.index("den") + 1] if len(path) > path.index("den") + 1 else None
+    if index == 0:
+        return abs(new) > abs(old)
+    return new != 0 and abs(new) < abs(old)
+
+
 @st.composite
 def mutated_specs(draw: st.DrawFn) -> tuple[str, list[str]]:
     """A spec text and the mutations applied to it (for the failure message)."""
@@ -197,7 +225,7 @@ def mutated_specs(draw: st.DrawFn) -> tuple[str, list[str]]:
         elif kind == "magnitude" and _numeric(old) and not _is_reference_size(path):
             k = draw(st.integers(-MAX_EXPONENT, MAX_EXPONENT))
             exact_int = isinstance(old, int) and k >= 0  # an integer stays an integer
-            parent[key] = old * 10**k if exact_int else float(old) * 10.0**k
+            parent[key] = old * 10**k if exact_int else float(Decimal(repr(float(old))).scaleb(k))
         elif kind == "order" and isinstance(old, list):
             if old and draw(st.booleans()):
                 del old[draw(st.integers(0, len(old) - 1))]
@@ -213,6 +241,10 @@ def mutated_specs(draw: st.DrawFn) -> tuple[str, list[str]]:
         elif kind == "sign" and _numeric(old):
             parent[key] = -old
         else:
+            continue
+        if path in [p for p in _paths(doc) if p] and _slower_sampling(path, old,
+                                                                      _get(doc, path)):
+            parent[key] = old  # not generated, see _slower_sampling
             continue
         done.append(f"{kind} at {'.'.join(map(str, path))}")
     text = to_document(doc)
