@@ -30,7 +30,6 @@ import numpy as np
 
 from slidecert.analysis.model.plant import Plant
 from slidecert.vocabulary.laws import Law
-from slidecert.vocabulary.verdicts import Verdict
 
 from .run import Trace, modelling_error
 

@@ -3,13 +3,12 @@ JSON-keyed renderer showed (commit 74e128c), line for line."""
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-from slidecert.analysis.chain.certificate import Certificate, certify
+from slidecert.analysis.chain.certificate import Certificate, certify, with_audit
 from slidecert.commands.tables import format_certificate
 from slidecert.jsonout import to_data
 from slidecert.spec import loads
@@ -82,19 +81,25 @@ def _old_format_certificate(cert: object) -> str:
         lines.append(f"note: {note}")
     lines.append("")
     lines.append(f"verdict: {d['verdict']}")
-    unsound = [r["ref"] for r in d["rests_on_verdicts"] if r["verdict"] in ("invalid", "undecided")]
-    if unsound and d["verdict"] == "certified":
-        lines.append("WARNING: this verdict is the paper's chain, and the chain rests on claims the "
-                     "audit finds invalid or cannot decide: " + ", ".join(unsound) + ". It is not a "
-                     "proof for the robust law (28); see `slidecert certify --method lmi`.")
+    # issue 12: holding conditions on a chain that rests on a claim not proved are no longer
+    # `certified` with a WARNING, but `conditions hold, chain unsound`, the claims named
+    audited = {r["ref"]: r["verdict"] for r in d["rests_on_verdicts"]}
+    if d["verdict"] == "conditions hold, chain unsound":
+        weak = [f"{ref} ({audited.get(ref, 'not decided')})" for ref in d["rests_on"]
+                if audited.get(ref) != "holds"]
+        lines.append("every condition holds, but the chain rests on claims the audit does not "
+                     "prove: " + ", ".join(weak) + ". It is not a proof for the robust law (28); "
+                     "see `slidecert certify --method lmi`.")
+    elif d["verdict"] == "conditions hold, chain not audited":
+        lines.append("every condition holds, but the claims the chain rests on were not audited "
+                     "(--no-audit): the chain is not shown to be a proof.")
     return "\n".join(lines)
 
 
 def _audited(cert: Certificate) -> Certificate:
     """The certificate with audit verdicts of every kind attached (as ``api.certify`` does)."""
     words = ("holds", "typo", "invalid", "undecided")
-    return dataclasses.replace(cert, rests_on_verdicts=tuple(
-        (ref, words[i % 4]) for i, ref in enumerate(cert.rests_on)))
+    return with_audit(cert, {ref: words[i % 4] for i, ref in enumerate(cert.rests_on)})
 
 
 @pytest.fixture(scope="module")
@@ -113,14 +118,16 @@ def _not_the_papers(example: Certificate) -> Certificate:
 
 
 @pytest.mark.parametrize("make", [lambda c: c, _audited, _certified, _not_the_papers],
-                         ids=["refuted", "refuted-audited", "certified-with-warning", "other-plant"])
+                         ids=["refuted", "refuted-audited", "chain-unsound", "other-plant"])
 def test_certificate_table_is_the_former_one(example: Certificate, make: Any) -> None:
-    """Every branch of the table (audit verdicts, the WARNING, Section 4 rows or none)."""
+    """Every branch of the table (audit verdicts, chain unsound, Section 4 rows or none)."""
     cert = make(example)
     assert format_certificate(cert) == _old_format_certificate(cert)
 
 
-def test_certified_table_warns() -> None:
-    """The oracle comparison above exercises the WARNING line (it is not vacuous)."""
+def test_chain_unsound_table_names_the_claims() -> None:
+    """The oracle comparison above exercises the chain-unsound line (it is not vacuous)."""
     ex = certify(loads(TEXT))
-    assert "WARNING" in format_certificate(_certified(ex))
+    text = format_certificate(_certified(ex))
+    assert "verdict: conditions hold, chain unsound" in text
+    assert "claims the audit does not prove: (6) (typo)" in text

@@ -62,7 +62,7 @@ def format_certificate(cert: Certificate) -> str:
         f"{_fmt(cert.Prop1_printed)} (printed), {_fmt(cert.Prop1_derived)} ((20) line 1)",
         f"Prop. 3:     sigma_p = {_fmt(cert.sigma_p)}   K_p(1/D1) = {_fmt(e_D1.K_p)}   "
         f"K_p(A/(D1 B)) = {_fmt(e_inv.K_p)}",
-        f"mu0 = d0_max/nu_2 = {_fmt(cert.mu0)}   mu = {_fmt(cert.mu)} ({cert.mu_source})",
+        f"mu0 = d0_max/nu_2 = {_fmt(cert.mu0)}   mu = {_fmt(cert.mu)} ({cert.mu_source.value})",
         f"m_bar (36) = {_fmt(cert.m_bar)}   F2 (46) = {_fmt(cert.F2)}   "
         f"steady band (57) = {_fmt(cert.steady_band)}",
         f"largest mu this design passes with: {_fmt(cert.mu_max_design)}",
