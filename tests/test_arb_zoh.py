@@ -78,7 +78,7 @@ def test_flint_box_encloses_members_and_is_not_much_wider(name: str) -> None:
 @pytest.mark.parametrize("name", CASES)
 def test_flint_polytope_encloses_members(name: str) -> None:
     """Every sampled member lies in the Arb polytope (its residual inside the remainder), and
-    the remainder is at most WIDTH_RATIO as wide as the mpmath one."""
+    the remainder is at most WIDTH_RATIO as wide as the mpmath one plus the 64-bit rounding."""
     num, den = CASES[name]
     poly = zoh_polytope(num, den, Ts)
     old = zoh_polytope(num, den, Ts, backend="mpmath")
@@ -95,8 +95,10 @@ def test_flint_polytope_encloses_members(name: str) -> None:
             r = t - c - sum((d * g[j] for d, g in zip(delta, poly.generators, strict=True)), F(0))
             lo, hi = poly.remainder[j]
             assert lo - abs(t) * ZOH_ERROR <= r <= hi + abs(t) * ZOH_ERROR
-    for (lo, hi), (olo, ohi) in zip(poly.remainder, old.remainder, strict=True):
-        assert hi - lo <= WIDTH_RATIO * (ohi - olo) or hi - lo < F(1, 10**35)
+    for i, ((lo, hi), (olo, ohi)) in enumerate(zip(poly.remainder, old.remainder, strict=True)):
+        # plus the rounding of centre and generators to 64-bit dyadics (POLYTOPE_BITS)
+        slack = F(1, 2**62) * (abs(poly.centre[i]) + sum(abs(g[i]) for g in poly.generators))
+        assert hi - lo <= WIDTH_RATIO * (ohi - olo) + slack
 
 
 @settings(max_examples=25, deadline=None)
@@ -110,6 +112,24 @@ def test_random_second_order_boxes(K: Fraction, tau: Fraction, wk: Fraction, wt:
     for k in (K, K * (1 + wk), K * (1 + wk / 2)):
         for t in (tau, tau * (1 + wt), tau * (1 + wt / 2)):
             assert _inside(_theta([k], [t, F(1), F(0)]), box)
+
+
+def test_polytope_coordinates_are_short_dyadics() -> None:
+    """The flint polytope's centre, generators and remainder ends are dyadics of at most
+    POLYTOPE_BITS mantissa bits (what keeps the exact re-check's operands short)."""
+    from slidecert.analysis.plant_sets.interval_zoh import POLYTOPE_BITS
+
+    num, den = CASES["third order, lag"]
+    poly = zoh_polytope(num, den, Ts)
+    values = list(poly.centre) + [x for g in poly.generators for x in g]
+    values += [x for r in poly.remainder for x in r]
+    for x in values:
+        d = x.denominator
+        assert d & (d - 1) == 0  # a power of two
+        m = x.numerator
+        while m and m % 2 == 0:
+            m //= 2
+        assert abs(m).bit_length() <= POLYTOPE_BITS + 1
 
 
 def test_point_box_is_tight() -> None:

@@ -39,6 +39,10 @@ __all__ = ["IV_DPS", "Backend", "Box", "DiscreteBox", "ZohPolytope", "zoh_box", 
 IV_DPS = 40
 """Working precision (decimal digits) of the interval computation."""
 _TAYLOR_TERMS = 30
+POLYTOPE_BITS = 64
+"""Mantissa bits of the flint polytope's centre, generators and remainder ends (rounded
+soundly, :func:`_short`): 2^-64 relative, far below a family box's remainder and the LMI
+margin, and the vertex coordinates stay ~80-bit dyadics instead of ~190-bit rationals."""
 
 Interval = tuple[Fraction, Fraction]
 Box = tuple[Interval, ...]
@@ -323,6 +327,33 @@ def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
         iv.dps = saved
 
 
+def _dyadic(x: Fraction, bits: int, rounding: Any = round) -> Fraction:
+    """x rounded (``round``, ``math.floor`` or ``math.ceil``) to a ``bits``-bit mantissa times 2^e."""
+    if x == 0:
+        return x
+    shift = bits - (x.numerator.bit_length() - x.denominator.bit_length())
+    m = rounding(x * 2**shift) if shift >= 0 else rounding(x / 2**-shift)
+    return Fraction(m, 2**shift) if shift >= 0 else Fraction(m * 2**-shift)
+
+
+def _short(n: int, centre: list[Fraction], gens: list[list[Fraction]], rem: list[Interval]) -> ZohPolytope:
+    """The polytope with centre and generators rounded to POLYTOPE_BITS-bit dyadics and the
+    rounding moved into the remainder: θ - c' - Σ δ_t g'_t = (θ - c - Σ δ_t g_t) + (c - c')
+    + Σ δ_t (g_t - g'_t), |δ_t| <= 1, so R' = R + (c - c') ± Σ |g_t - g'_t| (ends rounded
+    outward).  The vertices then have short dyadic coordinates, and the exact re-check's
+    products stay short (its cost grows with the operands' bits)."""
+    c_short = [_dyadic(c, POLYTOPE_BITS) for c in centre]
+    g_short = [[_dyadic(x, POLYTOPE_BITS) for x in g] for g in gens]
+    rem_out = []
+    for i, (lo, hi) in enumerate(rem):
+        slack = sum((abs(g[i] - gs[i]) for g, gs in zip(gens, g_short, strict=True)), Fraction(0))
+        shift = centre[i] - c_short[i]
+        rem_out.append((_dyadic(lo + shift - slack, POLYTOPE_BITS, math.floor),
+                        _dyadic(hi + shift + slack, POLYTOPE_BITS, math.ceil)))
+    return ZohPolytope(n=n, centre=tuple(c_short), generators=tuple(tuple(g) for g in g_short),
+                       remainder=tuple(rem_out))
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ZohPolytope:
     """θ(p) ∈ centre + Σ_t G_t δ_t + R for every member p = centre_p + δ r, |δ_t| <= 1.
@@ -384,9 +415,8 @@ def zoh_polytope(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
             return ZohPolytope(n=n, centre=centre, generators=(), remainder=rem)
         centre_l, J_m, rem_l = arb_zoh.polytope_parts(coeffs, free, n_num, Ts)
         radius = [(coeffs[i][1] - coeffs[i][0]) / 2 for i in free]
-        gens = tuple(tuple(J_m[i][t] * radius[t] for i in range(len(centre_l)))
-                     for t in range(len(free)))
-        return ZohPolytope(n=n, centre=tuple(centre_l), generators=gens, remainder=tuple(rem_l))
+        gens_l = [[J_m[i][t] * radius[t] for i in range(len(centre_l))] for t in range(len(free))]
+        return _short(n, centre_l, gens_l, rem_l)
     _check_backend(backend)
     saved = iv.dps
     iv.dps = IV_DPS
