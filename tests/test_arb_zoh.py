@@ -33,9 +33,10 @@ CASES = {
     "one plant (64)": ([(F(160), F(160))], [(F(6, 10**6),) * 2, (F(5, 1000),) * 2, (F(1), F(1)),
                                             (F(0), F(0))]),
 }
-WIDTH_RATIO = F(6, 5)
-"""flint width / mpmath width, at most, per coefficient.  Measured max: 1.115 (third order,
-c_3); the example's family is 0.78-1.03, one plant below 1e-8 (170 bits against 136)."""
+WIDTH_RATIO = F(101, 100)
+"""flint width / mpmath width, at most, per coefficient.  Measured max: 1.002 (third order,
+a_1); the example's family 0.60-0.98, one plant below 1e-8 (170 bits against 136, and the
+hull over 2^k sub-boxes of :func:`slidecert.analysis.plant_sets.arb_zoh._mean_value`)."""
 
 
 def _theta(num: list[Fraction], den: list[Fraction]) -> list[Fraction]:

@@ -9,9 +9,11 @@ instead of n³(2k+1) Python-level interval operations, and the exponential is Ar
 rigorous ``arb_mat.exp`` of one block matrix (:func:`_expm`) instead of a Taylor
 polynomial of dual intervals.  Every Arb operation returns a ball containing the exact
 result for every input in its argument balls, so the enclosure is sound.  Measured
-against the oracle (tests/test_arb_zoh.py): 10-150x faster, the example's family box
-0.78-1.03x as wide, a third-order box at most 1.12x as wide (a ball product whose
-factors contain 0 is wider than the interval product).
+against the oracle (tests/test_arb_zoh.py): one ball evaluation over the whole box is
+100-200x faster but up to 1.12x as wide on some coefficients (a ball product whose
+factors contain 0 is wider than the interval product); the hull over 2^k sub-boxes
+(:func:`_mean_value`) is still 10-50x faster and at most 1.002x as wide (the example's
+family 0.60-0.98x).
 
 References
 ----------
@@ -21,6 +23,7 @@ IEEE Trans. Computers 66(8), 2017.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from fractions import Fraction
 
@@ -33,6 +36,12 @@ PREC = 170
 """Working precision (bits): 51 digits, above mpmath's 40 (``IV_DPS``): Arb's exp bounds its
 error by the norm, so the small entries of Γ (~T_s^n) need the extra bits to stay as
 tight as the oracle's on one plant (measured: 136 bits left c_j of (64) 126x wider)."""
+
+
+SPLIT = 2
+"""Sub-boxes per free coefficient for the hull of f(box) and J(box) (:func:`_mean_value`)."""
+SPLIT_UP_TO = 4
+"""Most free coefficients that are split (2^4 = 16 ball evaluations, ~50 ms)."""
 
 
 def ball(lo: Fraction, hi: Fraction) -> arb:
@@ -201,12 +210,18 @@ class _Prec:
 
 def _mean_value(coeffs: Sequence[tuple[Fraction, Fraction]], free: Sequence[int], n_num: int,
                 Ts: Fraction) -> tuple[list[ArbDual], list[ArbDual] | None]:
-    """f over the box with J(box), and f at the centre with J(centre) (None: no free coefficient)."""
+    """f over the box with J(box), and f at the centre with J(centre) (None: no free coefficient).
+
+    f and J over the box are the hulls of their enclosures over SPLIT^k sub-boxes (k free
+    coefficients, at most SPLIT_UP_TO): every member lies in a sub-box, so the hull holds
+    it, and a smaller ball overestimates less (the dependency effect of interval
+    arithmetic shrinks with the width).
+    """
     k = len(free)
 
-    def duals(point: bool) -> list[ArbDual]:
+    def duals(box: Sequence[tuple[Fraction, Fraction]], point: bool) -> list[ArbDual]:
         out = []
-        for i, (lo, hi) in enumerate(coeffs):
+        for i, (lo, hi) in enumerate(box):
             g = [arb(0)] * k
             if i in free:
                 g[free.index(i)] = arb(1)
@@ -216,11 +231,23 @@ def _mean_value(coeffs: Sequence[tuple[Fraction, Fraction]], free: Sequence[int]
             out.append(ArbDual(val, g))
         return out
 
-    box = duals(False)
-    whole = zoh_duals(box[:n_num], box[n_num:], Ts, k)
+    parts = SPLIT if 0 < k <= SPLIT_UP_TO else 1
+    whole: list[ArbDual] | None = None
+    for cell in itertools.product(range(parts), repeat=k):
+        sub = list(coeffs)
+        for t, i in enumerate(free):
+            lo, hi = coeffs[i]
+            step = (hi - lo) / parts
+            sub[i] = (lo + cell[t] * step, hi if cell[t] == parts - 1 else lo + (cell[t] + 1) * step)
+        d = duals(sub, False)
+        f = zoh_duals(d[:n_num], d[n_num:], Ts, k)
+        whole = f if whole is None else [
+            ArbDual(a.v.union(b.v), [x.union(y) for x, y in zip(a.g, b.g, strict=True)])
+            for a, b in zip(whole, f, strict=True)]
+    assert whole is not None
     if not k:
         return whole, None
-    centre = duals(True)
+    centre = duals(coeffs, True)
     return whole, zoh_duals(centre[:n_num], centre[n_num:], Ts, k)
 
 
