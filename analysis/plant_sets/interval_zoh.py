@@ -446,15 +446,11 @@ def zoh_polytope(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
         from slidecert.analysis.plant_sets import arb_zoh
 
         coeffs, free, n_num, n = _prepare(num, den, field)
-        if not free:  # one plant: the centre of its tiny enclosure, and the rest
-            vals = arb_zoh.box_intervals(coeffs, free, n_num, Ts)
-            centre = tuple((lo + hi) / 2 for lo, hi in vals)
-            rem = tuple((lo - c, hi - c) for (lo, hi), c in zip(vals, centre, strict=True))
-            return ZohPolytope(n=n, centre=centre, generators=(), remainder=rem)
-        centre_l, J_m, rem_l = arb_zoh.polytope_parts(coeffs, free, n_num, Ts)
-        radius = [(coeffs[i][1] - coeffs[i][0]) / 2 for i in free]
-        gens_l = [[J_m[i][t] * radius[t] for i in range(len(centre_l))] for t in range(len(free))]
-        return _short(n, centre_l, gens_l, rem_l)
+        if not free:
+            return _flint_polytope(n, coeffs, free, arb_zoh.box_intervals(coeffs, free, n_num, Ts),
+                                   None)
+        return _flint_polytope(n, coeffs, free, [],
+                               arb_zoh.polytope_parts(coeffs, free, n_num, Ts))
     _check_backend(backend)
     saved = iv.dps
     iv.dps = IV_DPS
@@ -462,6 +458,22 @@ def zoh_polytope(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
         return _polytope_of(_mean_value(num, den, Ts, field))
     finally:
         iv.dps = saved
+
+
+def _flint_polytope(n: int, coeffs: Sequence[Interval], free: Sequence[int],
+                    vals: Sequence[Interval],
+                    parts: tuple[list[Fraction], list[list[Fraction]], list[Interval]] | None
+                    ) -> ZohPolytope:
+    """The polytope from Arb's parts (:func:`.arb_zoh.polytope_parts`), or, with no free
+    coefficient (``parts`` None), the centre of the one plant's tiny enclosure ``vals``."""
+    if parts is None:
+        centre = tuple((lo + hi) / 2 for lo, hi in vals)
+        rem = tuple((lo - c, hi - c) for (lo, hi), c in zip(vals, centre, strict=True))
+        return ZohPolytope(n=n, centre=centre, generators=(), remainder=rem)
+    centre_l, J_m, rem_l = parts
+    radius = [(coeffs[i][1] - coeffs[i][0]) / 2 for i in free]
+    gens_l = [[J_m[i][t] * radius[t] for i in range(len(centre_l))] for t in range(len(free))]
+    return _short(n, centre_l, gens_l, rem_l)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -482,19 +494,8 @@ def zoh_enclosure(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction
 
         coeffs, free, n_num, n = _prepare(num, den, field)
         vals, parts = arb_zoh.enclosure_parts(coeffs, free, n_num, Ts)
-        box = DiscreteBox(a=tuple(vals[:n]), c=tuple(vals[n:]))
-        if parts is None:  # one plant: the centre of its tiny enclosure, and the rest
-            centre = tuple((lo + hi) / 2 for lo, hi in vals)
-            rem = tuple((lo - c, hi - c) for (lo, hi), c in zip(vals, centre, strict=True))
-            return ZohEnclosure(box=box, polytope=ZohPolytope(n=n, centre=centre, generators=(),
-                                                              remainder=rem))
-        centre_l, J_m, rem_l = parts
-        radius = [(coeffs[i][1] - coeffs[i][0]) / 2 for i in free]
-        gens = tuple(tuple(J_m[i][t] * radius[t] for i in range(len(centre_l)))
-                     for t in range(len(free)))
-        return ZohEnclosure(box=box, polytope=ZohPolytope(n=n, centre=tuple(centre_l),
-                                                          generators=gens,
-                                                          remainder=tuple(rem_l)))
+        return ZohEnclosure(box=DiscreteBox(a=tuple(vals[:n]), c=tuple(vals[n:])),
+                            polytope=_flint_polytope(n, coeffs, free, vals, parts))
     _check_backend(backend)
     saved = iv.dps
     iv.dps = IV_DPS
