@@ -110,6 +110,7 @@ def test_time_limit_5_stops_a_family_that_needs_more(tmp_path: Path, monkeypatch
     assert multiprocessing.active_children() == []
 
 
+@pytest.mark.slow  # waits out a 10 s budget
 def test_boxes_decided_before_the_deadline_are_kept(monkeypatch: pytest.MonkeyPatch) -> None:
     """When the budget runs out the certified boxes stay in the result, the set and the
     spec are inconclusive, the text table names the time limit, and the run ends within
@@ -133,6 +134,7 @@ def test_boxes_decided_before_the_deadline_are_kept(monkeypatch: pytest.MonkeyPa
     assert "time limit of 10 s reached" in format_lmi(cert)
 
 
+@pytest.mark.slow  # waits out an 8 s budget and the workers' grace
 def test_worker_processes_are_stopped_at_the_deadline(monkeypatch: pytest.MonkeyPatch) -> None:
     """Boxes in worker processes that do not return are abandoned at the deadline (plus
     a grace second) and their processes terminated: the run ends within seconds, not 60 s."""
