@@ -20,8 +20,7 @@ Profiles: ``make test`` runs ``SHORT_EXAMPLES`` derandomized examples (reproduci
 CI); ``SLIDECERT_FUZZ_EXAMPLES=2000`` (``make bench``, bench/bench_fuzz.py) runs a long,
 randomized one.
 
-Known classes left out (issue 12, the ``limits`` work, items 1, 2 and 4): they are not
-generated, each named where the strategy avoids it (search for ``KNOWN LIMIT``).
+What the strategy still avoids is named where it does (search for ``KNOWN LIMIT``).
 """
 
 from __future__ import annotations
@@ -30,6 +29,7 @@ import contextlib
 import io
 import math
 import os
+import re
 import signal
 import time
 import tomllib
@@ -54,20 +54,15 @@ TIME_BOUND = 30.0
 MAX_STEPS = 2000
 """KNOWN LIMIT (reference length, memory, limits item 1): a mutated reference is kept at
 most this long; a 10^7-step reference grows simulate past 3 GB."""
-MAX_EXPONENT = 12
-"""Magnitudes are scaled by 10^k, |k| <= this; beyond, KNOWN LIMIT (huge numbers: a
-nominal gain <= 1e-150 overflows, limits item 1) and the unbounded time of extreme
-time constants (limits item 2)."""
+MAX_EXPONENT = 200
+"""Magnitudes are scaled by 10^k, |k| <= this (beyond 1e300 the spec reader refuses the
+literal, slidecert.limits.NUMBER_EXPONENT, which the text oddities also exercise)."""
 
-# Not generated either, KNOWN LIMIT (limits item 1; today exit 3, one line):
-# - an integer literal over 4,300 digits (ValueError of int()): integers here stay under
-#   40 digits;
-# - a float literal with a huge exponent such as 1e999999999 (hangs in Fraction): floats
-#   are written with repr(), within the double range;
-# - deeply nested arrays or tables (RecursionError in tomllib): at most 3 levels below.
-# Nor the unbounded-time plants of limits item 2 (continuous nominals of order 30-40, a
-# slow pole at Ts = 0.4 ms, Ts = 1e-6): orders change by one coefficient per mutation and
-# magnitudes by at most 10^MAX_EXPONENT; a run past TIME_BOUND still fails the test.
+# The number classes slidecert.limits refuses up front -- integer literals over 4,300 digits,
+# exponents such as 1e999999999, deeply nested arrays -- are generated as text oddities
+# (long-int, huge-exponent, deep); slower sampling against Ts (the sampling zero near -1,
+# limits item 2) is generated too. KNOWN LIMIT left: a mutated reference stays short
+# (MAX_STEPS), so a run's trace CSVs stay quick to write.
 
 STATS: dict[str, int] = {"examples": 0}
 """Examples run and their exit statuses (bench/bench_fuzz.py prints them)."""
@@ -188,23 +183,6 @@ def _is_reference_size(path: tuple[Any, ...]) -> bool:
     return path[:1] == ("reference",) and path[-1:] in (("points_per_rev",), ("revolutions",))
 
 
-def _slower_sampling(path: tuple[Any, ...], old: Any, new: Any) -> bool:
-    """KNOWN LIMIT (unbounded time, limits item 2): the change makes a continuous plant slower
-    against Ts -- a larger leading or smaller lower coefficient of ``den``, a smaller ``Ts``
-    -- so the ZOH's sampling zero nears -1 and the exact K_p tail of (31) runs for minutes
-    (issue 12: T1 = 0.02 s instead of 0.002 s takes 13.6 s, 0.05 s over 65 s)."""
-    if not (_numeric(old) and _numeric(new)) or math.isnan(new):
-        return False
-    if path[-1:] == ("Ts",):
-        return 0 < abs(new) < abs(old)
-    if "den" not in path:
-        return False
-    index = path[path.index("den") + 1] if len(path) > path.index("den") + 1 else None
-    if index == 0:
-        return abs(new) > abs(old)
-    return new != 0 and abs(new) < abs(old)
-
-
 @st.composite
 def mutated_specs(draw: st.DrawFn) -> tuple[str, list[str]]:
     """A spec text and the mutations applied to it (for the failure message)."""
@@ -242,14 +220,11 @@ def mutated_specs(draw: st.DrawFn) -> tuple[str, list[str]]:
             parent[key] = -old
         else:
             continue
-        if path in [p for p in _paths(doc) if p] and _slower_sampling(path, old,
-                                                                      _get(doc, path)):
-            parent[key] = old  # not generated, see _slower_sampling
-            continue
         done.append(f"{kind} at {'.'.join(map(str, path))}")
     text = to_document(doc)
     oddity = draw(st.sampled_from(["none"] * 4 + ["dup-line", "del-line", "unclosed", "bom",
-                                                  "crlf", "nul", "truncate", "header", "huge"]))
+                                                  "crlf", "nul", "truncate", "header", "huge",
+                                                  "long-int", "huge-exponent", "deep"]))
     lines = text.splitlines(keepends=True)
     i = draw(st.integers(0, max(len(lines) - 1, 0)))
     if oddity == "dup-line" and lines:
@@ -271,6 +246,17 @@ def mutated_specs(draw: st.DrawFn) -> tuple[str, list[str]]:
                                            "[design.extra]\n", "[[reference]]\n"])))
     elif oddity == "huge":
         lines.append(f"notes = {_toml_string('x' * 1_000_000)}\n")  # a 1 MB string
+    elif oddity in ("long-int", "huge-exponent", "deep") and lines:
+        # the number classes slidecert.limits refuses up front (NUMBER_DIGITS, NUMBER_EXPONENT,
+        # NESTING_DEPTH): a 5,000-digit integer, 1e999999999, an array nested 40 deep
+        literal = {"long-int": "7" * 5000, "huge-exponent": draw(st.sampled_from(
+            ["1e999999999", "-1e-999999999", "1e400"])), "deep": "[" * 40 + "1" + "]" * 40}[oddity]
+        numbers = list(re.finditer(r"(?<![\w.])-?\d+(\.\d+)?(e-?\d+)?(?![\w.])", lines[i]))
+        if numbers:
+            m = draw(st.sampled_from(numbers))
+            lines[i] = lines[i][:m.start()] + literal + lines[i][m.end():]
+        else:
+            lines.append(f"x = {literal}\n")
     if oddity != "none":
         done.append(f"toml: {oddity}")
     return "".join(lines), done
