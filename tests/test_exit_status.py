@@ -183,7 +183,7 @@ def test_simulate_0_expected_divergence_only(short: Path,
     """Row 0: order (64) diverges under (24) as the spec expects (expect_diverge = true)."""
     status, out, err = _run(["simulate", str(short)], capsys)
     assert status == 0, err
-    assert "(exp.)" in out
+    assert "(expected)" in out
     assert "DIVERGED" not in err
 
 

@@ -65,20 +65,21 @@ def format_result(res: object) -> str:
 
     assert isinstance(res, SimulationResult)
     u = res.unit
+    divs = [(f"at {r.diverged_at}" + (" (expected)" if r.expect_diverge else "")
+             if r.diverged else "no") for r in res.runs]
+    w = max([9, *map(len, divs)])  # the diverged column fits "at 289 (expected)"
     lines = [f"{res.title}",
              f"{res.steps} steps, steady window = last {res.steady_steps}; Phi = {res.Phi:g}, "
              f"K = {res.K:g}; eta: {res.eta_mode.value}"
              + (f" (mu = {res.mu:g})" if res.mu else ""), "",
              f"{'plant':<18} {'law':<7} {'rms e':>10} {'peak e':>10} {'peak |u|':>10} "
-             f"{'max|s| st':>10} {'|s|<Phi':>7} {'diverged':>9} {'rho':>8}",
+             f"{'max|s| st':>10} {'|s|<Phi':>7} {'diverged':>{w}} {'rho':>8}",
              f"{'':<18} {'':<7} {'[' + u + ']':>10} {'[' + u + ']':>10} {'':>10} "
              f"{'[' + u + ']':>10}"]
-    for r in res.runs:
-        div = (f"at {r.diverged_at}" + (" (exp.)" if r.expect_diverge else "")
-               if r.diverged else "no")
+    for r, div in zip(res.runs, divs, strict=True):
         lines.append(f"{r.plant:<18} {r.controller.value:<7} {_f(r.rms_error):>10} "
                      f"{_f(r.peak_error):>10} {_f(r.peak_u):>10} {_f(r.max_abs_s_steady):>10} "
-                     f"{'yes' if r.inside_boundary_layer else 'no':>7} {div:>9} "
+                     f"{'yes' if r.inside_boundary_layer else 'no':>7} {div:>{w}} "
                      f"{_f(r.spectral_radius, '.4f'):>8}")
     if res.monte_carlo is not None:
         mc = res.monte_carlo
