@@ -4,7 +4,7 @@ Every number comes from the sympy expressions of :mod:`.bounds` and :mod:`.condi
 evaluated exactly (rationals and square roots) except Y* = sup|D1 y_m|, which is
 computed from the floating-point reference; margins are judged at 30 digits with a
 tolerance that accounts for that, and a decided sign is then proved by an interval
-enclosure of the exact margin (:mod:`.interval`), or the condition is left undecided.
+enclosure of the exact margin (:mod:`~slidecert.analysis.exact.interval`), or the condition is left undecided.
 The conditions decide ``conditions_hold``: ``True`` when every required condition holds
 by a margin the numbers resolve, ``False`` when one fails by such a margin (the verdict
 is ``refuted``), ``None`` otherwise (``inconclusive``).  What the certificate rests on

@@ -23,7 +23,7 @@ def enclose(expr: sp.Basic) -> mpmath.ctx_iv.ivmpf:
 
     Raises ``TypeError`` for anything but rationals (and sympy Floats, exact binary
     numbers), +, *, integer powers, square roots and Abs (the vocabulary of
-    :mod:`.bounds` and :mod:`.conditions`).
+    :mod:`~slidecert.analysis.chain.bounds` and :mod:`~slidecert.analysis.chain.conditions`).
     """
     iv = mpmath.iv
     if expr.free_symbols:

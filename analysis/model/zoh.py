@@ -196,7 +196,7 @@ def _keep_integrators(A: tuple[Fraction, ...], r: int) -> tuple[Fraction, ...]:
 
     A pole at s = 0 is a pole at z = 1 exactly, but rounding each coefficient to DPS
     digits leaves A(1) ~ 1e-60 instead of 0; the loops of (28) outside the boundary layer
-    rely on the exact factor (analysis/lmi_reaching.py).  Dividing by (1 - z^-1) and
+    rely on the exact factor (analysis/lmi/reaching.py).  Dividing by (1 - z^-1) and
     dropping the remainder (of the rounding's size, checked) moves no coefficient by more
     than that remainder.
     """
