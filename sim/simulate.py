@@ -34,6 +34,7 @@ from slidecert.limits import (
     TRACE_BYTES_PER_STEP,
     Deadline,
     check_memory,
+    check_time_limit,
 )
 from slidecert.vocabulary.laws import Law
 
@@ -266,7 +267,7 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
         if spec.plant.Ts is None:
             raise SpecError("plant.Ts", "Monte-Carlo families are continuous: the nominal "
                             "plant needs Ts")
-        deadline = Deadline(time_limit)
+        deadline = Deadline.after(None if time_limit is None else check_time_limit(time_limit))
         draw = draw_members(spec.families, monte_carlo, float(spec.plant.Ts), seed, deadline)
         mc = MonteCarloResult(
             members=monte_carlo, seed=seed, families=tuple(f.name for f in spec.families),

@@ -32,8 +32,10 @@ limit                       value                           why
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from slidecert.errors import SlidecertError, SpecError
@@ -43,7 +45,7 @@ __all__ = ["B_FLOOR", "EXACT_IMPULSE_BITS", "MAX_CONTINUOUS_ORDER", "MAX_DELAY",
            "NUMBER_DIGITS", "NUMBER_EXPONENT", "REFERENCE_STEPS", "SEARCH_BYTES_PER_STEP",
            "SEARCH_TIME_LIMIT", "SPEC_FILE_BYTES", "TRACE_BYTES_PER_STEP",
            "ZOH_TIME", "Deadline", "TimeLimitReached", "check_memory", "check_nesting",
-           "fmt_bytes", "parse_time_limit"]
+           "check_time_limit", "fmt_bytes", "parse_time_limit"]
 
 SPEC_FILE_BYTES = 1_000_000
 """Largest spec file read (bytes); ``/dev/zero`` is refused after reading this much."""
@@ -100,16 +102,29 @@ class TimeLimitReached(SlidecertError):
         super().__init__(f"time limit: {option} {limit:g} s reached; {done}")
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Deadline:
-    """A wall-clock budget: :meth:`check` raises :class:`TimeLimitReached` past it."""
+    """A wall-time budget of ``seconds`` (None: none) that runs out at ``at``
+    (``time.monotonic()``, system-wide on Linux, so a forked worker reads the same clock).
 
-    def __init__(self, seconds: float | None, option: str = "--time-limit") -> None:
-        self.seconds = seconds
-        self.option = option
-        self.start = time.monotonic()
+    The LMI branch and bound asks :meth:`remaining` / :meth:`expired` and stops itself;
+    ``search`` and the Monte-Carlo sweep call :meth:`check`, which raises
+    :class:`TimeLimitReached`."""
+
+    seconds: float | None
+    at: float
+    option: str = "--time-limit"
+
+    @classmethod
+    def after(cls, seconds: float | None, option: str = "--time-limit") -> Deadline:
+        return cls(seconds=seconds, option=option,
+                   at=math.inf if seconds is None else time.monotonic() + seconds)
+
+    def remaining(self) -> float:
+        return self.at - time.monotonic()
 
     def expired(self) -> bool:
-        return self.seconds is not None and time.monotonic() - self.start > self.seconds
+        return self.remaining() <= 0
 
     def check(self, done: str) -> None:
         if self.expired():
@@ -117,17 +132,26 @@ class Deadline:
             raise TimeLimitReached(self.option, self.seconds, done)
 
 
+def check_time_limit(value: object, field: str = "time_limit") -> float:
+    """A wall-time budget in seconds, a finite real > 0; else a SpecError naming ``field``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise SpecError(field, f"{field}={value!r} is not a number of seconds")
+    seconds = float(value)
+    if not math.isfinite(seconds) or seconds <= 0:
+        raise SpecError(field, f"{field}={value!r} must be a finite number of seconds > 0 "
+                        "(a wall-time budget)")
+    return seconds
+
+
 def parse_time_limit(text: str) -> float:
-    """argparse ``type`` of ``--time-limit``: a positive finite number of seconds."""
+    """argparse ``type`` of ``--time-limit``: :func:`check_time_limit` of the number."""
     import argparse
 
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"{text!r}: give a positive finite number of seconds")
-    return value
+        return check_time_limit(float(text), "--time-limit")
+    except ValueError as exc:  # float() of a non-number, or the SpecError (a ValueError)
+        message = exc.message if isinstance(exc, SpecError) else f"{text!r} is not a number of seconds"
+        raise argparse.ArgumentTypeError(message) from None
 
 
 def fmt_bytes(n: float) -> str:

@@ -384,3 +384,31 @@ def test_time_limit_needs_monte_carlo(capsys: pytest.CaptureFixture[str]) -> Non
     """--time-limit on simulate without --monte-carlo would be ignored: refused."""
     _refused(["simulate", str(EXAMPLE), "--time-limit", "5"], "--time-limit", capsys,
              "--monte-carlo")
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, float("nan"), float("inf"), "10", True])
+def test_api_time_limits_are_checked_as_one_budget(example_spec, bad: object) -> None:
+    """search, simulate --monte-carlo and certify --method lmi refuse the same bad budgets
+    with a SpecError naming time_limit (one check, slidecert.limits.check_time_limit)."""
+    from slidecert import api
+    from slidecert.sim import simulate
+
+    calls = [lambda: api.search(example_spec, runs=[], time_limit=bad),
+             lambda: simulate(example_spec, monte_carlo=3, crosscheck=False, time_limit=bad),
+             lambda: api.certify(example_spec, method="lmi", time_limit=bad)]
+    for call in calls:
+        with pytest.raises(SpecError, match="time_limit"):
+            call()
+
+
+def test_one_deadline_serves_every_command() -> None:
+    """The Deadline of the LMI budget is the one of slidecert.limits; check() raises past it."""
+    from slidecert.analysis.lmi import budget
+
+    assert budget.Deadline is limits.Deadline
+    past = limits.Deadline.after(1e-9)
+    time.sleep(0.01)
+    assert past.expired()
+    with pytest.raises(limits.TimeLimitReached, match="--time-limit"):
+        past.check("nothing")
+    assert not limits.Deadline.after(None).expired()

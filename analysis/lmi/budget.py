@@ -11,15 +11,11 @@ stopped this way is undecided, never certified; its status is :data:`STATUS`.
 
 from __future__ import annotations
 
-import math
-import numbers
-import time
-from dataclasses import dataclass
-
-from slidecert.errors import SpecError
+from slidecert.limits import Deadline, check_time_limit
 from slidecert.vocabulary.statuses import LmiStatus
 
-__all__ = ["STATUS", "TIME_LIMIT", "Deadline", "check_time_limit"]
+__all__ = ["STATUS", "TIME_LIMIT", "Deadline", "check_time_limit", "note"]
+# Deadline and check_time_limit are slidecert.limits' (one budget for every command).
 
 TIME_LIMIT = 1200.0
 """Default budget in seconds of ``certify --method lmi`` (the whole spec, one law).  The
@@ -27,7 +23,8 @@ example spec takes 51 s (24) and 101 s (28) wall with two workers on a quiet 2-c
 machine, and 231 s and 540 s on the same machine shared with five other jobs (load 6-9):
 1200 s lets it finish with twice that margin, and still ends a run on a family that
 needs far more (a 3rd-order family with 4 free coefficients took 1028 s on a quiet
-machine and ended inconclusive) in twenty minutes."""
+machine and ended inconclusive) in twenty minutes.  The example's times in the README
+(34 s and 81 s on a quiet machine) are those after python-flint."""
 
 STATUS = LmiStatus.TIME_LIMIT
 """Status of a box (and reason of a set) stopped by the budget."""
@@ -36,38 +33,10 @@ _MIN_SOLVER_SECONDS = 0.01
 """Time handed to the solver when the deadline is (almost) reached: it stops at once."""
 
 
-def check_time_limit(value: object, field: str = "time_limit") -> float:
-    """The budget in seconds, a finite real > 0; else a SpecError naming ``field``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise SpecError(field, f"time_limit={value!r} is not a number of seconds")
-    seconds = float(value)
-    if not math.isfinite(seconds) or seconds <= 0:
-        raise SpecError(field, f"time_limit={value!r} must be a finite number of seconds > 0 "
-                        "(the wall-time budget of certify --method lmi)")
-    return seconds
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Deadline:
-    """A budget of ``seconds`` that runs out at ``at`` (``time.monotonic()``, which is
-    system-wide on Linux, so a forked worker process reads the same clock)."""
-
-    seconds: float
-    at: float
-
-    @classmethod
-    def after(cls, seconds: float) -> Deadline:
-        return cls(seconds=seconds, at=time.monotonic() + seconds)
-
-    def remaining(self) -> float:
-        return self.at - time.monotonic()
-
-    def expired(self) -> bool:
-        return self.remaining() <= 0
-
-    def note(self) -> str:
-        return (f"{STATUS.value} of {self.seconds:g} s reached: the branch and bound stopped, the "
-                "boxes it had not decided are inconclusive")
+def note(deadline: Deadline) -> str:
+    """The note of a set (and of the certificate) the budget stopped."""
+    return (f"{STATUS.value} of {deadline.seconds:g} s reached: the branch and bound stopped, "
+            "the boxes it had not decided are inconclusive")
 
 
 def expired(deadline: Deadline | None) -> bool:

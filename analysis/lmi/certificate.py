@@ -551,7 +551,7 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             leaves[i] = ((bnum, bden), parent, Vp, False)
     if stopped and undecided:
         assert deadline is not None
-        notes.append(deadline.note())
+        notes.append(budget.note(deadline))
     total = _volume(num, den)
     covered = sum((_volume(*leaf[0]) for leaf in leaves), Fraction(0))
     if undecided:
@@ -597,7 +597,7 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
         assert deadline is not None
         return SetResult(name=name, kind=SetKind.PLANT, verdict=Verdict.INCONCLUSIVE, certified=0,
                          refuted=0, inconclusive=1, s_ultimate=None, tracking_error=None,
-                         V_bar=None, counterexample=None, notes=(deadline.note(),),
+                         V_bar=None, counterexample=None, notes=(budget.note(deadline),),
                          time_limit_reached=True)
     if res.rechecked:
         return SetResult(name=name, kind=SetKind.PLANT, verdict=Verdict.CERTIFIED, certified=1,
@@ -675,7 +675,7 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
                      "for the loop without its offset mode, and the pull K sgn s on the offset)")
     reached = any(s.time_limit_reached for s in sets)
     if reached:
-        notes.append(deadline.note())
+        notes.append(budget.note(deadline))
     return LmiCertificate(method="lmi", controller=law, verdict=verdict,
                           unit=spec.reference.unit, sets=tuple(sets),
                           exact_rechecked=counters[0], exact_failed=counters[1],

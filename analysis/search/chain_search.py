@@ -138,9 +138,9 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
     """
     from slidecert.analysis.chain.certificate import NU2_FORMS
     from slidecert.errors import SpecError
-    from slidecert.limits import Deadline
+    from slidecert.limits import Deadline, check_time_limit
 
-    deadline = Deadline(time_limit)
+    deadline = Deadline.after(None if time_limit is None else check_time_limit(time_limit))
 
     if nu_2_form not in NU2_FORMS:
         raise SpecError("nu_2_form", f"nu_2_form={nu_2_form!r}: one of {', '.join(NU2_FORMS)}")

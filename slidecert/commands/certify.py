@@ -59,8 +59,8 @@ def run(args: argparse.Namespace) -> int:
             raise SpecError(option, f"applies to --method {other} only (the {args.method} "
                             f"method would ignore {option} {value}".rstrip() + ")")
     if args.method == "lmi":
-        from slidecert.analysis.lmi.budget import check_time_limit
         from slidecert.commands.tables import format_lmi
+        from slidecert.limits import check_time_limit
 
         if args.max_boxes is not None and args.max_boxes < 1:
             raise SpecError("--max-boxes", f"max_boxes={args.max_boxes} must be >= 1")
