@@ -24,8 +24,9 @@ G. F. Franklin, J. D. Powell, M. Workman, *Digital Control of Dynamic Systems*, 
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, Literal
@@ -48,6 +49,17 @@ margin, and the vertex coordinates stay ~80-bit dyadics instead of ~190-bit rati
 Interval = tuple[Fraction, Fraction]
 Box = tuple[Interval, ...]
 Backend = Literal["flint", "mpmath"]
+
+
+@contextlib.contextmanager
+def _iv_precision() -> Iterator[None]:
+    """mpmath.iv at ``IV_DPS`` digits for the block, the caller's precision restored after."""
+    saved = iv.dps
+    iv.dps = IV_DPS
+    try:
+        yield
+    finally:
+        iv.dps = saved
 
 
 def _check_backend(backend: str) -> None:
@@ -328,12 +340,8 @@ def zoh_box(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
         res = arb_zoh.box_intervals(coeffs, free, n_num, Ts)
         return DiscreteBox(a=tuple(res[:n]), c=tuple(res[n:]))
     _check_backend(backend)
-    saved = iv.dps
-    iv.dps = IV_DPS
-    try:
+    with _iv_precision():
         return _box_of(_mean_value(num, den, Ts, field))
-    finally:
-        iv.dps = saved
 
 
 def _dyadic(x: Fraction, bits: int, rounding: Any = round) -> Fraction:
@@ -452,12 +460,8 @@ def zoh_polytope(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction,
         return _flint_polytope(n, coeffs, free, [],
                                arb_zoh.polytope_parts(coeffs, free, n_num, Ts))
     _check_backend(backend)
-    saved = iv.dps
-    iv.dps = IV_DPS
-    try:
+    with _iv_precision():
         return _polytope_of(_mean_value(num, den, Ts, field))
-    finally:
-        iv.dps = saved
 
 
 def _flint_polytope(n: int, coeffs: Sequence[Interval], free: Sequence[int],
@@ -497,10 +501,6 @@ def zoh_enclosure(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction
         return ZohEnclosure(box=DiscreteBox(a=tuple(vals[:n]), c=tuple(vals[n:])),
                             polytope=_flint_polytope(n, coeffs, free, vals, parts))
     _check_backend(backend)
-    saved = iv.dps
-    iv.dps = IV_DPS
-    try:
+    with _iv_precision():
         mv = _mean_value(num, den, Ts, field)
         return ZohEnclosure(box=_box_of(mv), polytope=_polytope_of(mv))
-    finally:
-        iv.dps = saved
