@@ -167,18 +167,25 @@ def _check(backend: str) -> None:
         raise SpecError("backend", f"backend={backend!r} is not one of 'flint', 'fraction'")
 
 
-def is_positive_definite(M: Matrix, *, backend: ExactBackend = "flint") -> bool:
-    """Exact test M = M^T ≻ 0 (all LDL^T pivots positive, i.e. all leading minors positive)."""
-    _check(backend)
-    if backend == "fraction":
-        return _pd_fraction(M)
+def _symmetric_fmpq(M: Matrix) -> fmpq_mat | bool:
+    """M as an fmpq_mat when it is square, non-empty and symmetric; else the verdict those
+    shapes already decide (False: not square or not symmetric; True: the empty matrix)."""
     if not _square(M):
         return False
     if not M:
         return True
     Q = _fmpq_mat(M)
-    if Q != Q.transpose():
-        return False
+    return Q if Q == Q.transpose() else False
+
+
+def is_positive_definite(M: Matrix, *, backend: ExactBackend = "flint") -> bool:
+    """Exact test M = M^T ≻ 0 (all LDL^T pivots positive, i.e. all leading minors positive)."""
+    _check(backend)
+    if backend == "fraction":
+        return _pd_fraction(M)
+    Q = _symmetric_fmpq(M)
+    if not isinstance(Q, fmpq_mat):
+        return Q
     signs = _leading_minor_signs(Q)
     if signs is None:  # FLINT permuted rows: decide by elimination, as the oracle does
         return _pd_elimination(_entries(Q))
@@ -190,13 +197,9 @@ def is_positive_semidefinite(M: Matrix, *, backend: ExactBackend = "flint") -> b
     _check(backend)
     if backend == "fraction":
         return _psd_fraction(M)
-    if not _square(M):
-        return False
-    if not M:
-        return True
-    Q = _fmpq_mat(M)
-    if Q != Q.transpose():
-        return False
+    Q = _symmetric_fmpq(M)
+    if not isinstance(Q, fmpq_mat):
+        return Q
     signs = _leading_minor_signs(Q)
     if signs is not None:
         for s in signs:
