@@ -42,6 +42,17 @@ class Design:
         """λ = 1 - K/Φ, (51), exactly: :func:`lambda_of`."""
         return lambda_of(self.K, self.Phi)  # (51)
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "D1", "Phi", "K", ("lambda_", self.lambda_))
+
+    def _repr_latex_(self) -> str:
+        """D1(z^-1), Φ, K and λ for Jupyter."""
+        from slidecert.display import design_latex
+
+        return design_latex(self)
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Uncertainty:
@@ -53,6 +64,11 @@ class Uncertainty:
     rho_1: Fraction | None = None
     rho_2: Fraction | None = None
     sigma_p: Fraction | None = None
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "sigma", "norm", "mu", "rho_1", "rho_2", "sigma_p")
 
 
 def d1_from_roots(roots: list[Fraction]) -> Poly:

@@ -81,6 +81,17 @@ class Plant:
     def B_float(self) -> np.ndarray:
         return np.array([float(c) for c in self.B])
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "A", "B", "d", "Ts")
+
+    def _repr_latex_(self) -> str:
+        """z^-d B(z^-1)/A(z^-1) of (1) (and the continuous model it came from) for Jupyter."""
+        from slidecert.display import plant_latex
+
+        return plant_latex(self)
+
 
 def plant_from_discrete(A: Sequence[object], B: Sequence[object], d: int, *,
                         Ts: object | None = None, field_prefix: str = "plant") -> Plant:

@@ -36,6 +36,12 @@ class Reference:
     def steps(self) -> int:
         return self.points_per_rev * self.revolutions
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "kind", "semi_axes", "points_per_rev", "revolutions",
+                          "ramp_revs", "unit")
+
 
 def reference_signal(ref: Reference, steps: int | None = None) -> np.ndarray:
     """y_m(k) for k = 0..steps-1 (default: the whole run, plus nothing), in ``ref.unit``."""

@@ -29,6 +29,11 @@ class TruePlant:
     is_nominal: bool = False
     expect_diverge: bool = False  # a divergence is expected: simulate does not exit 1 for it
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "name", "plant", "is_nominal", "expect_diverge")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Family:
@@ -39,6 +44,11 @@ class Family:
     num: tuple[tuple[Fraction, Fraction], ...]
     den: tuple[tuple[Fraction, Fraction], ...]
     expect_diverge: bool = False  # diverged Monte-Carlo members do not make simulate exit 1
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "name", "samples", "num", "den", "expect_diverge")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -63,3 +73,16 @@ class Spec:
     notes: str = ""
     sha256: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "title", "plant", "design", "uncertainty", "reference",
+                          ("plants", tuple(tp.name for tp in self.plants)),
+                          ("families", tuple(f.name for f in self.families)))
+
+    def _repr_html_(self) -> str:
+        """A table of the spec for Jupyter (every name HTML-escaped)."""
+        from slidecert.display import spec_html
+
+        return spec_html(self)
