@@ -68,6 +68,12 @@ class BoundCheck:
     claimed: bool
     detail: str
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "ref", "plant", "controller", "status", "bound", "worst_ratio",
+                          "worst_step", "claimed")
+
 
 def _ratio(obs: np.ndarray, bound: np.ndarray | float) -> np.ndarray:
     obs = np.abs(np.asarray(obs, dtype=float))

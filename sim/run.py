@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -66,6 +67,23 @@ class Trace:
                 cols = np.column_stack([getattr(self, name)[lo:lo + chunk]
                                         for name in self.COLUMNS])
                 np.savetxt(fh, cols, delimiter=",", fmt=fmt)
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "plant", "controller", ("steps", len(self.k)), "diverged",
+                          "diverged_at", "spectral_radius", "Phi", "K")
+
+    def plot(self) -> Any:
+        """u(k) and e(k) of this run (:func:`slidecert.sim.figures.runs_figure`).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from .figures import runs_figure
+
+        return runs_figure((self,), title=f"{self.plant}, {self.controller.value}")
 
 
 def _ro(x: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -76,6 +76,24 @@ class RunResult:
     expect_diverge: bool = False  # the spec marks this plant as expected to diverge
     trace: Trace | None = field(default=None, repr=False, compare=False)
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "plant", "controller", "rms_error", "peak_error", "peak_u",
+                          "max_abs_s_steady", "inside_boundary_layer", "diverged", "diverged_at",
+                          "spectral_radius")
+
+    def plot(self) -> Any:
+        """u(k) and e(k) of this run (:func:`slidecert.sim.figures.runs_figure`).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from .figures import plot_runs
+
+        return plot_runs((self,), title=f"{self.plant}, {self.controller.value}")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class MonteCarloSummary:
@@ -95,6 +113,12 @@ class MonteCarloSummary:
     worst_member_den: tuple[float, ...] | None
     diverged_unexpectedly: int = 0  # diverged members of families without expect_diverge
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "controller", "members", "diverged", "inside_boundary_layer",
+                          "median_rms_error", "worst_rms_error", "worst_peak_error")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class MonteCarloResult:
@@ -106,6 +130,11 @@ class MonteCarloResult:
     members_per_family: tuple[int, ...]
     plant_steps: int
     by_controller: tuple[MonteCarloSummary, ...]
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "members", "seed", "families", "by_controller")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -130,6 +159,42 @@ class SimulationResult:
     def violated_claims(self) -> tuple[BoundCheck, ...]:
         """Bounds the certificate claims that a run violates (a contradiction)."""
         return tuple(c for c in self.checks if c.claimed and c.status is CheckStatus.VIOLATED)
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        runs = tuple(f"{r.plant} ({r.controller.value}): " + (
+            f"diverged at {r.diverged_at}" if r.diverged else f"rms {r.rms_error:.6g}")
+            for r in self.runs)
+        return short_repr(self, "title", "unit", "steps", "Phi", "K", ("runs", runs),
+                          "certificate_verdict", ("violated_claims", len(self.violated_claims)),
+                          "monte_carlo")
+
+    def _repr_html_(self) -> str:
+        """One row per run, the cross-check's verdict (coloured), for Jupyter."""
+        from slidecert.display import simulation_html
+
+        return simulation_html(self)
+
+    def plot(self, *, plant: str | None = None, controller: Law | str | None = None) -> Any:
+        """u(k) and e(k) of the runs (the figure of the report's Fig. 7, for any runs).
+
+        Parameters
+        ----------
+        plant : str, optional
+            Only the runs of the true plant of this name (default: every run).
+        controller : "ptc", "robust" or Law, optional
+            Only the runs under this law (default: both).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            A new figure (no pyplot, no backend chosen); Jupyter shows it as PNG.
+        """
+        from .figures import plot_runs
+
+        return plot_runs(self.runs, unit=self.unit, plant=plant, controller=controller,
+                         title=self.title)
 
 
 def _controllers(controller: Law | str) -> tuple[Law, ...]:

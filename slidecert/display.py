@@ -7,6 +7,10 @@ they were.  Everything is shown to :data:`DIGITS` significant digits; the exact 
 are read by their attributes only (this module is below every class it renders), and
 every piece of text that reaches HTML or LaTeX is escaped here.
 
+Figures are made by :func:`new_figure`: a matplotlib ``Figure`` on its own Agg canvas,
+outside pyplot, so drawing one never chooses or switches a backend (in a notebook the
+inline backend stays), and Jupyter shows it through its ``_repr_png_``.
+
 The verdict's cell is coloured: green ``certified``, red ``refuted``, amber for the rest
 (``inconclusive``, ``conditions hold, chain unsound``, ...).
 """
@@ -15,12 +19,14 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import html
-from collections.abc import Iterable, Sequence
+import io
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-__all__ = ["DIGITS", "VERDICT_COLOURS", "design_latex", "fmt", "html_card", "plant_latex",
-           "poly_latex", "poly_text", "short_repr", "verdict_style"]
+__all__ = ["DIGITS", "VERDICT_COLOURS", "design_latex", "fmt", "html_card", "new_figure",
+           "plant_latex", "poly_latex", "poly_text", "short_repr", "verdict_style"]
 
 DIGITS = 6
 """Significant digits of every number in a repr, an HTML cell or LaTeX."""
@@ -51,8 +57,13 @@ def fmt(x: object) -> str:
         return x
     if isinstance(x, int) and abs(x) < 10**12:
         return str(x)
+    if isinstance(x, Mapping):
+        return "{" + ", ".join(f"{fmt(k)}: {fmt(v)}" for k, v in x.items()) + "}"
     if isinstance(x, Sequence) or type(x).__name__ == "ndarray":
-        return _seq(list(x) if len(x) <= 2 * MAX_ITEMS else [*list(x[:MAX_ITEMS]), ...], len(x))
+        seq: Any = x
+        n = len(seq)
+        head = list(seq if n <= 2 * MAX_ITEMS else seq[:MAX_ITEMS])  # a long array: its head only
+        return _seq(head if n <= 2 * MAX_ITEMS else [*head, ...], n)
     try:
         return f"{float(x):.{DIGITS}g}"  # type: ignore[arg-type]
     except (TypeError, ValueError, OverflowError):
@@ -361,3 +372,32 @@ def simulation_html(res: Any) -> str:
                   f"max |s| steady ({u})", "inside layer", "diverged", "spectral radius"), runs),
         ("Monte-Carlo", ("law", "members", "diverged", "inside layer", f"median RMS e ({u})",
                          f"worst RMS e ({u})", f"worst peak e ({u})"), mcs)))
+
+
+# --- figures -------------------------------------------------------------------------------
+
+def new_figure(**kwargs: Any) -> Any:
+    """A ``matplotlib.figure.Figure(**kwargs)`` on an Agg canvas of its own, not registered
+    with pyplot (no global state, no backend chosen: ``matplotlib.use`` is never called);
+    it saves to any format (``fig.savefig``) and Jupyter shows it as PNG."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = _figure_class()(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+@functools.cache
+def _figure_class() -> Any:
+    from matplotlib.figure import Figure
+
+    class SlidecertFigure(Figure):
+        """A Figure that Jupyter displays as PNG even when pyplot was never imported."""
+
+        def _repr_png_(self) -> bytes:
+            buf = io.BytesIO()
+            self.savefig(buf, format="png", bbox_inches="tight")
+            return buf.getvalue()
+
+    SlidecertFigure.__qualname__ = "SlidecertFigure"
+    return SlidecertFigure

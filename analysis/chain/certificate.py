@@ -162,6 +162,19 @@ class Certificate:
             "notes": self.notes,
         }
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        failed = tuple(c.ref for c in self.conditions if c.required and c.holds is not True)
+        return short_repr(self, "verdict", "conditions_hold", ("failed", failed), "nu_2", "K_p",
+                          "sigma_p", "mu0", "mu", "F2", "steady_band", "mu_max_design")
+
+    def _repr_html_(self) -> str:
+        """The verdict (coloured), the key numbers and every condition, for Jupyter."""
+        from slidecert.display import certificate_html
+
+        return certificate_html(self)
+
 
 def _rat(x: Fraction | int) -> sp.Rational:
     return bd.to_sympy(Fraction(x))  # type: ignore[return-value]

@@ -98,6 +98,12 @@ class Counterexample:
     rho_lower_bound: Fraction  # proved exactly: spectral radius >= this > 1
     spectral_radius_outside: float | None = None  # (28): the loop with ψ of slope 1
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "plant_set", "spectral_radius", "rho_lower_bound",
+                          "spectral_radius_outside")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SetResult:
@@ -130,6 +136,12 @@ class SetResult:
                 "V_bar": self.V_bar, "certified_by": self.certified_by,
                 "counterexample": self.counterexample, "notes": self.notes,
                 "time_limit_reached": self.time_limit_reached}
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "name", "kind", "verdict", "certified", "refuted",
+                          "inconclusive", "tracking_error", "s_ultimate", "counterexample")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -184,6 +196,19 @@ class LmiCertificate:
             "time_limit": self.time_limit,
             "time_limit_reached": self.time_limit_reached,
         }
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "controller", "verdict", ("tracking_error", self.bounds["tracking_error"]),
+                          ("s_ultimate", self.bounds["s_ultimate"]), "unit", ("boxes", self.boxes),
+                          ("sets", tuple(f"{s.name}: {s.verdict.value}" for s in self.sets)))
+
+    def _repr_html_(self) -> str:
+        """The verdict (coloured), the bounds and one row per plant set, for Jupyter."""
+        from slidecert.display import lmi_html
+
+        return lmi_html(self)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -59,6 +59,12 @@ class BoundaryLayer:
     status: Verdict
     failure: str  # which condition fails and by how much ("" when admissible)
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "origin", "status", "Phi", "K", "lambda_", "F2", "steady_band",
+                          "mu", ("failure", self.failure or None))
+
 
 def unavailable(origin: Origin, mu_source: MuSource, reason: str) -> BoundaryLayer:
     """No boundary layer evaluated (e.g. no certified (K_p, σ_p)): inconclusive, with why."""

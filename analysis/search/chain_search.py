@@ -102,6 +102,37 @@ class SearchResult:
         doc |= {"all_covered": self.all_covered, "verdict": self.verdict, "notes": self.notes}
         return doc
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        bl = self.boundary_layer
+        return short_repr(self, "verdict", "status", ("mu0", self.best.mu0),
+                          ("sigma", self.best.sigma), ("sigma_p", self.best.sigma_p),
+                          ("K_p", self.best.K_p), ("Phi", bl.Phi), ("K", bl.K),
+                          ("covered", tuple(f"{c.plant}: {c.covered}" for c in self.coverage)))
+
+    def _repr_html_(self) -> str:
+        """The verdict (coloured), the best μ0, the boundary layer and the coverage, for Jupyter."""
+        from slidecert.display import search_html
+
+        return search_html(self)
+
+    def plot(self, *, operating: tuple[float, float] | None = None) -> Any:
+        """The μ0 frontier (the report's figure): a matplotlib Figure, shown by Jupyter.
+
+        Parameters
+        ----------
+        operating : (float, float), optional
+            (σ, μ0) of a certificate to mark, e.g. ``(cert.sigma, cert.mu0)``.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from slidecert.analysis.search.figures import mu0_frontier_figure
+
+        return mu0_frontier_figure(self.frontier, self.optima, operating=operating)
+
 
 SWEEP_FROM, SWEEP_STRIDE = 0.5, 5
 """Every 5th point σ >= 0.5 of the μ0(σ) frontier is tried for the most favourable σ

@@ -82,6 +82,12 @@ class Coverage:
     witness_xi: tuple[float, ...] = field(metadata={"json": None})
     attained_at: tuple[int, ...]  # steps where |η*(k)| = μ_needed m(k)
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "plant", "status", "covered", "mu_needed", "mu_needed_lower",
+                          "factor", "sigma")
+
 
 def m_signal(u: np.ndarray, y: np.ndarray, sigma: float, m0: float = 0.0) -> np.ndarray:
     """m(k) = σ m(k-1) + |u(k-1)| + |y(k-1)|, m(0) = m0.  (2)"""

@@ -95,6 +95,11 @@ class LmiBound:
     P: tuple[tuple[Fraction, ...], ...] | None  # exactly re-checked Lyapunov matrix
     detail: str
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "name", "status", "sigma_p", "K_p", "head", "solver_status")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class FilterBound:
@@ -107,6 +112,11 @@ class FilterBound:
     lmi: LmiBound | None
     exponential: ExponentialBound | None
     exponential_detail: str
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "name", "status", "K_p", "method")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -127,6 +137,12 @@ class FrontierPoint:
                 "K_p_inverse": inv.K_p, "method_inverse": inv.method,
                 "K_p_inverse_lmi": inv.lmi.K_p if inv.lmi else None,
                 "K_p_inverse_exponential": inv.exponential.K_p if inv.exponential else None}
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "sigma_p", "K_p", "status", ("K_p_D1", self.D1.K_p),
+                          ("K_p_inverse", self.inverse.K_p))
 
 
 def prop3_filters(A: Poly, B: Poly, D1: Poly) -> tuple[tuple[str, Poly, Poly], ...]:

@@ -64,6 +64,11 @@ class SigmaPoint:
     sigma_p: float
     K_p: float
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "nu_2_form", "sigma", "mu0", "sigma_p", "K_p")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Mu0Optimum:
@@ -80,6 +85,11 @@ class Mu0Optimum:
     point: FrontierPoint = field(metadata={"json": None})  # in the search's kp_frontier
     status: Verdict
     at_bound: tuple[str, ...]  # which search bounds the optimum sits on (a supremum there)
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "nu_2_form", "status", "mu0", "sigma", "sigma_p", "K_p", "at_bound")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
