@@ -4,6 +4,7 @@ The public API (see the README for the spec format and the command line)::
 
     spec = slidecert.load("examples/cho_noncircular.toml")
     cert = slidecert.certify(spec)            # the paper's chain, (41)-(58)
+    slidecert.plot(result)                    # result.plot(): a simulation's runs, the mu0 frontier
 
 Heavy modules (sympy, cvxpy, matplotlib) are imported only when their entry point is used.
 """
@@ -17,7 +18,31 @@ from slidecert.spec import Spec, load, loads
 from slidecert.version import __version__
 
 __all__ = ["SlidecertError", "SolverFailure", "Spec", "SpecError", "__version__", "certify",
-           "load", "loads"]
+           "load", "loads", "plot"]
+
+
+def plot(result: Any, **options: Any) -> Any:
+    """The figure of a result: ``result.plot(**options)``.
+
+    Parameters
+    ----------
+    result
+        A :class:`~slidecert.sim.SimulationResult` (its runs' u(k) and e(k)), a
+        :class:`~slidecert.sim.RunResult` or :class:`~slidecert.sim.Trace` (one run), or a
+        search result (the μ0 frontier).
+    **options
+        Passed on, e.g. ``plant="order (64)"``, ``controller="robust"`` for a simulation.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A new figure, outside pyplot (no backend is chosen); Jupyter shows it as PNG.
+    """
+    method = getattr(result, "plot", None)
+    if not callable(method):
+        raise SpecError("result", f"{type(result).__name__} has no figure: plot a simulation "
+                        "result, a run, a trace or a search result")
+    return method(**options)
 
 
 def __getattr__(name: str) -> Any:

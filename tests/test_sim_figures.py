@@ -92,3 +92,93 @@ def test_fig8b_not_reproduced_robust_worse_for_larger_perturbations(spec: Spec, 
     assert not ptc.diverged
     assert not rob.diverged
     assert rob.rms_error > ptc.rms_error
+
+
+def _renamed_spec(revolutions: int = 3) -> Spec:
+    """The example with plants named unlike the paper's, and a shorter reference."""
+    from slidecert.spec import loads
+
+    text = (EXAMPLE.read_text().replace('"parameter (63)"', '"slow servo"')
+            .replace('"order (64)"', '"with lag"').replace('"nominal"', '"model"')
+            .replace("revolutions = 10", f"revolutions = {revolutions}"))
+    return loads(text)
+
+
+def test_figures_for_any_plant_names(tmp_path: Path) -> None:
+    """Figs. 5-8 are drawn for plants named unlike the paper's: Fig. 7 takes the plant
+    expected to diverge, Fig. 8(a) the other perturbed plant."""
+    from slidecert.sim.figures import fig7_plant
+
+    spec = _renamed_spec()
+    assert fig7_plant(spec)[0] == "with lag"
+    assert fig8_plants(spec)[0][0] == "slow servo"
+    paths = make_figures(spec, tmp_path, fmt="png")
+    assert sorted(paths) == ["fig5", "fig6", "fig7", "fig8"]
+    assert all(p.read_bytes()[:4] == b"\x89PNG" for p in paths.values())
+
+
+def test_fig8_has_one_panel_for_a_discrete_nominal_model(tmp_path: Path) -> None:
+    """With a discrete nominal model (not the paper's K/(s(1+Ts))) Fig. 8 shows panel (a)
+    only, on the spec's own plant; Fig. 7 falls back to the last perturbed plant."""
+    from slidecert.sim.figures import fig7_plant
+    from slidecert.spec import loads
+
+    text = EXAMPLE.read_text().split("[[plants]]")[0].replace(
+        "continuous = { num = [160.0], den = [0.002, 1.0, 0.0] }",
+        "A = [1.0, -1.81873, 0.81873]\nB = [0.00599, 0.00554]\nd = 1").replace(
+        "revolutions = 10", "revolutions = 3")
+    text += ('[[plants]]\nname = "a"\n[[plants]]\nname = "b"\nA = [1.0, -1.9, 0.9]\n'
+             "B = [0.0023, 0.0022]\nd = 1\n")
+    spec = loads(text)
+    assert fig7_plant(spec)[0] == "b"
+    assert [name for name, _ in fig8_plants(spec)] == ["b"]
+    assert set(make_figures(spec, tmp_path, fmt="svg")) == {"fig5", "fig6", "fig7", "fig8"}
+
+
+def test_simulate_figures_cli_with_other_plant_names(tmp_path: Path) -> None:
+    """`slidecert simulate --figures` works for a spec whose plants are not named like the
+    paper's (it needed a plant named like 'order (64)')."""
+    from slidecert.cli import main
+
+    path = tmp_path / "renamed.toml"
+    path.write_text(EXAMPLE.read_text().replace('"order (64)"', '"with lag"')
+                    .replace("revolutions = 10", "revolutions = 3"))
+    out = tmp_path / "figs"
+    assert main(["simulate", str(path), "--figures", str(out), "--no-crosscheck"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "fig5_desired_shape.pdf", "fig6_desired_trajectory.pdf", "fig7_order_uncertainty.pdf",
+        "fig8_parameter_uncertainty.pdf"]
+
+
+BACKEND_PROBE = """
+import sys
+import matplotlib
+matplotlib.use("svg")  # a backend chosen before slidecert draws (as a notebook's inline one)
+
+def refuse(*args, **kwargs):
+    raise AssertionError("matplotlib.use called with a backend already chosen")
+
+matplotlib.use = refuse
+import slidecert
+from slidecert.sim import simulate
+from slidecert.sim.figures import make_figures
+spec = slidecert.load(sys.argv[1])
+import dataclasses
+spec = dataclasses.replace(spec, reference=dataclasses.replace(spec.reference, revolutions=2))
+sim = simulate(spec, crosscheck=False)
+make_figures(spec, sys.argv[2], fmt="png", result=sim)
+sim.plot()._repr_png_()
+print(matplotlib.get_backend(), "matplotlib.pyplot" in sys.modules)
+"""
+
+
+def test_figures_never_switch_the_backend(tmp_path: Path) -> None:
+    """With a non-Agg backend already chosen, make_figures and result.plot() never call
+    matplotlib.use, leave the backend as it is and do not import pyplot (a fresh python)."""
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-c", BACKEND_PROBE, str(EXAMPLE), str(tmp_path)],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout.split() == ["svg", "False"]
