@@ -37,10 +37,10 @@ _SAFE_NAME = re.compile(r"[A-Za-z0-9_.-]+\.pdf")
 FIGURE_CAPTIONS: tuple[tuple[str, str], ...] = (
     ("fig5", "Desired noncircular shape (the paper's Fig. 5)."),
     ("fig6", "Extended desired trajectory $y_m(k)$ (the paper's Fig. 6)."),
-    ("fig7", "Control input and output error under order uncertainty (64), "
-             "PTC (24) and robust law (28) (the paper's Fig. 7)."),
+    ("fig7", "Control input and output error on the true plant named in the figure, "
+             "PTC (24) and robust law (28) (the paper's Fig. 7: order uncertainty (64))."),
     ("fig8", "Output error for several boundary layers $\\Phi$ under parameter "
-             "uncertainty (the paper's Fig. 8)."),
+             "uncertainty, on the true plant named in the figure (the paper's Fig. 8)."),
     ("mu0_frontier", "Design search: the admissible $\\mu_0$ frontier."),
 )
 """Figure key -> caption (LaTeX written here, not user text), in the paper's numbering."""
