@@ -211,9 +211,10 @@ def runs_figure(traces: Sequence[Trace], *, unit: str = "", scale: float = 1.0,
         ax.grid(alpha=0.3)
     for tr in traces:
         if tr.diverged_at is not None:
+            law = "PTC" if tr.controller is Law.PTC else "robust"
+            who = law if len(plants) == 1 else f"{tr.plant} ({law})"
             ax_u.text(tr.diverged_at, 0.8 * ax_u.get_ylim()[1],
-                      f"  {tr.plant} ({tr.controller.value}) diverges (k={tr.diverged_at})",
-                      color="C3", fontsize=8)
+                      f"  {who} diverges (k={tr.diverged_at})", color="C3", fontsize=8)
     if len(plants) == 1:
         ax_u.legend(loc="lower right", fontsize=8)
     else:  # one entry per run: beside the axes, not over the signals
