@@ -13,6 +13,8 @@ from types import SimpleNamespace
 from typing import Any
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from slidecert.spec import Spec, loads
 from slidecert.vocabulary import Law, SetKind, SetMethod, Verdict
@@ -265,7 +267,10 @@ def test_mu0_frontier_figure_is_the_reports(tmp_path: Path) -> None:
     assert [len(line.get_xdata()) for line in fig.axes[0].lines] == [3, 3, 1]
     assert fig._repr_png_()[:4] == b"\x89PNG"
     out = search_figures(SimpleNamespace(frontier=pts, optima=()), tmp_path, operating=(0.9, 6e-7))
-    assert out["mu0_frontier"].read_bytes()[:5] == b"%PDF-"
+    pdf = out["mu0_frontier"].read_bytes()
+    assert pdf[:5] == b"%PDF-"
+    assert b"/Subtype /Image" not in pdf  # vector, as the report needs
+    assert b"/FontFile2" in pdf  # TrueType fonts embedded (the report's pdf.fonttype = 42)
 
 
 @pytest.mark.slow
@@ -278,3 +283,45 @@ def test_search_result_repr_html_and_plot(spec: Spec) -> None:
     assert f"mu0={float(res.best.mu0):.6g}" in repr(res)
     well_formed(res._repr_html_())
     assert res.plot().axes[0].get_yscale() == "log"
+
+
+@settings(max_examples=40)
+@given(data=st.data())
+def test_reprs_and_latex_of_random_plants_are_bounded(data: st.DataObject) -> None:
+    """For any plant (orders up to 6, delays up to 4) and admissible design: the repr is
+    one line below 400 characters without a Fraction, the LaTeX has one \\frac and balanced
+    braces, and every coefficient appears to 6 digits."""
+    from slidecert.display import fmt
+    from slidecert.testing import designs, plants, uncertainties
+
+    plant = data.draw(plants())
+    design = data.draw(designs(plant))
+    for obj in (plant, design, data.draw(uncertainties(with_mu=True))):
+        text = repr(obj)
+        assert len(text) < 400, text
+        assert "Fraction" not in text
+        assert "\n" not in text
+    latex = plant._repr_latex_()
+    assert latex.count("\\frac") == 1
+    assert latex.count("{") == latex.count("}")
+    assert f"z^{{-{plant.d}}}" in latex or plant.d == 1
+    for c in plant.A[1:] + plant.B:
+        if c != 0:
+            assert fmt(abs(c)).split("e")[0] in latex
+    assert design._repr_latex_().count("{") == design._repr_latex_().count("}")
+
+
+def test_spec_html_of_a_discrete_spec_with_every_option() -> None:
+    """A discrete nominal model with μ, ρ1, ρ2, σ_p given: the HTML shows them, well-formed."""
+    text = EXAMPLE.read_text().split("[[plants]]")[0].replace(
+        "continuous = { num = [160.0], den = [0.002, 1.0, 0.0] }",
+        "A = [1.0, -1.81873, 0.81873]\nB = [0.00599, 0.00554]\nd = 1").replace(
+        "norm = 2", "norm = 2\nmu = 1e-9\nrho1 = 3.0\nrho2 = 2.0\nsigma_p = 0.97")
+    spec = loads(text)
+    html = spec._repr_html_()
+    checker = well_formed(html)
+    words = " ".join(checker.text)
+    for part in ("mu (A2)", "1e-09", "rho1 (A3)", "sigma_p (Prop. 3)", "0.97"):
+        assert part in words, part
+    assert "continuous" not in words
+    assert "mu=1e-09" in repr(spec)
