@@ -202,7 +202,7 @@ def _holds_cell(holds: bool | None) -> str:
     return f'<td style="background:{bg};color:{fg}">{text}</td>'
 
 
-class Verdictish:
+class VerdictCell:
     """A cell value shown as a coloured verdict."""
 
     __slots__ = ("value",)
@@ -211,7 +211,7 @@ class Verdictish:
         self.value = value
 
 
-class Holds:
+class HoldsCell:
     """A cell value shown as a coloured yes / NO / undecided."""
 
     __slots__ = ("value",)
@@ -221,9 +221,9 @@ class Holds:
 
 
 def _cell(x: object) -> str:
-    if isinstance(x, Verdictish):
+    if isinstance(x, VerdictCell):
         return _verdict_cell(x.value)
-    if isinstance(x, Holds):
+    if isinstance(x, HoldsCell):
         return _holds_cell(x.value)
     return f"<td>{html.escape(fmt(x))}</td>"
 
@@ -240,7 +240,7 @@ def html_card(title: str, rows: Sequence[tuple[str, object]], *,
               notes: Sequence[str] = ()) -> str:
     """A titled key/value table, then captioned tables (caption, header, rows), then notes.
 
-    A value wrapped in :class:`Verdictish` or :class:`Holds` is a coloured cell; every
+    A value wrapped in :class:`VerdictCell` or :class:`HoldsCell` is a coloured cell; every
     other value is formatted by :func:`fmt` and escaped.
     """
     kv = "".join(f'<tr><th style="text-align:left">{html.escape(k)}</th>{_cell(v)}</tr>'
@@ -290,7 +290,7 @@ def _intervals(coeffs: Sequence[tuple[object, object]]) -> str:
 def certificate_html(cert: Any) -> str:
     """The paper's chain: the verdict, its key numbers, every condition with its margin."""
     rows: list[tuple[str, object]] = [
-        ("verdict", Verdictish(cert.verdict)), ("conditions hold", Holds(cert.conditions_hold)),
+        ("verdict", VerdictCell(cert.verdict)), ("conditions hold", HoldsCell(cert.conditions_hold)),
         ("plant (1)", plant_text(cert.plant)), ("D1 (6)", poly_text(cert.D1)),
         (f"nu_2 ({cert.nu_2_form})", cert.nu_2), ("K_p, sigma_p (Prop. 3)",
                                                  f"{fmt(cert.K_p)}, {fmt(cert.sigma_p)}"),
@@ -298,7 +298,7 @@ def certificate_html(cert: Any) -> str:
         ("m_bar (36)", cert.m_bar), ("F2 (46)", cert.F2), ("steady band (57)", cert.steady_band),
         ("Phi, K, lambda", f"{fmt(cert.Phi)}, {fmt(cert.K)}, {fmt(cert.lambda_)}"),
         ("largest mu this design passes with", cert.mu_max_design)]
-    conds = [(c.ref + ("" if c.required else " (info)"), Holds(c.holds), c.margin, c.detail)
+    conds = [(c.ref + ("" if c.required else " (info)"), HoldsCell(c.holds), c.margin, c.detail)
              for c in cert.conditions]
     unsound = [(ref, v) for ref, v in cert.rests_on_verdicts if v != "holds"]
     return html_card("Certificate (the paper's chain)", rows, tables=(
@@ -311,7 +311,7 @@ def lmi_html(cert: Any) -> str:
     """The LMI certificate: the verdict, the bounds, one row per plant set."""
     bounds = cert.bounds
     rows: list[tuple[str, object]] = [
-        ("verdict", Verdictish(cert.verdict)), ("law", cert.controller.value),
+        ("verdict", VerdictCell(cert.verdict)), ("law", cert.controller.value),
         (f"|y - y_m| <= ({cert.unit})", bounds["tracking_error"]),
         (f"|s| <= ({cert.unit})", bounds["s_ultimate"]),
         ("boxes certified / refuted / inconclusive",
@@ -319,7 +319,7 @@ def lmi_html(cert: Any) -> str:
         ("exactly re-checked / failed", f"{cert.exact_rechecked} / {cert.exact_failed}")]
     if cert.time_limit_reached:
         rows.append(("time limit reached (s)", cert.time_limit))
-    sets = [(s.name, s.kind.value, Verdictish(s.verdict), s.certified, s.refuted, s.inconclusive,
+    sets = [(s.name, s.kind.value, VerdictCell(s.verdict), s.certified, s.refuted, s.inconclusive,
              s.tracking_error, s.s_ultimate,
              None if s.counterexample is None else s.counterexample.spectral_radius)
             for s in cert.sets]
@@ -333,13 +333,14 @@ def search_html(res: Any) -> str:
     """The design search: the best μ0, the boundary layer chosen, the coverage of each plant."""
     best, bl = res.best, res.boundary_layer
     rows: list[tuple[str, object]] = [
-        ("verdict", Verdictish(res.verdict)), ("design status", Verdictish(res.status)),
+        ("verdict", VerdictCell(res.verdict)), ("design status", VerdictCell(res.status)),
         (f"best mu0 (nu_2 {best.nu_2_form})", best.mu0),
         ("at sigma, sigma_p, K_p", f"{fmt(best.sigma)}, {fmt(best.sigma_p)}, {fmt(best.K_p)}"),
         ("boundary layer Phi, K, lambda", f"{fmt(bl.Phi)}, {fmt(bl.K)}, {fmt(bl.lambda_)}"),
-        ("boundary layer", Verdictish(bl.status)), ("the spec's design", Verdictish(res.spec_design.status))]
-    cov = [(c.plant, Holds(c.covered), c.mu_needed, c.factor, c.reason) for c in res.coverage]
-    optima = [(o.nu_2_form, o.mu0, o.sigma, o.sigma_p, o.K_p, Verdictish(o.status))
+        ("boundary layer", VerdictCell(bl.status)),
+        ("the spec's design", VerdictCell(res.spec_design.status))]
+    cov = [(c.plant, HoldsCell(c.covered), c.mu_needed, c.factor, c.reason) for c in res.coverage]
+    optima = [(o.nu_2_form, o.mu0, o.sigma, o.sigma_p, o.K_p, VerdictCell(o.status))
               for o in res.optima]
     return html_card("Design search", rows, tables=(
         ("optimum per nu_2 form", ("nu_2", "mu0", "sigma", "sigma_p", "K_p", "status"), optima),
@@ -354,11 +355,11 @@ def simulation_html(res: Any) -> str:
         (f"Phi, K ({res.unit})", f"{fmt(res.Phi)}, {fmt(res.K)}"),
         ("eta", f"{res.eta_mode.value}" + (f", mu = {fmt(res.mu)}" if res.mu else ""))]
     if res.certificate_verdict is not None:
-        rows.append(("certificate cross-checked", Verdictish(res.certificate_verdict)))
-        rows.append(("claimed bounds hold in every run", Holds(not res.violated_claims)))
+        rows.append(("certificate cross-checked", VerdictCell(res.certificate_verdict)))
+        rows.append(("claimed bounds hold in every run", HoldsCell(not res.violated_claims)))
     rows.append(("diverged unexpectedly", ", ".join(res.diverged_unexpectedly) or "none"))
     runs = [(r.plant, r.controller.value, r.rms_error, r.peak_error, r.peak_u, r.max_abs_s_steady,
-             Holds(r.inside_boundary_layer),
+             HoldsCell(r.inside_boundary_layer),
              ("no" if not r.diverged else f"at k={r.diverged_at}"
               + (" (expected)" if r.expect_diverge else "")), r.spectral_radius)
             for r in res.runs]
