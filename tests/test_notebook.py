@@ -18,7 +18,8 @@ ROOT = Path(__file__).resolve().parent.parent
 TOUR = ROOT / "examples" / "tour.ipynb"
 KERNEL = "slidecert-tour-test"
 CELL_TIMEOUT = 300
-"""Seconds one cell may take (the chain with a cold audit cache is the longest, ~1 min)."""
+"""Seconds one cell may take (the chain with a cold audit cache is the longest, under a
+minute here; the whole tour took 62-78 s on 2 shared cores)."""
 
 
 def kernel_environment(root: Path) -> dict[str, str]:
@@ -67,7 +68,7 @@ def test_the_tour_runs_without_an_error(tour: Any) -> None:
 
 @pytest.mark.slow
 def test_the_tour_shows_html_tables_with_coloured_verdicts(tour: Any) -> None:
-    """The spec, the chain, the LMI certificate and the simulation display as HTML; the
+    """The spec, the chain, the LMI certificate, the search and the simulation display as HTML; the
     verdicts are coloured cells (the chain's refuted, the LMI certificate's certified)."""
     html = [o["data"]["text/html"] for o in _outputs(tour)
             if o["output_type"] == "execute_result" and "text/html" in o.get("data", {})]
@@ -77,13 +78,14 @@ def test_the_tour_shows_html_tables_with_coloured_verdicts(tour: Any) -> None:
     assert 'class="slidecert-verdict verdict-refuted"' in joined
     assert 'class="slidecert-verdict verdict-certified"' in joined
     assert "Simulation" in joined
+    assert "Design search" in joined
 
 
 @pytest.mark.slow
 def test_the_tour_shows_a_plot_and_latex(tour: Any) -> None:
-    """At least one PNG figure and the plant's transfer function in LaTeX are displayed."""
+    """The μ0 frontier and Fig. 7 as PNG, and the plant's transfer function in LaTeX."""
     data = [o.get("data", {}) for o in _outputs(tour)]
-    assert any("image/png" in d for d in data)
+    assert sum("image/png" in d for d in data) == 2
     assert any("\\frac{z^{-1}" in d.get("text/latex", "") for d in data)
 
 
