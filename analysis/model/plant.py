@@ -154,7 +154,26 @@ def plant_from_continuous(num: Sequence[object], den: Sequence[object], Ts: obje
 
 
 def plant_from_transfer_function(tf: object, Ts: object | None = None) -> Plant:
-    """Plant from a ``control.TransferFunction``: continuous (with ``Ts``) or discrete."""
+    """Plant from a ``control.TransferFunction``: continuous (with ``Ts``) or discrete.
+
+    The coefficients are taken exactly (floats as stored) and the nominal plant's
+    assumptions are checked (:func:`check_nominal`): a non-minimum-phase model is refused
+    here, naming ``plant.B`` and the zero outside the unit circle, not later through σ_p.
+    :func:`slidecert.plant_from_control` also takes a ``control.StateSpace`` and runs every
+    check of the spec reader (its limits included).
+
+    Parameters
+    ----------
+    tf : control.TransferFunction
+        SISO; continuous (zero-order hold at ``Ts``) or discrete (``dt`` or ``True``).
+    Ts : number, optional
+        Sampling period: required for a continuous system.
+
+    Returns
+    -------
+    Plant
+        The nominal model (1), its assumptions checked.
+    """
     import control
 
     if not isinstance(tf, control.TransferFunction):
@@ -166,13 +185,15 @@ def plant_from_transfer_function(tf: object, Ts: object | None = None) -> Plant:
     if tf.isctime():
         if Ts is None:
             raise SpecError("plant.Ts", "a continuous transfer function needs Ts for the ZOH")
-        return plant_from_continuous(num, den, Ts)
-    # discrete: num(z)/den(z), descending powers of z
-    while num and num[0] == 0:
-        num.pop(0)
-    d = len(den) - len(num)
-    dt = tf.dt if tf.dt not in (None, True) else None
-    return plant_from_discrete(den, num, d, Ts=Ts if Ts is not None else dt)
+        plant = plant_from_continuous(num, den, Ts)
+    else:  # discrete: num(z)/den(z), descending powers of z
+        while num and num[0] == 0:
+            num.pop(0)
+        d = len(den) - len(num)
+        dt = tf.dt if tf.dt not in (None, True) else None
+        plant = plant_from_discrete(den, num, d, Ts=Ts if Ts is not None else dt)
+    check_nominal(plant, "plant")  # (24) cancels B: a zero outside is refused here
+    return plant
 
 
 COEFFICIENT_LIMIT = Fraction(10**300)

@@ -8,7 +8,7 @@ re-exports these types (``slidecert.spec.Spec`` is this class).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
@@ -17,7 +17,17 @@ from slidecert.analysis.model.design import Design, Uncertainty
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import Reference
 
-__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant"]
+__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "register_builders"]
+
+_BUILDERS: dict[str, Callable[..., Any]] = {}
+"""The reader's validated constructors, registered by :mod:`slidecert.spec` when it is
+imported (it lies a layer above this module, and ``import slidecert`` imports it), so that
+``Spec.build`` and ``Spec.from_dict`` share the TOML reader's validation."""
+
+
+def register_builders(*, build: Callable[..., Any], from_dict: Callable[..., Any]) -> None:
+    """Install the validated constructors behind :meth:`Spec.build` and :meth:`Spec.from_dict`."""
+    _BUILDERS.update(build=build, from_dict=from_dict)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -49,7 +59,29 @@ class SimulationSettings:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Spec:
-    """A parsed, validated spec file."""
+    """A parsed, validated spec file (or mapping, :meth:`build`, :meth:`from_dict`)."""
+
+    # the validated constructors come first: the fields follow them
+    @classmethod
+    def build(cls, *, plant: Any, design: Any, uncertainty: Any, reference: Any,
+              plants: Any = None, families: Any = None, simulation: Any = None,
+              title: str | None = None, notes: str | None = None) -> Spec:
+        """A spec validated as the TOML reader validates a file (:func:`slidecert.spec.build`).
+
+        Each section is a mapping in the spec file's format (``plant`` may also be a
+        python-control system); a bad value raises the reader's SpecError, with the same
+        field and message as the same value in a TOML file.
+        """
+        spec: Spec = _BUILDERS["build"](plant=plant, design=design, uncertainty=uncertainty,
+                                        reference=reference, plants=plants, families=families,
+                                        simulation=simulation, title=title, notes=notes)
+        return spec
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Spec:
+        """A spec from a mapping in the spec file's format (:func:`slidecert.spec.from_dict`)."""
+        spec: Spec = _BUILDERS["from_dict"](data)
+        return spec
 
     title: str
     plant: Plant
