@@ -154,7 +154,7 @@ def model_table(system: Any, Ts: object | None = None, *, field: str = "plant") 
 
 def family_table(system: Callable[..., Any], ranges: Mapping[str, Sequence[object]], *,
                  name: str | None = None, samples: int = 100, expect_diverge: bool = False,
-                 field: str = "families[0]") -> dict[str, Any]:
+                 field: str = "family") -> dict[str, Any]:
     """The ``[[families]]`` table of a continuous system whose parameters lie in ranges.
 
     The family is the box of continuous coefficients spanned by the members at the
