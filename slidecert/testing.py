@@ -23,6 +23,19 @@ construction* (no ``assume``, so no filtered-out examples):
 - ``designs``: D1 monic with every root inside |z| <= 9/10 (strictly stable) and
   deg D1 <= n + d - 1 (the Diophantine equation (6) is solvable), Φ > 0, K > 0.
 - ``uncertainties``: 0 < σ < 1 (2), norm 1, 2 or "inf" (A3, A4).
+- ``specs``: whole specs, small and fast (a discrete nominal plant, a short ellipse
+  reference, optionally a perturbed true plant), built through :meth:`Spec.build`, so
+  they pass the spec reader's validation.
+
+Property tests of certificates need settings of their own: one example runs exact
+arithmetic and an SDP (a second or more), and hypothesis' default shrinking may then take
+minutes.  :func:`register_profiles` registers them::
+
+    from hypothesis import settings
+    import slidecert.testing
+
+    slidecert.testing.register_profiles()
+    settings.load_profile("slidecert")       # or @settings(settings.get_profile("slidecert"))
 
 All coefficients are exact rationals (:class:`fractions.Fraction`).
 
@@ -36,13 +49,16 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+from hypothesis import HealthCheck, Phase, settings
 from hypothesis import strategies as st
 
 from slidecert.analysis.exact.poly import Poly, poly_mul
 from slidecert.analysis.model.design import Design, Uncertainty
 from slidecert.analysis.model.plant import Plant, plant_from_discrete
+from slidecert.analysis.model.spec import Spec
 
-__all__ = ["designs", "plants", "roots_polynomial", "uncertainties"]
+__all__ = ["PROFILES", "designs", "plants", "register_profiles", "roots_polynomial", "specs",
+           "uncertainties"]
 
 ZERO_GRID = 20
 """Zeros of B (and their real parts) are multiples of 1/ZERO_GRID."""
@@ -160,3 +176,91 @@ def uncertainties(draw: st.DrawFn, *, with_mu: bool = False) -> Uncertainty:
     norm = draw(st.sampled_from(_NORMS))
     mu = Fraction(draw(st.integers(0, 1000)), 10**6) if with_mu else None
     return Uncertainty(sigma=sigma, norm=norm, mu=mu)
+
+
+@st.composite
+def specs(draw: st.DrawFn, *, max_n: int = 2, max_m: int = 1, max_d: int = 2,
+          Ts: Fraction = Fraction(1, 1000), points_per_rev: tuple[int, int] = (8, 32),
+          revolutions: tuple[int, int] = (2, 3), perturbed: bool = False) -> Spec:
+    """Whole valid specs, small enough that a certificate of one takes about a second.
+
+    The nominal plant is discrete (:func:`plants`, recorded with ``Ts``), the design
+    :func:`designs` of it (|λ| < 1), the uncertainty :func:`uncertainties`; the reference
+    an ellipse with unequal semi-axes (never the zero reference), ``points_per_rev`` and
+    ``revolutions`` in the given ranges, one ramp revolution and a one-revolution steady
+    window.  Every spec is built through :meth:`Spec.build`: the reader's validation.
+
+    Parameters
+    ----------
+    max_n, max_m, max_d
+        Largest orders n = deg A, m = deg B and delay d of the nominal plant.
+    Ts
+        Sampling period in s recorded in the plant.
+    points_per_rev
+        Range (lo, hi) of the reference's points per revolution (N of (59)).
+    revolutions
+        Range (lo, hi) of the revolutions, lo >= 2 (one ramp, one steady).
+    perturbed
+        Add a second true plant, ``"perturbed"``: the nominal A with B scaled by a factor
+        in [9/10, 11/10] (a gain error).
+
+    Returns
+    -------
+    SearchStrategy of Spec
+        Specs with true plants ``["nominal"]`` (and ``"perturbed"``) and no families.
+    """
+    if revolutions[0] < 2 or not revolutions[0] <= revolutions[1]:
+        raise ValueError("revolutions: need 2 <= lo <= hi (one ramp and one steady revolution)")
+    if not 4 <= points_per_rev[0] <= points_per_rev[1]:
+        raise ValueError("points_per_rev: need 4 <= lo <= hi")
+    plant = draw(plants(max_n=max_n, max_m=max_m, max_d=max_d, Ts=Ts))
+    design = draw(designs(plant))
+    unc = draw(uncertainties())
+    a = Fraction(draw(st.integers(1000, 30000)), 1000)  # mm
+    b = a * (1 - Fraction(draw(st.integers(1, 100)), 1000))  # b < a: never a circle
+    table = {"A": list(plant.A), "B": list(plant.B), "d": plant.d, "Ts": Ts}
+    true_plants: list[dict[str, object]] = [{"name": "nominal"}]
+    if perturbed:
+        gain = Fraction(draw(st.integers(90, 110)), 100)
+        true_plants.append({"name": "perturbed", "A": list(plant.A),
+                            "B": [gain * c for c in plant.B], "d": plant.d})
+    return Spec.build(
+        plant=table, design={"D1": list(design.D1), "Phi": design.Phi, "K": design.K},
+        uncertainty={"sigma": unc.sigma, "norm": unc.norm},
+        reference={"semi_axes": [a, b], "points_per_rev": draw(st.integers(*points_per_rev)),
+                   "revolutions": draw(st.integers(*revolutions)), "ramp_revs": 1, "unit": "um"},
+        plants=true_plants, simulation={"steady_revs": 1}, title="slidecert.testing.specs")
+
+
+PROFILES: dict[str, dict[str, object]] = {
+    "slidecert": {"deadline": None, "max_examples": 10,
+                  "phases": (Phase.explicit, Phase.reuse, Phase.generate),
+                  "suppress_health_check": (HealthCheck.too_slow,)},
+    "slidecert-thorough": {"deadline": None, "max_examples": 100,
+                           "phases": (Phase.explicit, Phase.reuse, Phase.generate, Phase.target,
+                                      Phase.shrink),
+                           "suppress_health_check": (HealthCheck.too_slow,)},
+}
+"""The hypothesis profiles :func:`register_profiles` registers.
+
+``slidecert``: for property tests of certificates and bounds, whose examples take seconds
+(exact arithmetic, SDPs, simulations): no deadline (a slow example is not a failure), 10
+examples, and no shrink phase (shrinking a failure of a certificate can take minutes; the
+failing example is still reported, unshrunk).  ``slidecert-thorough``: 100 examples with
+shrinking, for a nightly run."""
+
+
+def register_profiles() -> tuple[str, ...]:
+    """Register the hypothesis settings profiles of :data:`PROFILES`.
+
+    Load one with ``hypothesis.settings.load_profile("slidecert")``, or apply it to one test
+    with ``@settings(settings.get_profile("slidecert"))``.
+
+    Returns
+    -------
+    tuple of str
+        The names registered.
+    """
+    for name, kwargs in PROFILES.items():
+        settings.register_profile(name, **kwargs)  # type: ignore[arg-type]
+    return tuple(PROFILES)
