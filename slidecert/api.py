@@ -79,6 +79,14 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         :data:`slidecert.analysis.lmi.budget.TIME_LIMIT`, 1200 s); when it runs out the
         result is ``inconclusive`` with the boxes decided so far and ``time_limit_reached``.
         A bad value raises SpecError.
+
+    Returns
+    -------
+    Certificate or LmiCertificate
+        ``method="paper"``: the chain's :class:`~slidecert.analysis.chain.certificate.Certificate`
+        (``verdict``, ``conditions`` with margins, ``rests_on``); ``method="lmi"``: the
+        :class:`~slidecert.analysis.lmi.certificate.LmiCertificate` (``verdict``, one
+        ``SetResult`` per plant set with its bounds or counterexample).
     """
     if method == "lmi":
         from slidecert.analysis.lmi.certificate import MAX_BOXES, TIME_LIMIT, certify_lmi
@@ -113,6 +121,11 @@ def true_plant_runs(spec: Spec, simulation: SimulationResult | None = None) -> l
         A :func:`slidecert.sim.simulate` result of ``spec`` whose runs are reused instead of
         simulating again; it must hold the robust run of every true plant, with no η
         injected and the spec's design (:func:`simulate`'s defaults), else ``ValueError``.
+
+    Returns
+    -------
+    list of Run
+        One run per true plant of ``spec.plants``, in order.
     """
     from slidecert.sim.coverage_runs import coverage_runs
 
@@ -144,6 +157,12 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
     time_limit
         Wall-time budget (s) of the search; past it
         :class:`~slidecert.limits.TimeLimitReached` says what was computed.
+
+    Returns
+    -------
+    SearchResult
+        The best μ0 and its (σ, σ_p, K_p), the frontiers, the boundary layer, the spec
+        design's check and the coverage of every true plant, with the ``verdict``.
     """
     from slidecert.analysis.search.chain_search import search as _search
     from slidecert.limits import SEARCH_BYTES_PER_STEP, check_memory

@@ -655,7 +655,18 @@ register_builders(build=build, from_dict=from_dict)
 
 
 def loads(text: str) -> Spec:
-    """Parse a spec from TOML text."""
+    """Parse a spec from TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The spec file's content (the format of the README's "The spec file").
+
+    Returns
+    -------
+    Spec
+        The frozen, validated spec; its ``sha256`` is that of ``text``.
+    """
     try:
         data = tomllib.loads(text, parse_float=Decimal)
     except tomllib.TOMLDecodeError as exc:
@@ -681,7 +692,18 @@ def _long_literal_line(text: str) -> str:
 
 
 def load(path: str | Path) -> Spec:
-    """Read and validate a spec file (at most ``SPEC_FILE_BYTES`` are read)."""
+    """Read and validate a spec file (at most ``SPEC_FILE_BYTES`` are read).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML spec file (UTF-8).
+
+    Returns
+    -------
+    Spec
+        The frozen, validated spec; bad input raises SpecError naming the field.
+    """
     p = Path(path)
     try:
         with p.open("rb") as fh:
