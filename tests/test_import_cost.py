@@ -21,6 +21,10 @@ CASES = {
                     "slidecert.load('examples/cho_noncircular.toml')\n", HEAVY),
     "the vocabulary": ("import slidecert.vocabulary\n"
                        "from slidecert.vocabulary import Law, LmiStatus, Verdict\n", HEAVY),
+    "a spec from Python": ("import slidecert\n"
+                           "slidecert.Spec.build(plant={'A': [1, -0.5], 'B': [1], 'd': 1},\n"
+                           "    design={'D1': [1], 'Phi': 1, 'K': 1}, uncertainty={'sigma': 0.5},\n"
+                           "    reference={'semi_axes': [2, 1]})\n", HEAVY + ("control",)),
     "the LMI loop of (28)": ("import slidecert\n"
                              "from slidecert.analysis.lmi.lure import lure_loop\n"
                              "from slidecert.vocabulary import Law\n"
