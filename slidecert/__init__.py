@@ -16,7 +16,8 @@ from __future__ import annotations
 from typing import Any
 
 from slidecert.errors import SlidecertError, SolverFailure, SpecError
-from slidecert.spec import Spec, load, loads, plant_from_control
+from slidecert.spec import Spec, load, loads
+from slidecert.spec_builder import plant_from_control
 from slidecert.version import __version__
 
 __all__ = ["SlidecertError", "SolverFailure", "Spec", "SpecError", "__version__", "certify",

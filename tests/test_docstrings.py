@@ -17,14 +17,14 @@ from typing import Any
 import pytest
 
 PUBLIC_MODULES = ["slidecert", "slidecert.api", "slidecert.sim", "slidecert.proofs",
-                  "slidecert.reports", "slidecert.testing", "slidecert.interop", "slidecert.spec",
+                  "slidecert.reports", "slidecert.testing", "slidecert.interop", "slidecert.spec_builder",
                   "slidecert.analysis.model.control_io", "slidecert.analysis.lmi.certificate",
                   "slidecert.analysis.chain.certificate", "slidecert.analysis.search.chain_search"]
 
 # The entry points a user meets first: each must document its parameters.
 REQUIRED = ["slidecert.api.certify", "slidecert.sim.run", "slidecert.sim.simulate",
-            "slidecert.testing.plants", "slidecert.testing.specs", "slidecert.spec.build",
-            "slidecert.spec.from_dict", "slidecert.interop.closed_loop"]
+            "slidecert.testing.plants", "slidecert.testing.specs", "slidecert.spec_builder.build",
+            "slidecert.spec_builder.from_dict", "slidecert.interop.closed_loop"]
 
 # The modules whose every exported function documents Parameters *and* Returns: the API.
 API_MODULES = ["slidecert", "slidecert.api"]

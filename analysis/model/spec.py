@@ -66,7 +66,7 @@ class Spec:
     def build(cls, *, plant: Any, design: Any, uncertainty: Any, reference: Any,
               plants: Any = None, families: Any = None, simulation: Any = None,
               title: str | None = None, notes: str | None = None) -> Spec:
-        """A spec validated as the TOML reader validates a file (:func:`slidecert.spec.build`).
+        """A spec validated as the TOML reader validates a file (:func:`slidecert.spec_builder.build`).
 
         Each section is a mapping in the spec file's format (``plant`` may also be a
         python-control system); a bad value raises the reader's SpecError, with the same
@@ -79,7 +79,7 @@ class Spec:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Spec:
-        """A spec from a mapping in the spec file's format (:func:`slidecert.spec.from_dict`)."""
+        """A spec from a mapping in the spec file's format (:func:`slidecert.spec_builder.from_dict`)."""
         spec: Spec = _BUILDERS["from_dict"](data)
         return spec
 
