@@ -56,6 +56,15 @@ def test_state_space_transfer_function_is_exact() -> None:
     assert table["continuous"] == {"num": [1, F(1, 4)], "den": [1, F(-3, 2), F(1, 2)]}
 
 
+def test_state_space_of_the_paper_plant_is_its_transfer_function() -> None:
+    """control.tf2ss of (60) gives the tf's ZOH model to tf2ss's own rounding (1e-12)."""
+    tf = control.tf([160], [0.002, 1, 0])
+    p, q = slidecert.plant_from_control(control.tf2ss(tf), Ts=TS), slidecert.plant_from_control(tf, Ts=TS)
+    assert (p.n, p.m, p.d) == (q.n, q.m, q.d)
+    np.testing.assert_allclose(p.A_float(), q.A_float(), rtol=1e-12)
+    np.testing.assert_allclose(p.B_float(), q.B_float(), rtol=1e-12)
+
+
 @st.composite
 def _dyadic_state_space(draw: st.DrawFn) -> tuple[list[list[F]], list[F], list[F], F]:
     n = draw(st.integers(1, 4))
