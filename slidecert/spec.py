@@ -8,6 +8,8 @@ Numbers are parsed with ``parse_float=decimal.Decimal`` so every value enters ex
 (``0.00599`` is 599/100000).  Unknown keys, missing sections, wrong types, NaN and inf
 are :class:`~slidecert.errors.SpecError` naming the key path and, for a misspelt key,
 the closest valid one.  The format is documented in the README and in DESIGN.md.
+Specs from Python mappings and python-control systems (``Spec.build``, ``Spec.from_dict``)
+go through :func:`parse` too (:mod:`slidecert.spec_builder`).
 """
 
 from __future__ import annotations
@@ -53,10 +55,13 @@ from slidecert.limits import (
 )
 
 __all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference", "load", "loads",
-           "number_from_text", "parse"]
+           "number_from_text", "parse", "read_plant"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""
+FRACTION_BITS = 1 << 14
+"""Largest numerator or denominator (bits) of a Fraction given from Python: the exact
+transfer function of a state-space model of order 12 with double entries needs ~1,000."""
 SEMI_AXES_RANGE = (Fraction(1, 10**9), Fraction(10**9))
 """Accepted semi-axes of the ellipse reference, in mm (a nanometre to a thousand km)."""
 
@@ -121,7 +126,7 @@ def _table(value: Any, path: str) -> Mapping[str, Any]:
 
 
 def _number(value: Any, path: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, int | Decimal | float):
+    if isinstance(value, bool) or not isinstance(value, int | Decimal | float | Fraction):
         raise SpecError(path, f"expected a number, got {_shown(value)}")
     if isinstance(value, Decimal) and not value.is_finite():
         raise SpecError(path, f"{value} is not a finite number")
@@ -135,9 +140,16 @@ def _number(value: Any, path: str) -> Fraction:
     return x
 
 
-def _check_literal(value: int | Decimal | float, path: str) -> None:
+def _check_literal(value: int | Decimal | float | Fraction, path: str) -> None:
     """Refuse a literal whose exact rational would be huge, before building it: an exponent
-    beyond 10^+-NUMBER_EXPONENT (``1e999999999``) or more than NUMBER_DIGITS digits."""
+    beyond 10^+-NUMBER_EXPONENT (``1e999999999``) or more than NUMBER_DIGITS digits (a
+    Fraction from Python: more than FRACTION_BITS bits in its numerator or denominator)."""
+    if isinstance(value, Fraction):
+        bits = max(value.numerator.bit_length(), value.denominator.bit_length())
+        if bits > FRACTION_BITS:
+            raise SpecError(path, f"a Fraction of {bits}-bit numerator or denominator: at most "
+                            f"{FRACTION_BITS} bits are accepted (slidecert.spec.FRACTION_BITS)")
+        return
     if isinstance(value, Decimal) and value != 0:
         digits = len(value.as_tuple().digits)
         if digits > NUMBER_DIGITS:
@@ -254,7 +266,8 @@ def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
     return None
 
 
-def _read_plant(t: Mapping[str, Any]) -> Plant:
+def read_plant(t: Mapping[str, Any]) -> Plant:
+    """The ``[plant]`` table, validated: the model, Ts, and the nominal assumptions."""
     _check_keys(t, "plant", "plant")
     Ts = _number(t["Ts"], "plant.Ts") if "Ts" in t else None
     if Ts is not None and Ts <= 0:
@@ -440,7 +453,7 @@ def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
     """Validate a spec already read from TOML (with Decimal floats)."""
     _check_keys(data, "", "")
     title = _string(data.get("title", "untitled"), "title")
-    plant = _read_plant(_table(data["plant"], "plant"))
+    plant = read_plant(_table(data["plant"], "plant"))
     design, eta0 = _read_design(_table(data["design"], "design"), plant)
     uncertainty = _read_uncertainty(_table(data["uncertainty"], "uncertainty"))
     reference = _read_reference(_table(data["reference"], "reference"))
@@ -456,7 +469,18 @@ def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
 
 
 def loads(text: str) -> Spec:
-    """Parse a spec from TOML text."""
+    """Parse a spec from TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The spec file's content (the format of the README's "The spec file").
+
+    Returns
+    -------
+    Spec
+        The frozen, validated spec; its ``sha256`` is that of ``text``.
+    """
     try:
         data = tomllib.loads(text, parse_float=Decimal)
     except tomllib.TOMLDecodeError as exc:
@@ -482,7 +506,18 @@ def _long_literal_line(text: str) -> str:
 
 
 def load(path: str | Path) -> Spec:
-    """Read and validate a spec file (at most ``SPEC_FILE_BYTES`` are read)."""
+    """Read and validate a spec file (at most ``SPEC_FILE_BYTES`` are read).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML spec file (UTF-8).
+
+    Returns
+    -------
+    Spec
+        The frozen, validated spec; bad input raises SpecError naming the field.
+    """
     p = Path(path)
     try:
         with p.open("rb") as fh:
