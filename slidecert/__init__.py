@@ -4,6 +4,7 @@ The public API (see the README for the spec format and the command line)::
 
     spec = slidecert.load("examples/cho_noncircular.toml")
     cert = slidecert.certify(spec)            # the paper's chain, (41)-(58)
+    slidecert.plot(result)                    # result.plot(): a simulation's runs, the mu0 frontier
     spec = slidecert.Spec.build(plant={"system": control.tf([160], [0.002, 1, 0]), "Ts": 0.0004},
                                 design=..., uncertainty=..., reference=...)
     loop = slidecert.closed_loop(spec, "nominal", controller="ptc")   # a control.StateSpace
@@ -21,8 +22,32 @@ from slidecert.spec_builder import plant_from_control
 from slidecert.version import __version__
 
 __all__ = ["SlidecertError", "SolverFailure", "Spec", "SpecError", "__version__", "certify",
-           "closed_loop", "family_from_control", "load", "loads", "plant_from_control",
+           "closed_loop", "family_from_control", "load", "loads", "plant_from_control", "plot",
            "time_response"]
+
+
+def plot(result: Any, **options: Any) -> Any:
+    """The figure of a result: ``result.plot(**options)``.
+
+    Parameters
+    ----------
+    result
+        A :class:`~slidecert.sim.SimulationResult` (its runs' u(k) and e(k)), a
+        :class:`~slidecert.sim.RunResult` or :class:`~slidecert.sim.Trace` (one run), or a
+        search result (the μ0 frontier).
+    **options
+        Passed on, e.g. ``plant="order (64)"``, ``controller="robust"`` for a simulation.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A new figure, outside pyplot (no backend is chosen); Jupyter shows it as PNG.
+    """
+    method = getattr(result, "plot", None)
+    if not callable(method):
+        raise SpecError("result", f"{type(result).__name__} has no figure: plot a simulation "
+                        "result, a run, a trace or a search result")
+    return method(**options)
 
 
 def __getattr__(name: str) -> Any:
