@@ -11,7 +11,9 @@ section: its exception propagates.
 
 The report never recomputes what a component computes: it calls each component once and
 renders the frozen object it returns; the design search's coverage reuses the
-simulation's runs of the robust law (28) when the simulation was made.
+simulation's runs of the robust law (28) when the simulation was made.  Each call goes
+through :mod:`slidecert.cached`, so what ``certify``, ``simulate`` and ``search`` computed
+before (same spec values, options and code) is read back, not computed again.
 """
 
 from __future__ import annotations
@@ -24,13 +26,13 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Generic, TypeVar
 
-from slidecert.analysis.chain.certificate import Certificate, certify
-from slidecert.analysis.lmi.certificate import LmiCertificate, certify_lmi
-from slidecert.analysis.search.chain_search import SearchResult, search
+from slidecert import cached
+from slidecert.analysis.chain.certificate import Certificate
+from slidecert.analysis.lmi.certificate import LmiCertificate
+from slidecert.analysis.search.chain_search import SearchResult
 from slidecert.errors import SpecError
-from slidecert.proofs import audit as run_audit
 from slidecert.proofs.claims import AuditResult
-from slidecert.sim import SimulationResult, simulate
+from slidecert.sim import SimulationResult
 from slidecert.sim.coverage_runs import coverage_runs
 from slidecert.sim.figures import make_figures
 from slidecert.spec import Spec
@@ -104,30 +106,31 @@ def versions() -> tuple[tuple[str, str], ...]:
 def _certificate(spec: Spec) -> Part[Certificate]:
     # the chain itself; the verdicts of what it rests on come from the report's own audit
     # run (one audit for both sections), not from slidecert.api.certify
-    return Part(name="certificate", result=certify(spec, method="paper"))
+    return Part(name="certificate", result=cached.chain(spec, method="paper"))
 
 
 def _audit(spec: Spec) -> Part[AuditResult]:
     # (5) depends on the norm of A3
-    return Part(name="audit", result=run_audit(norm=spec.uncertainty.norm))
+    return Part(name="audit", result=cached.audit(norm=spec.uncertainty.norm))
 
 
 def _simulation(spec: Spec, certificate: Part[Certificate]) -> Part[SimulationResult]:
     # cross-checked against this report's certificate (not one computed again)
-    return Part(name="simulation", result=simulate(spec, certificate=certificate.result))
+    return Part(name="simulation", result=cached.simulation(spec, certificate=certificate.result))
 
 
 def _search(spec: Spec, simulation: Part[SimulationResult]) -> Part[SearchResult]:
     # the coverage LP runs on the simulation's runs of (28) (the same runs: simulate's
     # defaults are those of coverage_runs), so law (28) is simulated once
-    return Part(name="search", result=search(spec, runs=coverage_runs(spec, simulation.result)))
+    return Part(name="search", result=cached.search(
+        spec, runs=lambda: coverage_runs(spec, simulation.result)))
 
 
 def _lmi(spec: Spec) -> Part[tuple[LmiCertificate, ...]]:
     """``certify_lmi`` once per law; ``result`` is the tuple of LmiCertificates in the order
     of :data:`LMI_LAWS` (each carries its ``controller``)."""
     try:
-        certs = tuple(certify_lmi(spec, controller=law) for law in LMI_LAWS)
+        certs = tuple(cached.lmi(spec, controller=law) for law in LMI_LAWS)
     except SpecError as exc:  # the spec lacks what the method needs (as for Figures 5-8)
         return Part(name="lmi", missing=f"the LMI certificate does not apply to this spec: {exc}")
     return Part(name="lmi", result=certs)

@@ -1,4 +1,9 @@
-"""Library entry points behind the subcommands (the CLI's JSON is these results' JSON)."""
+"""Library entry points behind the subcommands (the CLI's JSON is these results' JSON).
+
+Their results are reused through :mod:`slidecert.cache` (keyed by the spec's values, the
+options and the computing code's source); ``with slidecert.cache.disabled():`` or
+``SLIDECERT_NO_CACHE=1`` computes everything afresh.
+"""
 
 from __future__ import annotations
 
@@ -16,7 +21,7 @@ if TYPE_CHECKING:
     from slidecert.sim import SimulationResult
     from slidecert.spec import Spec
 
-__all__ = ["certify", "search", "true_plant_runs"]
+__all__ = ["certify", "search", "simulate", "true_plant_runs"]
 
 
 def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
@@ -80,15 +85,11 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         result is ``inconclusive`` with the boxes decided so far and ``time_limit_reached``.
         A bad value raises SpecError.
     """
+    from slidecert import cached  # results reused through slidecert.cache
+
     if method == "lmi":
-        from slidecert.analysis.lmi.certificate import MAX_BOXES, TIME_LIMIT, certify_lmi
-
-        return certify_lmi(spec, controller=controller,
-                           max_boxes=MAX_BOXES if max_boxes is None else max_boxes,
-                           time_limit=TIME_LIMIT if time_limit is None else time_limit)
-    from slidecert.analysis.chain.certificate import certify as _certify
-
-    cert = _certify(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
+        return cached.lmi(spec, controller=controller, max_boxes=max_boxes, time_limit=time_limit)
+    cert = cached.chain(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
     if with_audit and importlib.util.find_spec("slidecert.proofs.audit") is not None:
         from slidecert.analysis.chain.certificate import with_audit as _with_audit
         from slidecert.audit_cache import cached_verdicts
@@ -145,15 +146,55 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
         Wall-time budget (s) of the search; past it
         :class:`~slidecert.limits.TimeLimitReached` says what was computed.
     """
+    from slidecert import cached
     from slidecert.analysis.search.chain_search import search as _search
     from slidecert.limits import SEARCH_BYTES_PER_STEP, check_memory
 
-    if runs is None:
-        check_memory("reference.revolutions",
-                     len(spec.plants) * spec.reference.steps * SEARCH_BYTES_PER_STEP,
-                     f"the coverage runs of {len(spec.plants)} true plants of "
-                     f"{spec.reference.steps} steps (points_per_rev x revolutions)",
-                     "shorten the reference")
-        runs = true_plant_runs(spec)
-    return _search(spec, nu_2_form=nu_2_form, forms=forms, methods=methods, runs=runs,
-                   time_limit=time_limit)
+    if runs is not None:  # the caller's runs: computed as given, not cached
+        return _search(spec, nu_2_form=nu_2_form, forms=forms, methods=methods, runs=runs,
+                       time_limit=time_limit)
+    check_memory("reference.revolutions",
+                 len(spec.plants) * spec.reference.steps * SEARCH_BYTES_PER_STEP,
+                 f"the coverage runs of {len(spec.plants)} true plants of "
+                 f"{spec.reference.steps} steps (points_per_rev x revolutions)",
+                 "shorten the reference")
+    return cached.search(spec, runs=lambda: true_plant_runs(spec), nu_2_form=nu_2_form,
+                         forms=forms, methods=methods, time_limit=time_limit)
+
+
+def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "both",
+             monte_carlo: int = 0, seed: int = 0, eta_mode: str | None = None,
+             mu: float | None = None, crosscheck: bool = True,
+             time_limit: float | None = None) -> SimulationResult:
+    """Every (true plant, law) run of ``spec`` and the cross-check with its chain certificate
+    (:func:`slidecert.sim.simulate` with the spec's design), reused through
+    :mod:`slidecert.cache`.
+
+    Parameters
+    ----------
+    spec
+        A validated spec (:func:`slidecert.load`).
+    plant
+        Only the true plant of this name (default: all ``[[plants]]``).
+    controller
+        ``"ptc"`` (24), ``"robust"`` (28), ``"both"`` or a :class:`~slidecert.vocabulary.Law`.
+    monte_carlo
+        Members drawn in total from ``spec.families`` (0: none).
+    seed
+        Seed of the Monte-Carlo draw and of random η.
+    eta_mode
+        ``"none"``, ``"random"`` or ``"adversarial"``: additive η(k), |η(k)| <= μ m(k) (A2).
+    mu
+        The μ of that η (default: ``uncertainty.mu`` of the spec).
+    crosscheck
+        Compare every run with the bounds of the spec's chain certificate.
+    time_limit
+        Wall-time budget (s) of the Monte-Carlo sweep; past it
+        :class:`~slidecert.limits.TimeLimitReached` says how many members ran (nothing is
+        cached then).
+    """
+    from slidecert import cached
+
+    return cached.simulation(spec, plant=plant, controller=controller, monte_carlo=monte_carlo,
+                             seed=seed, eta_mode=eta_mode, mu=mu, crosscheck=crosscheck,
+                             time_limit=time_limit)

@@ -40,7 +40,11 @@ COMMANDS: dict[str, str] = {
     "audit": "every numbered claim of the paper with its verdict",
     "simulate": "closed-loop runs and the cross-check of certified bounds",
     "report": "LaTeX/PDF report of a spec",
+    "cache": "the result cache: where it is, its size (info), emptying it (clear)",
 }
+
+CACHED = frozenset({"certify", "search", "simulate", "report", "design"})
+"""Subcommands whose results are reused through :mod:`slidecert.cache` (``--no-cache``)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -69,6 +73,10 @@ def _build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
         # also after the subcommand; SUPPRESS keeps the global flag's value when absent here
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help="on an internal error (exit 3), print the traceback")
+        if name in CACHED:
+            p.add_argument("--no-cache", action="store_true",
+                           help="compute every result afresh: read nothing from the result "
+                                "cache and write nothing to it")
         mod.add_arguments(p)
         modules[name] = mod
     return parser, modules
@@ -93,7 +101,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            status = int(modules[args.command].run(args))  # type: ignore[attr-defined]
+            with _caching(args):
+                status = int(modules[args.command].run(args))  # type: ignore[attr-defined]
             sys.stdout.flush()  # a full disk shows here, not in the interpreter's exit
         except _OutputError as exc:
             status = _output_failed(exc.error, real_stdout)
@@ -119,6 +128,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                     and w.category.__module__.startswith("slidecert")):
                 sys.stderr.write(f"slidecert: warning: {w.message}\n")
     return status
+
+
+def _caching(args: argparse.Namespace) -> contextlib.AbstractContextManager[None]:
+    """``--no-cache``: the command runs with :func:`slidecert.cache.disabled`."""
+    if getattr(args, "no_cache", False):
+        from slidecert.cache import disabled
+
+        return disabled()
+    return contextlib.nullcontext()
 
 
 INTERNAL_MESSAGE_CHARS = 300

@@ -149,11 +149,11 @@ def run(args: argparse.Namespace) -> int:
     import warnings
     from contextlib import ExitStack
 
+    from slidecert.api import simulate  # reused through the cache (--no-cache: afresh)
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
     from slidecert.limits import MONTE_CARLO_TIME_LIMIT
     from slidecert.outputs import output_dir, writing
-    from slidecert.sim import simulate
     from slidecert.spec import load
 
     spec = load(args.spec)

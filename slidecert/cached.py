@@ -1,0 +1,158 @@
+"""The components' results reused through :mod:`slidecert.cache`: one call site per component.
+
+``certify``, ``simulate``, ``search`` and ``report`` (through :mod:`slidecert.api` and
+:mod:`slidecert.reports.inputs`) call these, so a result one command computed is the result
+the next one reads, and the report renders what the commands printed.  Each function
+computes exactly what its component computes (the component is looked up when called, so
+a replaced component is the one that runs); the entry's key is the spec's parsed values,
+the options the result depends on or records, and the source of the packages listed in
+:data:`CODE` for that kind.
+
+Options normalised into one key (different spellings of one request are one entry): the
+laws ``"both"`` / a :class:`~slidecert.vocabulary.laws.Law` / its value, η ``None`` /
+``"none"``, the LMI's default ``max_boxes`` and ``time_limit``.  A time limit that the
+result does not record and whose expiry raises (simulation, search) is not in the key: a
+result that came back is the same under any limit.  The LMI certificate records its
+``time_limit``, so it is in the key, and a certificate the limit stopped
+(``time_limit_reached``) is never stored: it depends on the machine's load, not on the
+input, and the next call computes it again.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from fractions import Fraction
+from typing import TYPE_CHECKING, Any
+
+from slidecert import cache
+from slidecert.vocabulary.laws import Law
+
+if TYPE_CHECKING:  # the components are imported when called (sympy, cvxpy, z3 are slow to load)
+    from slidecert.analysis.chain.certificate import Certificate
+    from slidecert.analysis.lmi.certificate import LmiCertificate
+    from slidecert.analysis.model.spec import Spec
+    from slidecert.analysis.search.chain_search import Run, SearchResult
+    from slidecert.proofs.claims import AuditResult
+    from slidecert.sim.simulate import SimulationResult
+
+__all__ = ["CODE", "audit", "chain", "lmi", "search", "simulation"]
+
+_ANALYSIS = ("slidecert.analysis", "slidecert.vocabulary", "slidecert.limits", "slidecert.errors",
+             "slidecert.cache")
+CODE: dict[str, tuple[str, ...]] = {
+    "chain": _ANALYSIS,
+    "lmi": _ANALYSIS,
+    "simulation": (*_ANALYSIS, "slidecert.sim"),
+    "search": (*_ANALYSIS, "slidecert.sim"),  # the coverage runs are the simulator's
+    "audit": (*_ANALYSIS, "slidecert.proofs"),
+}
+"""The packages whose source computes each kind of result (part of its key)."""
+
+
+def chain(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
+          sigma_p: Fraction | None = None) -> Certificate:
+    """The paper's chain (:func:`slidecert.analysis.chain.certificate.certify`), without the
+    audit's verdicts (those are :mod:`slidecert.audit_cache`'s)."""
+    from slidecert.analysis.chain import certificate as chain_module
+
+    return cache.memo("chain", lambda: chain_module.certify(spec, method=method, nu_2_form=nu_2_form,
+                                                            sigma_p=sigma_p),
+                      expect=chain_module.Certificate, code=CODE["chain"], spec=spec,
+                      options={"method": method, "nu_2_form": nu_2_form, "sigma_p": sigma_p})
+
+
+def lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int | None = None,
+        time_limit: float | None = None) -> LmiCertificate:
+    """The sound certificate of one law (:func:`slidecert.analysis.lmi.certificate.certify_lmi`);
+    ``None`` is the default budget.  A certificate stopped by its time limit is not stored."""
+    from slidecert.analysis.lmi import certificate as lmi_module
+
+    boxes = lmi_module.MAX_BOXES if max_boxes is None else max_boxes
+    limit = lmi_module.TIME_LIMIT if time_limit is None else time_limit
+
+    def compute() -> LmiCertificate:
+        return lmi_module.certify_lmi(spec, controller=controller, max_boxes=boxes, time_limit=limit)
+
+    try:
+        law = controller if isinstance(controller, Law) else Law(controller)
+    except ValueError:  # the certificate says what is wrong with it
+        return compute()
+    return cache.memo("lmi", compute, expect=lmi_module.LmiCertificate, code=CODE["lmi"], spec=spec,
+                      options={"controller": law.value, "max_boxes": boxes, "time_limit": limit},
+                      final=lambda cert: not cert.time_limit_reached)
+
+
+def _laws(controller: Law | str) -> tuple[str, ...] | None:
+    """The laws a simulation runs, as values; None for a value the simulator refuses."""
+    if isinstance(controller, Law):
+        return (controller.value,)
+    if controller == "both":
+        return tuple(law.value for law in Law)
+    try:
+        return (Law(controller).value,)
+    except ValueError:
+        return None
+
+
+def simulation(spec: Spec, *, plant: str | None = None, controller: Law | str = "both",
+               monte_carlo: int = 0, seed: int = 0, eta_mode: Any = None, mu: float | None = None,
+               crosscheck: bool = True, certificate: Certificate | None = None,
+               time_limit: float | None = None) -> SimulationResult:
+    """Every run of ``spec`` (:func:`slidecert.sim.simulate`, the spec's design).
+
+    ``certificate`` (default: :func:`chain` of ``spec``) is what the runs are cross-checked
+    against; its exact content is part of the key.
+    """
+    from slidecert.sim import SimulationResult, simulate
+
+    def compute() -> SimulationResult:
+        return simulate(spec, plant=plant, controller=controller,
+                                        monte_carlo=monte_carlo, seed=seed, eta_mode=eta_mode,
+                                        mu=mu, crosscheck=crosscheck, certificate=certificate,
+                                        time_limit=time_limit)
+
+    laws = _laws(controller)
+    eta = getattr(eta_mode, "value", eta_mode) or "none"
+    if not cache.enabled() or laws is None:
+        return compute()
+    if crosscheck and certificate is None:
+        certificate = chain(spec)  # the one sim.simulate computes by default, reused
+    try:
+        checked = cache.canonical(certificate) if crosscheck else None
+    except TypeError:
+        return compute()
+    return cache.memo("simulation", compute, expect=SimulationResult, code=CODE["simulation"],
+                      spec=spec, options={"plant": plant, "laws": laws, "monte_carlo": monte_carlo,
+                                          "seed": seed, "eta_mode": eta, "mu": mu,
+                                          "certificate": checked})
+
+
+def search(spec: Spec, *, runs: Callable[[], Sequence[Run]], nu_2_form: str = "derived",
+           forms: Sequence[str] = ("derived", "printed"),
+           methods: tuple[str, ...] = ("lmi", "exponential"),
+           time_limit: float | None = None) -> SearchResult:
+    """The design search (:func:`slidecert.analysis.search.chain_search.search`).
+
+    ``runs()`` gives the coverage runs of the spec's true plants
+    (:func:`slidecert.sim.coverage_runs.coverage_runs`: from a simulation with
+    :func:`simulation`'s defaults or simulated afresh, the same runs); it is called only
+    when the result is not in the cache.
+    """
+    from slidecert.analysis.search import chain_search as search_module
+
+    return cache.memo("search", lambda: search_module.search(spec, nu_2_form=nu_2_form, forms=forms,
+                                                             methods=methods, runs=runs(),
+                                                             time_limit=time_limit),
+                      expect=search_module.SearchResult, code=CODE["search"], spec=spec,
+                      options={"nu_2_form": nu_2_form, "forms": tuple(forms),
+                               "methods": tuple(methods)})
+
+
+def audit(*, norm: int | str = 2) -> AuditResult:
+    """Every claim of the paper decided (:func:`slidecert.proofs.audit`) under the norm of
+    A3/A4; ``seconds`` is the time the audit took when it was computed."""
+    from slidecert.proofs import audit as run_audit
+    from slidecert.proofs.claims import AuditResult
+
+    return cache.memo("audit", lambda: run_audit(norm=norm), expect=AuditResult,
+                      code=CODE["audit"], options={"norm": str(norm)})
