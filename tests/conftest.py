@@ -6,9 +6,11 @@ Pick one with ``HYPOTHESIS_PROFILE=dev pytest``.
 
 from __future__ import annotations
 
+import atexit
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -24,9 +26,36 @@ settings.register_profile("dev", deadline=None, max_examples=200,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
-# The audit-verdict cache (slidecert.audit_cache) of a test run lives in a fresh directory,
-# so tests never read a user's cache nor leave one behind in $HOME.
-os.environ.setdefault("SLIDECERT_CACHE_DIR", tempfile.mkdtemp(prefix="slidecert-test-cache-"))
+# The result cache (slidecert.cache) of a test run lives in fresh directories, so tests
+# never read a user's cache nor write to it (not even with SLIDECERT_CACHE_DIR set: it is
+# replaced).  Each test gets an empty one (:func:`_result_cache`): a component a test
+# replaces by monkeypatching must not be answered by an entry an earlier test stored.  The
+# audit's verdicts and the audit (deterministic, ~10 s each, never patched under a command)
+# are pooled for the session here, as before, and copied into each test's directory.
+CACHE_POOL = Path(tempfile.mkdtemp(prefix="slidecert-test-cache-"))
+os.environ["SLIDECERT_CACHE_DIR"] = str(CACHE_POOL)
+atexit.register(shutil.rmtree, CACHE_POOL, ignore_errors=True)
+POOLED_KINDS = ("verdicts-", "audit-")
+
+
+def _share(src: Path, dest: Path) -> None:
+    for p in src.glob("*.entry"):
+        if p.name.startswith(POOLED_KINDS) and not (dest / p.name).exists():
+            try:
+                os.link(p, dest / p.name)
+            except OSError:
+                shutil.copy2(p, dest / p.name)
+
+
+@pytest.fixture(autouse=True)
+def _result_cache(tmp_path_factory: pytest.TempPathFactory,
+                  monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """An empty result cache for each test (with the pooled audit entries)."""
+    directory = tmp_path_factory.mktemp("slidecert-cache")
+    _share(CACHE_POOL, directory)
+    monkeypatch.setenv("SLIDECERT_CACHE_DIR", str(directory))
+    yield directory
+    _share(directory, CACHE_POOL)
 
 # Tools the suite needs are never skipped: `make test` installs TeX Live and poppler
 # (Makefile target `tex`) before it runs pytest, so a missing tool in CI is a broken
