@@ -61,6 +61,7 @@ def _counting(monkeypatch: pytest.MonkeyPatch, owner: object, name: str) -> list
     return calls
 
 
+@pytest.mark.slow  # the audit's verdicts, ~25 s when no earlier test of the session decided them
 def test_second_certify_is_served_byte_identical(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                  capsys: pytest.CaptureFixture[str]) -> None:
     """certify run twice: the second run computes neither the chain nor the audit, same JSON."""
@@ -129,6 +130,7 @@ def test_no_cache_bypasses(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     assert len(calls) == 3
 
 
+@pytest.mark.slow  # certify, simulate, search and the report's figures: ~25 s
 def test_commands_share_results_with_the_report(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                 capsys: pytest.CaptureFixture[str]) -> None:
     """After certify, simulate and search, the report computes none of them again, and shows
