@@ -404,6 +404,7 @@ def memo(kind: str, compute: Callable[[], T], *, expect: type[T], code: tuple[st
     certificate stopped by its time limit is not final: it is computed again next time)."""
     if not enabled():
         return compute()
+    max_bytes()  # a bad SLIDECERT_CACHE_MAX_BYTES is said before the work, not after it
     try:
         k = key(kind, code=source_digest(code), spec=spec, options=options)
     except TypeError:  # an option without a canonical form: not cacheable

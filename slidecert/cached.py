@@ -38,7 +38,7 @@ if TYPE_CHECKING:  # the components are imported when called (sympy, cvxpy, z3 a
 __all__ = ["CODE", "audit", "chain", "lmi", "search", "simulation"]
 
 _ANALYSIS = ("slidecert.analysis", "slidecert.vocabulary", "slidecert.limits", "slidecert.errors",
-             "slidecert.cache")
+             "slidecert.cache", "slidecert.cached")
 CODE: dict[str, tuple[str, ...]] = {
     "chain": _ANALYSIS,
     "lmi": _ANALYSIS,

@@ -172,7 +172,11 @@ def test_size_is_bounded_least_recently_used_first(monkeypatch: pytest.MonkeyPat
     assert not cache.store("test", keys[4], value)  # larger than the bound: not stored
     monkeypatch.setenv("SLIDECERT_CACHE_MAX_BYTES", "lots")
     with pytest.raises(SpecError, match="SLIDECERT_CACHE_MAX_BYTES"):
-        cache.max_bytes()
+        cache.memo("test", _never, expect=dict, code=("slidecert.cache",))  # before the work
+
+
+def _never() -> dict[str, int]:
+    raise AssertionError("computed although the cache's setting is bad")
 
 
 def test_disabled_reads_and_writes_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
