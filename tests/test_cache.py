@@ -25,7 +25,9 @@ TEXT = EXAMPLE.read_text(encoding="utf-8")
 
 
 @pytest.fixture(autouse=True)
-def _enabled(monkeypatch: pytest.MonkeyPatch) -> None:
+def _enabled(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The cache on, in a directory of its own (without conftest's pooled audit entries)."""
+    monkeypatch.setenv("SLIDECERT_CACHE_DIR", str(tmp_path_factory.mktemp("store") / "cache"))
     monkeypatch.delenv("SLIDECERT_NO_CACHE", raising=False)
     monkeypatch.delenv("SLIDECERT_CACHE_MAX_BYTES", raising=False)
 
@@ -85,7 +87,8 @@ def test_round_trip_keeps_values_and_read_only_arrays() -> None:
     k = _key("rt")
     assert cache.store("test", k, {"a": arr, "q": Fraction(1, 3)})
     back = cache.load("test", k, dict)
-    assert back is not None and back["q"] == Fraction(1, 3)
+    assert back is not None
+    assert back["q"] == Fraction(1, 3)
     np.testing.assert_array_equal(back["a"], arr)
     assert not back["a"].flags.writeable
     assert cache.load("test", k, list) is None  # another type than stored: a miss
@@ -207,7 +210,8 @@ def test_result_that_is_not_final_is_not_stored() -> None:
     for _ in range(2):
         cache.memo("test", compute, expect=dict, code=("slidecert.cache",),
                    final=lambda r: not r["time_limit_reached"])
-    assert len(calls) == 2 and cache.info().entries == 0
+    assert len(calls) == 2
+    assert cache.info().entries == 0
 
 
 def test_lmi_stopped_by_its_time_limit_is_not_final(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -220,7 +224,8 @@ def test_lmi_stopped_by_its_time_limit_is_not_final(monkeypatch: pytest.MonkeyPa
 
     monkeypatch.setattr(cache, "memo", memo)
     cached.lmi(loads(TEXT), controller="ptc")
-    assert seen["options"]["time_limit"] == 1200.0 and seen["options"]["max_boxes"] == 64
+    assert seen["options"]["time_limit"] == 1200.0
+    assert seen["options"]["max_boxes"] == 64
     assert seen["final"](SimpleNamespace(time_limit_reached=False))
     assert not seen["final"](SimpleNamespace(time_limit_reached=True))
 
@@ -250,7 +255,8 @@ def test_two_concurrent_writers_are_safe() -> None:
         del os.environ["SLIDECERT_CACHE_MAX_BYTES"]
     assert [p.returncode for p in procs] == [0, 0], errors
     got = cache.load("test", _key("shared"), dict)
-    assert got is not None and got["pad"] in (b"\x01" * 300_000, b"\x02" * 300_000)
+    assert got is not None
+    assert got["pad"] in (b"\x01" * 300_000, b"\x02" * 300_000)
     names = [p.name for p in cache.cache_dir().iterdir()]
     assert not [n for n in names if n.startswith(cache.TEMP_PREFIX)]
     assert cache.info().bytes <= 12 * 300_500 + 300_500  # the bound, give or take a racing write
@@ -263,6 +269,8 @@ def test_clear_and_info(tmp_path: Path) -> None:
     (cache.cache_dir() / "verdicts-0123.json").write_text("{}")
     got = cache.info()
     assert (got.entries, dict(got.by_kind)) == (2, {"other": 1, "test": 1})
-    assert got.directory == cache.cache_dir() and got.bytes > 0
+    assert got.directory == cache.cache_dir()
+    assert got.bytes > 0
     assert cache.clear() == 3
-    assert cache.info().entries == 0 and list(cache.cache_dir().iterdir()) == []
+    assert cache.info().entries == 0
+    assert list(cache.cache_dir().iterdir()) == []

@@ -155,10 +155,14 @@ def test_cache_info_and_clear(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     _run(["certify", str(_spec(tmp_path)), "--no-audit"], capsys)
     status, out = _run(["cache", "info", "--json"], capsys)
     got = json.loads(out)
-    assert status == 0 and got["directory"] == str(cache.cache_dir())
-    assert got["entries"] == 1 and got["by_kind"] == {"chain": 1} and got["bytes"] > 0
+    assert status == 0
+    assert got["directory"] == str(cache.cache_dir())
+    assert got["entries"] == 1
+    assert got["by_kind"] == {"chain": 1}
+    assert got["bytes"] > 0
     status, out = _run(["cache", "info"], capsys)
-    assert f"directory: {cache.cache_dir()}" in out and "chain 1" in out
+    assert f"directory: {cache.cache_dir()}" in out
+    assert "chain 1" in out
     assert _run(["cache", "clear"], capsys) == (0, f"removed 1 entry from {cache.cache_dir()}\n")
     assert cache.info().entries == 0
 
@@ -172,7 +176,8 @@ def test_cache_place_not_a_directory_is_exit_2(tmp_path: Path, monkeypatch: pyte
     monkeypatch.setenv("SLIDECERT_CACHE_DIR", str(blocker))
     assert main(["cache", "clear"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("slidecert: error: SLIDECERT_CACHE_DIR") and err.count("\n") == 1
+    assert err.startswith("slidecert: error: SLIDECERT_CACHE_DIR")
+    assert err.count("\n") == 1
     assert blocker.read_text() == "not a directory"
     assert main(["certify", str(_spec(tmp_path)), "--no-audit"]) in (0, 1)
 
