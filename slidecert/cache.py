@@ -62,7 +62,7 @@ from slidecert.version import __version__
 
 __all__ = ["DEPENDENCIES", "FORMAT", "MAX_BYTES", "CacheInfo", "cache_dir", "canonical", "clear",
            "disabled", "enabled", "info", "key", "load", "max_bytes", "memo", "source_digest",
-           "spec_digest", "store"]
+           "spec_digest", "store", "stored"]
 
 FORMAT = 1
 """Version of the entry format (header and pickled payload); a new one misses every old key."""
@@ -416,6 +416,17 @@ def memo(kind: str, compute: Callable[[], T], *, expect: type[T], code: tuple[st
     if final(value):
         store(kind, k, value)
     return value
+
+
+def stored(kind: str, *, expect: type[T], code: tuple[str, ...], spec: Any = None,
+           options: Mapping[str, Any] | None = None) -> T | None:
+    """The result :func:`memo` would serve for these arguments, or None (nothing computed)."""
+    if not enabled():
+        return None
+    try:
+        return load(kind, key(kind, code=source_digest(code), spec=spec, options=options), expect)
+    except TypeError:
+        return None
 
 
 # -- inspection ---------------------------------------------------------------------------

@@ -49,6 +49,10 @@ CODE: dict[str, tuple[str, ...]] = {
 """The packages whose source computes each kind of result (part of its key)."""
 
 
+def _chain_options(method: str, nu_2_form: str, sigma_p: Fraction | None) -> dict[str, Any]:
+    return {"method": method, "nu_2_form": nu_2_form, "sigma_p": sigma_p}
+
+
 def chain(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
           sigma_p: Fraction | None = None) -> Certificate:
     """The paper's chain (:func:`slidecert.analysis.chain.certificate.certify`), without the
@@ -58,7 +62,7 @@ def chain(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     return cache.memo("chain", lambda: chain_module.certify(spec, method=method, nu_2_form=nu_2_form,
                                                             sigma_p=sigma_p),
                       expect=chain_module.Certificate, code=CODE["chain"], spec=spec,
-                      options={"method": method, "nu_2_form": nu_2_form, "sigma_p": sigma_p})
+                      options=_chain_options(method, nu_2_form, sigma_p))
 
 
 def lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int | None = None,
@@ -100,26 +104,35 @@ def simulation(spec: Spec, *, plant: str | None = None, controller: Law | str = 
                time_limit: float | None = None) -> SimulationResult:
     """Every run of ``spec`` (:func:`slidecert.sim.simulate`, the spec's design).
 
-    ``certificate`` (default: :func:`chain` of ``spec``) is what the runs are cross-checked
-    against; its exact content is part of the key.
+    ``certificate`` is what the runs are cross-checked against; by default the spec's
+    chain (:func:`chain` with its defaults), read from the cache when it is there, else
+    computed by the simulator after its own checks of the input.  A given certificate that
+    is not that one is keyed by its exact content.
     """
+    from slidecert.analysis.chain.certificate import Certificate
     from slidecert.sim import SimulationResult, simulate
-
-    def compute() -> SimulationResult:
-        return simulate(spec, plant=plant, controller=controller,
-                                        monte_carlo=monte_carlo, seed=seed, eta_mode=eta_mode,
-                                        mu=mu, crosscheck=crosscheck, certificate=certificate,
-                                        time_limit=time_limit)
 
     laws = _laws(controller)
     eta = getattr(eta_mode, "value", eta_mode) or "none"
-    if not cache.enabled() or laws is None:
-        return compute()
-    if crosscheck and certificate is None:
-        certificate = chain(spec)  # the one sim.simulate computes by default, reused
-    try:
-        checked = cache.canonical(certificate) if crosscheck else None
-    except TypeError:
+    checked: Any = None
+    if crosscheck and cache.enabled() and laws is not None:
+        default = cache.stored("chain", expect=Certificate, code=CODE["chain"], spec=spec,
+                               options=_chain_options("paper", "derived", None))
+        checked = "the spec's chain"
+        if certificate is None:
+            certificate = default  # None: the simulator computes it
+        elif default is None or cache.canonical(certificate) != cache.canonical(default):
+            try:
+                checked = cache.canonical(certificate)
+            except TypeError:
+                laws = None
+
+    def compute() -> SimulationResult:
+        return simulate(spec, plant=plant, controller=controller, monte_carlo=monte_carlo,
+                        seed=seed, eta_mode=eta_mode, mu=mu, crosscheck=crosscheck,
+                        certificate=certificate, time_limit=time_limit)
+
+    if laws is None:  # a law the simulator refuses (it says why), or an uncacheable certificate
         return compute()
     return cache.memo("simulation", compute, expect=SimulationResult, code=CODE["simulation"],
                       spec=spec, options={"plant": plant, "laws": laws, "monte_carlo": monte_carlo,
