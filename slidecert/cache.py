@@ -312,6 +312,8 @@ def load(kind: str, k: str, expect: type[T]) -> T | None:
             if (not stat.S_ISREG(st.st_mode) or st.st_mode & 0o022
                     or (hasattr(os, "getuid") and st.st_uid != os.getuid())):
                 return None  # not the user's own file: never unpickled
+            if st.st_size > max_bytes():
+                return None  # larger than any entry stored: not read into memory
             data = fh.read()
         line, _, payload = data.partition(b"\n")
         header = json.loads(line)

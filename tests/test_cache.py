@@ -173,6 +173,7 @@ def test_size_is_bounded_least_recently_used_first(monkeypatch: pytest.MonkeyPat
     assert cache.load("test", keys[0], dict) is not None
     monkeypatch.setenv("SLIDECERT_CACHE_MAX_BYTES", "100")
     assert not cache.store("test", keys[4], value)  # larger than the bound: not stored
+    assert cache.load("test", keys[0], dict) is None  # nor read
     monkeypatch.setenv("SLIDECERT_CACHE_MAX_BYTES", "lots")
     with pytest.raises(SpecError, match="SLIDECERT_CACHE_MAX_BYTES"):
         cache.memo("test", _never, expect=dict, code=("slidecert.cache",))  # before the work
