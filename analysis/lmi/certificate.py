@@ -63,6 +63,7 @@ from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.spec import Spec
 from slidecert.analysis.model.zoh import ZohRefused, zoh
+from slidecert.analysis.plant_sets.cover import zoh_cover
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
 from slidecert.errors import SpecError
 from slidecert.vocabulary.laws import Law
@@ -391,15 +392,27 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
             return ce, None, Fraction(0), counters
     if budget.expired(deadline):
         return None, _STOPPED, Fraction(0), counters
-    enclosure = zoh_enclosure(bnum, bden, ctx.Ts, field=name)
-    box = enclosure.box.theta
-    thetas = None
-    if any(lo != hi for lo, hi in bnum + bden):  # the first-order polytope keeps the
-        # correlation of the coefficients through the physical parameters: the box's
-        # corners are plants no member is near (e.g. a's from one T2, c's from another)
-        thetas = enclosure.polytope.vertices(integrator=integrator)
+    box, thetas = _enclose(bnum, bden, ctx.Ts, name, integrator)
     res, V = _certify_box(ctx, loop, box, integrator, counters, thetas, deadline)
     return None, res, V, counters
+
+
+def _enclose(bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+             Ts: Fraction, name: str, integrator: bool) -> tuple[Box, list[list[Fraction]] | None]:
+    """The box of every member's θ, and the vertices of a polytope holding them (None: one
+    plant, the box is all).  The vertices are the cover's (:func:`.cover.zoh_cover`: the
+    numerator at its corners, w = 1/den[0]), which keeps the correlation of the
+    coefficients through the physical parameters: a box's corners are plants no member is
+    near (a's from one T2, c's from another).  The box is the interval ZOH's
+    (:func:`.interval_zoh.zoh_box`) cut to the cover's bounding box (both hold every member)."""
+    enclosure = zoh_enclosure(bnum, bden, Ts, field=name)
+    box = enclosure.box.theta
+    if not any(lo != hi for lo, hi in bnum + bden):
+        return box, None
+    cover = zoh_cover(bnum, bden, Ts, field=name)
+    box = tuple((max(lo, clo), min(hi, chi))
+                for (lo, hi), (clo, chi) in zip(box, cover.box(), strict=True))
+    return box, cover.vertices(integrator=integrator)
 
 
 def _ignore_sigint() -> None:

@@ -158,13 +158,23 @@ def _dot(row: Sequence[ArbDual], vec: Sequence[ArbDual]) -> ArbDual:
     return acc
 
 
-def zoh_duals(num: Sequence[ArbDual], den: Sequence[ArbDual], Ts: Fraction, k: int) -> list[ArbDual]:
-    """(a_1..a_n, c_1..c_n) of the ZOH as ball duals over the parameter balls."""
+def zoh_duals(num: Sequence[ArbDual], den: Sequence[ArbDual], Ts: Fraction, k: int,
+              inv_lead: ArbDual | None = None) -> list[ArbDual]:
+    """(a_1..a_n, c_1..c_n) of the ZOH as ball duals over the parameter balls.
+
+    ``inv_lead``: 1/den[0] as a dual of its own (then den[0] is not read): the normalised
+    coefficients den_j/den[0] and num_i/den[0] are products with it, which a ball
+    evaluates without the dependency a quotient by the den[0] ball has.
+    """
     n = len(den) - 1
-    lead = den[0]
-    alpha = [c / lead for c in den[1:]]
     zero = ArbDual(arb(0), [arb(0)] * k)
-    beta = [zero] * (n - len(num)) + [c / lead for c in num]
+    if inv_lead is None:
+        lead = den[0]
+        alpha = [c / lead for c in den[1:]]
+        beta = [zero] * (n - len(num)) + [c / lead for c in num]
+    else:
+        alpha = [c * inv_lead for c in den[1:]]
+        beta = [zero] * (n - len(num)) + [c * inv_lead for c in num]
     T = ball(Ts, Ts)
     size = n + 1
     V = arb_mat(size, size)
@@ -209,8 +219,11 @@ class _Prec:
 
 
 def _mean_value(coeffs: Sequence[tuple[Fraction, Fraction]], free: Sequence[int], n_num: int,
-                Ts: Fraction) -> tuple[list[ArbDual], list[ArbDual] | None]:
+                Ts: Fraction, reciprocal: bool = False) -> tuple[list[ArbDual], list[ArbDual] | None]:
     """f over the box with J(box), and f at the centre with J(centre) (None: no free coefficient).
+
+    ``reciprocal``: ``coeffs[n_num]`` is the interval of w = 1/den[0] (not of den[0]), the
+    parameter the derivatives are taken along (:func:`zoh_duals`' ``inv_lead``).
 
     f and J over the box are the hulls of their enclosures over SPLIT^k sub-boxes (k free
     coefficients, at most SPLIT_UP_TO): every member lies in a sub-box, so the hull holds
@@ -240,7 +253,7 @@ def _mean_value(coeffs: Sequence[tuple[Fraction, Fraction]], free: Sequence[int]
             step = (hi - lo) / parts
             sub[i] = (lo + cell[t] * step, hi if cell[t] == parts - 1 else lo + (cell[t] + 1) * step)
         d = duals(sub, False)
-        f = zoh_duals(d[:n_num], d[n_num:], Ts, k)
+        f = zoh_duals(d[:n_num], d[n_num:], Ts, k, d[n_num] if reciprocal else None)
         whole = f if whole is None else [
             ArbDual(a.v.union(b.v), [x.union(y) for x, y in zip(a.g, b.g, strict=True)])
             for a, b in zip(whole, f, strict=True)]
@@ -248,7 +261,8 @@ def _mean_value(coeffs: Sequence[tuple[Fraction, Fraction]], free: Sequence[int]
     if not k:
         return whole, None
     centre = duals(coeffs, True)
-    return whole, zoh_duals(centre[:n_num], centre[n_num:], Ts, k)
+    return whole, zoh_duals(centre[:n_num], centre[n_num:], Ts, k,
+                            centre[n_num] if reciprocal else None)
 
 
 Interval = tuple[Fraction, Fraction]
@@ -261,11 +275,13 @@ def box_intervals(coeffs: Sequence[Interval], free: Sequence[int], n_num: int,
         return _box_from(coeffs, free, *_mean_value(coeffs, free, n_num, Ts))
 
 
-def polytope_parts(coeffs: Sequence[Interval], free: Sequence[int], n_num: int, Ts: Fraction
+def polytope_parts(coeffs: Sequence[Interval], free: Sequence[int], n_num: int, Ts: Fraction,
+                   reciprocal: bool = False
                    ) -> tuple[list[Fraction], list[list[Fraction]], list[Interval]]:
-    """(centre, J_m per coefficient, remainder) of :class:`.interval_zoh.ZohPolytope`, k >= 1."""
+    """(centre, J_m per coefficient, remainder) of :class:`.interval_zoh.ZohPolytope`, k >= 1;
+    ``reciprocal`` as in :func:`_mean_value` (J_m then along w = 1/den[0])."""
     with _Prec():
-        return _polytope_from(coeffs, free, *_mean_value(coeffs, free, n_num, Ts))
+        return _polytope_from(coeffs, free, *_mean_value(coeffs, free, n_num, Ts, reciprocal))
 
 
 def enclosure_parts(coeffs: Sequence[Interval], free: Sequence[int], n_num: int, Ts: Fraction
