@@ -398,21 +398,26 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
 
 
 def _enclose(bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
-             Ts: Fraction, name: str, integrator: bool) -> tuple[Box, list[list[Fraction]] | None]:
+             Ts: Fraction, name: str, integrator: bool,
+             cover: bool = True) -> tuple[Box, list[list[Fraction]] | None]:
     """The box of every member's θ, and the vertices of a polytope holding them (None: one
     plant, the box is all).  The vertices are the cover's (:func:`.cover.zoh_cover`: the
     numerator at its corners, w = 1/den[0]), which keeps the correlation of the
     coefficients through the physical parameters: a box's corners are plants no member is
     near (a's from one T2, c's from another).  The box is the interval ZOH's
-    (:func:`.interval_zoh.zoh_box`) cut to the cover's bounding box (both hold every member)."""
+    (:func:`.interval_zoh.zoh_box`) cut to the cover's bounding box (both hold every member).
+    ``cover=False``: the first-order polytope of :func:`.interval_zoh.zoh_polytope` instead
+    (the enclosure before the cover, kept for the comparison in bench/bench_enclosure.py)."""
     enclosure = zoh_enclosure(bnum, bden, Ts, field=name)
     box = enclosure.box.theta
     if not any(lo != hi for lo, hi in bnum + bden):
         return box, None
-    cover = zoh_cover(bnum, bden, Ts, field=name)
+    if not cover:
+        return box, enclosure.polytope.vertices(integrator=integrator)
+    union = zoh_cover(bnum, bden, Ts, field=name)
     box = tuple((max(lo, clo), min(hi, chi))
-                for (lo, hi), (clo, chi) in zip(box, cover.box(), strict=True))
-    return box, cover.vertices(integrator=integrator)
+                for (lo, hi), (clo, chi) in zip(box, union.box(), strict=True))
+    return box, union.vertices(integrator=integrator)
 
 
 def _ignore_sigint() -> None:
