@@ -46,7 +46,8 @@ def test_cover_vertices_keep_the_zero_the_first_order_corners_break(spec: Spec, 
     num, den = list(fam.num), list(fam.den)
     _, old = _enclose(num, den, spec.plant.Ts, fam.name, True, cover=False)
     _, new = _enclose(num, den, spec.plant.Ts, fam.name, True)
-    assert old is not None and new is not None
+    assert old is not None
+    assert new is not None
     rho_old, rho_new = max(_rho(loop, v) for v in old), max(_rho(loop, v) for v in new)
     assert rho_old > 1.3
     if law == "robust":
@@ -68,7 +69,8 @@ def test_dc_motor_family_certified_and_monte_carlo_within_bounds(spec: Spec, law
     cert = certify_lmi(spec, controller=law, include_plants=False, time_limit=600)
     (res,) = cert.sets
     assert res.verdict is Verdict.CERTIFIED, res.notes
-    assert res.tracking_error is not None and res.s_ultimate is not None
+    assert res.tracking_error is not None
+    assert res.s_ultimate is not None
     assert cert.exact_rechecked >= res.certified
     assert spec.plant.Ts is not None
     draw = draw_members(spec.families, 200, float(spec.plant.Ts), seed=13)

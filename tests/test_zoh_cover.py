@@ -182,7 +182,8 @@ def test_one_plant_is_one_tight_polytope() -> None:
     """No free coefficient: one polytope without generators around the plant's θ."""
     num, den, Ts = [(F(1217), F(1217))], [(F(3, 100),) * 2, (F(1), F(1)), (F(0), F(0))], F(2, 1000)
     cover = zoh_cover(num, den, Ts)
-    assert len(cover.polytopes) == 1 and not cover.polytopes[0].generators
+    assert len(cover.polytopes) == 1
+    assert not cover.polytopes[0].generators
     theta = _theta([F(1217)], [F(3, 100), F(1), F(0)], Ts)
     assert _in_polytope(cover.polytopes[0], theta, [])
     assert max(hi - lo for lo, hi in cover.polytopes[0].remainder) < F(1, 10**30)

@@ -370,7 +370,7 @@ def _volume(num: list[tuple[Fraction, Fraction]], den: list[tuple[Fraction, Frac
 
 def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
                  bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
-                 deadline: Deadline | None = None,
+                 deadline: Deadline | None = None, retry: bool = True,
                  ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
     """One box of a family: its members' refutation check, then its certificate.
 
@@ -378,6 +378,11 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
     enclosure (box and polytope) and its vertices are built here once and passed on.
     Returns (counterexample, outcome, V̄, [re-checks passed, failed]); module-level so
     that a worker process can run it.  Past ``deadline`` the outcome is :data:`_STOPPED`.
+
+    ``retry``: a box the solver failed on (:data:`SOLVER_FAILURES`: an inaccurate or
+    failed solve, a solution the exact re-check rejected) is split at once and its halves
+    processed here, one level (:func:`_retry_halves`): a smaller box is better conditioned,
+    and the failure costs the branch and bound no box of its budget.
     """
     counters = [0, 0]
     if budget.expired(deadline):
@@ -394,7 +399,49 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
         return None, _STOPPED, Fraction(0), counters
     box, thetas = _enclose(bnum, bden, ctx.Ts, name, integrator)
     res, V = _certify_box(ctx, loop, box, integrator, counters, thetas, deadline)
+    if (retry and not res.rechecked and not res.stopped and thetas is not None
+            and (res.status in SOLVER_FAILURES or res.reaching in SOLVER_FAILURES)):
+        retried = _retry_halves(ctx, name, loop, integrator, bnum, bden, deadline, counters)
+        if retried is not None:
+            return retried
     return None, res, V, counters
+
+
+SOLVER_FAILURES = frozenset({LmiStatus.INFEASIBLE_INACCURATE, LmiStatus.SOLVER_ERROR,
+                             LmiStatus.RECHECK_FAILED, LmiStatus.UNBOUNDED_INACCURATE,
+                             LmiStatus.INFEASIBLE_OR_UNBOUNDED})
+"""Statuses of a box that say the solver failed, not that the LMIs are infeasible: such a
+box is split and its halves tried (:func:`_process_box`) before it counts as failed."""
+
+
+def _retry_halves(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
+                  bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+                  deadline: Deadline | None, counters: list[int],
+                  ) -> tuple[Counterexample | None, Any, Fraction, list[int]] | None:
+    """The box as its two halves (:func:`_split`), each processed once (no further retry).
+
+    A counterexample in a half refutes the box (it is a member); both halves certified
+    certify the box, with the larger of their bounds and V̄ (every member is in a half,
+    and each half's bounds hold for its members at every step); the method is the one of
+    the half with the larger bound.  Otherwise None: the box stays failed, and the branch
+    and bound decides what to do with it.  ``counters`` gets the halves' re-checks.
+    """
+    halves = []
+    for hnum, hden in _split(bnum, bden):
+        ce, res, V, cnt = _process_box(ctx, name, loop, integrator, hnum, hden, deadline,
+                                       retry=False)
+        counters[0] += cnt[0]
+        counters[1] += cnt[1]
+        if ce is not None:
+            return ce, None, Fraction(0), counters
+        if not res.rechecked:
+            return None
+        halves.append((res, V))
+    worst = max(halves, key=lambda h: h[0].tracking_error)[0]
+    out = _Outcome(rechecked=True, solved=True, status=LmiStatus.OPTIMAL,
+                   tracking_error=worst.tracking_error,
+                   s_bound=max(h[0].s_bound for h in halves), method=worst.method)
+    return None, out, max(h[1] for h in halves), counters
 
 
 def _enclose(bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],

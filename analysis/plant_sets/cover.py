@@ -81,7 +81,8 @@ class ZohCover:
             phi = [c + s + r[1] for c, s, r in zip(p.centre, spread, p.remainder, strict=True)]
             lo = plo if lo is None else [min(a, b) for a, b in zip(lo, plo, strict=True)]
             hi = phi if hi is None else [max(a, b) for a, b in zip(hi, phi, strict=True)]
-        assert lo is not None and hi is not None
+        assert lo is not None
+        assert hi is not None
         return tuple(zip(lo, hi, strict=True))
 
 
@@ -104,7 +105,7 @@ def zoh_cover(num: Sequence[Interval], den: Sequence[Interval], Ts: Fraction, *,
     if isinstance(parts, bool) or not isinstance(parts, int) or parts < 1:
         raise SpecError("parts", f"parts={parts!r} must be an integer >= 1 (sub-boxes per "
                         "free denominator coefficient)")
-    coeffs, free, n_num, n = _prepare(num, den, field)
+    coeffs, _free, n_num, n = _prepare(num, den, field)
     num_c, den_c = coeffs[:n_num], coeffs[n_num:]
     corners = list(itertools.product(*[(lo,) if lo == hi else (lo, hi) for lo, hi in num_c]))
     den_cells = list(itertools.product(*[_cells(c, parts) for c in den_c]))
