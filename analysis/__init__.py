@@ -16,7 +16,10 @@ contract is ``[tool.importlinter]`` in ``pyproject.toml``, checked by ``make lin
     :mod:`~slidecert.analysis.exact.interval` (proved signs of closed-form margins).
 ``plant_sets`` — sets of true plants (the seam for new uncertainty descriptions)
     :mod:`~slidecert.analysis.plant_sets.interval_zoh` (a sound box / first-order polytope of
-    the discrete coefficients of a box of continuous plants).
+    the discrete coefficients of a box of continuous plants),
+    :mod:`~slidecert.analysis.plant_sets.arb_zoh` (the same in Arb ball arithmetic),
+    :mod:`~slidecert.analysis.plant_sets.cover` (a union of polytopes that keeps the
+    family's structure: the numerator at its corners, w = 1/den[0], sub-boxes).
 ``chain`` — ``certify --method paper``
     :mod:`~slidecert.analysis.chain.bounds` (ν1, ν2, K_m1),
     :mod:`~slidecert.analysis.chain.exponential` (Proposition 3's K_p, σ_p),

@@ -3,9 +3,10 @@
 For each explicit true plant (``[[plants]]``) and each family (``[[families]]``, a box of
 continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``):
 
-1. the continuous box is mapped to a polytope of discrete ARX coefficients containing
-   every member's ZOH (:func:`slidecert.analysis.plant_sets.interval_zoh.zoh_polytope`, the first-order
-   form; a_n = -1 - Σ a_i eliminated when every member has an integrator);
+1. the continuous box is mapped to polytopes of discrete ARX coefficients whose convex
+   hull contains every member's ZOH (:func:`slidecert.analysis.plant_sets.cover.zoh_cover`:
+   first-order polytopes with the numerator at its corners and w = 1/den[0]; a_n = -1 - Σ a_i
+   eliminated when every member has an integrator);
 2. the reference enters the deviation loop (:mod:`slidecert.analysis.lmi.lure`) through
    v = A_t y_m - C_t u°, whose sup over the run and the box is V̄, proved by
    :mod:`slidecert.analysis.lmi.reference_bound` (u° in interval arithmetic);
@@ -19,7 +20,8 @@ continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``
    around the ideal trajectory has spectral radius > 1 (for (28): both inside the
    boundary layer, (50), and far outside it), shown exactly by a Jury test on the scaled
    characteristic polynomial, refute the set; such a member is the counterexample;
-5. otherwise the box is split along its widest (relative) coefficient, up to a budget of
+5. otherwise the box is split along its widest (relative) coefficient (a box the solver
+   failed on is split at once, its halves tried in the same worker), up to a budget of
    boxes (``max_boxes`` per family, each box solved at most once) and a wall-time budget
    (``time_limit`` for the whole spec, :mod:`slidecert.analysis.lmi.budget`); boxes left
    are ``inconclusive``.  When the time runs out the boxes decided so far are kept, the
