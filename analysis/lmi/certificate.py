@@ -386,6 +386,14 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
     processed here, one level (:func:`_retry_halves`): a smaller box is better conditioned,
     and the failure costs the branch and bound no box of its budget.
     """
+    return _box_once(ctx, name, loop, integrator, bnum, bden, deadline, retry)
+
+
+def _box_once(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
+              bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+              deadline: Deadline | None, retry: bool,
+              ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
+    """:func:`_process_box`'s work (the halves of a retry come here, not through it)."""
     counters = [0, 0]
     if budget.expired(deadline):
         return None, _STOPPED, Fraction(0), counters
@@ -430,8 +438,8 @@ def _retry_halves(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
     """
     halves = []
     for hnum, hden in _split(bnum, bden):
-        ce, res, V, cnt = _process_box(ctx, name, loop, integrator, hnum, hden, deadline,
-                                       retry=False)
+        ce, res, V, cnt = _box_once(ctx, name, loop, integrator, hnum, hden, deadline,
+                                    retry=False)
         counters[0] += cnt[0]
         counters[1] += cnt[1]
         if ce is not None:
