@@ -3,9 +3,10 @@
 For each explicit true plant (``[[plants]]``) and each family (``[[families]]``, a box of
 continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``):
 
-1. the continuous box is mapped to a polytope of discrete ARX coefficients containing
-   every member's ZOH (:func:`slidecert.analysis.plant_sets.interval_zoh.zoh_polytope`, the first-order
-   form; a_n = -1 - Σ a_i eliminated when every member has an integrator);
+1. the continuous box is mapped to polytopes of discrete ARX coefficients whose convex
+   hull contains every member's ZOH (:func:`slidecert.analysis.plant_sets.cover.zoh_cover`:
+   first-order polytopes with the numerator at its corners and w = 1/den[0]; a_n = -1 - Σ a_i
+   eliminated when every member has an integrator);
 2. the reference enters the deviation loop (:mod:`slidecert.analysis.lmi.lure`) through
    v = A_t y_m - C_t u°, whose sup over the run and the box is V̄, proved by
    :mod:`slidecert.analysis.lmi.reference_bound` (u° in interval arithmetic);
@@ -19,7 +20,8 @@ continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``
    around the ideal trajectory has spectral radius > 1 (for (28): both inside the
    boundary layer, (50), and far outside it), shown exactly by a Jury test on the scaled
    characteristic polynomial, refute the set; such a member is the counterexample;
-5. otherwise the box is split along its widest (relative) coefficient, up to a budget of
+5. otherwise the box is split along its widest (relative) coefficient (a box the solver
+   failed on is split at once, its halves tried in the same worker), up to a budget of
    boxes (``max_boxes`` per family, each box solved at most once) and a wall-time budget
    (``time_limit`` for the whole spec, :mod:`slidecert.analysis.lmi.budget`); boxes left
    are ``inconclusive``.  When the time runs out the boxes decided so far are kept, the
@@ -63,6 +65,7 @@ from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.spec import Spec
 from slidecert.analysis.model.zoh import ZohRefused, zoh
+from slidecert.analysis.plant_sets.cover import zoh_cover
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
 from slidecert.errors import SpecError
 from slidecert.vocabulary.laws import Law
@@ -394,7 +397,7 @@ def _volume(num: list[tuple[Fraction, Fraction]], den: list[tuple[Fraction, Frac
 
 def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
                  bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
-                 deadline: Deadline | None = None,
+                 deadline: Deadline | None = None, retry: bool = True,
                  ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
     """One box of a family: its members' refutation check, then its certificate.
 
@@ -402,7 +405,20 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
     enclosure (box and polytope) and its vertices are built here once and passed on.
     Returns (counterexample, outcome, V̄, [re-checks passed, failed]); module-level so
     that a worker process can run it.  Past ``deadline`` the outcome is :data:`_STOPPED`.
+
+    ``retry``: a box the solver failed on (:data:`SOLVER_FAILURES`: an inaccurate or
+    failed solve, a solution the exact re-check rejected) is split at once and its halves
+    processed here, one level (:func:`_retry_halves`): a smaller box is better conditioned,
+    and the failure costs the branch and bound no box of its budget.
     """
+    return _box_once(ctx, name, loop, integrator, bnum, bden, deadline, retry)
+
+
+def _box_once(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
+              bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+              deadline: Deadline | None, retry: bool,
+              ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
+    """:func:`_process_box`'s work (the halves of a retry come here, not through it)."""
     counters = [0, 0]
     if budget.expired(deadline):
         return None, _STOPPED, Fraction(0), counters
@@ -416,15 +432,74 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
             return ce, None, Fraction(0), counters
     if budget.expired(deadline):
         return None, _STOPPED, Fraction(0), counters
-    enclosure = zoh_enclosure(bnum, bden, ctx.Ts, field=name)
-    box = enclosure.box.theta
-    thetas = None
-    if any(lo != hi for lo, hi in bnum + bden):  # the first-order polytope keeps the
-        # correlation of the coefficients through the physical parameters: the box's
-        # corners are plants no member is near (e.g. a's from one T2, c's from another)
-        thetas = enclosure.polytope.vertices(integrator=integrator)
+    box, thetas = _enclose(bnum, bden, ctx.Ts, name, integrator)
     res, V = _certify_box(ctx, loop, box, integrator, counters, thetas, deadline)
+    if (retry and not res.rechecked and not res.stopped and thetas is not None
+            and (res.status in SOLVER_FAILURES or res.reaching in SOLVER_FAILURES)):
+        retried = _retry_halves(ctx, name, loop, integrator, bnum, bden, deadline, counters)
+        if retried is not None:
+            return retried
     return None, res, V, counters
+
+
+SOLVER_FAILURES = frozenset({LmiStatus.INFEASIBLE_INACCURATE, LmiStatus.SOLVER_ERROR,
+                             LmiStatus.RECHECK_FAILED, LmiStatus.UNBOUNDED_INACCURATE,
+                             LmiStatus.INFEASIBLE_OR_UNBOUNDED})
+"""Statuses of a box that say the solver failed, not that the LMIs are infeasible: such a
+box is split and its halves tried (:func:`_process_box`) before it counts as failed."""
+
+
+def _retry_halves(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
+                  bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+                  deadline: Deadline | None, counters: list[int],
+                  ) -> tuple[Counterexample | None, Any, Fraction, list[int]] | None:
+    """The box as its two halves (:func:`_split`), each processed once (no further retry).
+
+    A counterexample in a half refutes the box (it is a member); both halves certified
+    certify the box, with the larger of their bounds and V̄ (every member is in a half,
+    and each half's bounds hold for its members at every step); the method is the one of
+    the half with the larger bound.  Otherwise None: the box stays failed, and the branch
+    and bound decides what to do with it.  ``counters`` gets the halves' re-checks.
+    """
+    halves = []
+    for hnum, hden in _split(bnum, bden):
+        ce, res, V, cnt = _box_once(ctx, name, loop, integrator, hnum, hden, deadline,
+                                    retry=False)
+        counters[0] += cnt[0]
+        counters[1] += cnt[1]
+        if ce is not None:
+            return ce, None, Fraction(0), counters
+        if not res.rechecked:
+            return None
+        halves.append((res, V))
+    worst = max(halves, key=lambda h: h[0].tracking_error)[0]
+    out = _Outcome(rechecked=True, solved=True, status=LmiStatus.OPTIMAL,
+                   tracking_error=worst.tracking_error,
+                   s_bound=max(h[0].s_bound for h in halves), method=worst.method)
+    return None, out, max(h[1] for h in halves), counters
+
+
+def _enclose(bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
+             Ts: Fraction, name: str, integrator: bool,
+             cover: bool = True) -> tuple[Box, list[list[Fraction]] | None]:
+    """The box of every member's θ, and the vertices of a polytope holding them (None: one
+    plant, the box is all).  The vertices are the cover's (:func:`.cover.zoh_cover`: the
+    numerator at its corners, w = 1/den[0]), which keeps the correlation of the
+    coefficients through the physical parameters: a box's corners are plants no member is
+    near (a's from one T2, c's from another).  The box is the interval ZOH's
+    (:func:`.interval_zoh.zoh_box`) cut to the cover's bounding box (both hold every member).
+    ``cover=False``: the first-order polytope of :func:`.interval_zoh.zoh_polytope` instead
+    (the enclosure before the cover, kept for the comparison in bench/bench_enclosure.py)."""
+    enclosure = zoh_enclosure(bnum, bden, Ts, field=name)
+    box = enclosure.box.theta
+    if not any(lo != hi for lo, hi in bnum + bden):
+        return box, None
+    if not cover:
+        return box, enclosure.polytope.vertices(integrator=integrator)
+    union = zoh_cover(bnum, bden, Ts, field=name)
+    box = tuple((max(lo, clo), min(hi, chi))
+                for (lo, hi), (clo, chi) in zip(box, union.box(), strict=True))
+    return box, union.vertices(integrator=integrator)
 
 
 def _ignore_sigint() -> None:
