@@ -1,0 +1,503 @@
+"""Multiplier LMIs for one polytope of true plants: an invariant ellipsoid whose size grows
+linearly, not exponentially, in the number of uncertain directions.
+
+The coefficient polytope of :class:`slidecert.analysis.plant_sets.interval_zoh.ZohPolytope`
+is θ = θ_v + Σ_j ε_j f_j, |ε_j| <= 1, with θ_v in the convex hull of a few *points* (the
+centre alone, or the vertices over some generators: :func:`lft_of`) and f_j the other
+generators and the remainder's half-widths.  θ enters the deviation loop of
+:mod:`slidecert.analysis.lmi.lure` only through h_y(θ), linearly, so each direction is a
+rank-one term, checked exactly by :func:`channels_of`:
+
+.. math::
+
+    A(θ) = A(θ_v) + Σ_j ε_j b_j c_j^T,\\qquad C_s(θ) = C_s(θ_v) + Σ_j ε_j e_j c_j^T,
+
+with B_v, B_ψ, D_sv constant.  With z_j = c_j^T x and w_j = ε_j z_j (so w_j² <= z_j²) the
+loop is an LFT with a diagonal real Δ = diag(ε_j), and the S-procedure with one D-scaling
+1/μ_j > 0 per channel (Boyd, El Ghaoui, Feron, Balakrishnan 1994, Sec. 5.1 and 8.1.1)
+replaces the vertex LMIs of :mod:`slidecert.analysis.lmi.box` by, at every point θ_v,
+
+.. math::
+
+    N(θ_v) = \\begin{bmatrix}
+      αQ & 0 & -Y^T & 0 & -QA^T & -QC \\\\
+      0 & 1-α & -V̄ D_{sv} & 0 & -V̄ B_v^T & 0 \\\\
+      -Y & -V̄ D_{sv} & 2S & -e^T M & -S B_ψ^T & 0 \\\\
+      0 & 0 & -M e & M & -M B^T & 0 \\\\
+      -AQ & -V̄ B_v & -B_ψ S & -B M & Q & 0 \\\\
+      -C^T Q & 0 & 0 & 0 & 0 & M
+    \\end{bmatrix} \\succeq 0,
+    \\qquad
+    \\begin{bmatrix} Q & (C_s Q - Y)^T \\\\ C_s Q - Y & Φ^2 \\end{bmatrix} \\succeq 0,
+
+with A = A(θ_v), C_s = C_s(θ_v), B = [b_j], C = [c_j], e = (e_j), M = diag(μ_j); for the
+law (24) the ψ row, Y, S and the region LMI are dropped.  The order is 2 n_x + 2 + 2m
+(m channels) instead of 2^(m) blocks of order 2 n_x + 2.
+
+Why it is sound for every θ in the polytope (the chain the exact re-check rests on):
+
+1. Q ≻ 0, S > 0, μ_j > 0 and N(θ_v) ⪰ 0 at every point, exactly (rational LDL^T).
+   N is affine in θ_v for fixed (Q, Y, S, μ) (b_j, c_j, e_j do not depend on θ_v), so
+   N ⪰ 0 on the points' convex hull; likewise the region LMI.
+2. Schur complements on M ≻ 0 (last block) and Q ≻ 0 (x^+ block), then the congruence
+   x = Qξ, ψ = Sψ̃, w = Mω give, for every (x, v', ψ, w),
+   V(x^+) <= α V(x) + (1-α) v'² + (2/S) ψ (ψ - Gx - e^T w - D_sv V̄ v')
+   + Σ_j (w_j² - z_j²)/μ_j, with V(x) = x^T Q^{-1} x, G = Y Q^{-1} and
+   x^+ = A x + V̄ B_v v' + B_ψ ψ + B w.
+3. A member θ = θ_v + Σ ε_j f_j of the polytope has, with w_j = ε_j z_j, exactly the loop
+   x^+ = A(θ) x + B_v v + B_ψ ψ(s), s = C_s(θ) x + D_sv v = C_s(θ_v) x + e^T w + D_sv v
+   (v = V̄ v', |v'| <= 1), and w_j² <= z_j²: the last sum is <= 0.
+4. On E = {V <= 1} the region LMI gives |(C_s(θ_v) - G) x| <= Φ, where the dead zone obeys
+   the generalized sector ψ(s)(ψ(s) - s + (C_s(θ_v) - G) x) <= 0 (Tarbouriech et al. 2011,
+   Lemma 1.6), and s - (C_s(θ_v) - G) x = Gx + e^T w + D_sv v: the ψ term is <= 0.
+5. So V(x^+) <= α + (1 - α) = 1 on E: E is invariant, x(0) = 0 is in it, and
+   |y - y_m| <= sqrt(Q_11), |s| <= sqrt(c Q c^T) at every step, as for the vertex LMIs.
+
+References
+----------
+S. Boyd, L. El Ghaoui, E. Feron, V. Balakrishnan, *Linear Matrix Inequalities in System
+and Control Theory*, SIAM 1994, Sec. 5.1, 6.1.3 and 8.1.
+C. W. Scherer, "LPV control and full block multipliers", *Automatica* 37 (2001) 361-375.
+S. Tarbouriech, G. Garcia, J. M. Gomes da Silva Jr., I. Queinnec, *Stability and
+Stabilization of Linear Systems with Saturating Actuators*, Springer 2011, Sec. 1.7.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from slidecert.analysis.exact.linalg import (
+    Matrix,
+    is_positive_definite,
+    is_positive_semidefinite,
+    quad_form,
+    sqrt_upper,
+)
+from slidecert.analysis.lmi import budget
+from slidecert.analysis.lmi.box import MARGIN, BoxLmi, state_scale
+from slidecert.analysis.lmi.budget import Deadline
+from slidecert.analysis.lmi.lure import LureLoop
+from slidecert.analysis.plant_sets.interval_zoh import ZohPolytope
+from slidecert.vocabulary.statuses import LmiStatus
+
+__all__ = [
+    "HYBRID_GENERATORS",
+    "REACHING_VERTEX_LIMIT",
+    "VERTEX_LIMIT",
+    "Channels",
+    "Lft",
+    "channels_of",
+    "exact_check",
+    "lft_of",
+    "plan",
+    "solve_multiplier",
+    "vertex_count",
+]
+
+Vec = list[Fraction]
+
+_ALPHA_STEPS = 9
+_RECHECKS = 3
+_CANDIDATE = (LmiStatus.OPTIMAL, LmiStatus.OPTIMAL_INACCURATE)
+_STRICTER = (10 * MARGIN, 100 * MARGIN, 1000 * MARGIN, 10000 * MARGIN)
+"""Margins tried, in turn, at an α whose solution did not survive the exact re-check."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Lft:
+    """θ ∈ conv(points) + {Σ_j ε_j f_j : |ε_j| <= 1} (full θ = (a_1..a_n, c_1..c_L))."""
+
+    points: tuple[tuple[Fraction, ...], ...]
+    directions: tuple[tuple[Fraction, ...], ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Channels:
+    """The rank-one channels of an :class:`Lft`: ΔA_j = b_j c_j^T, ΔC_s_j = e_j c_j^T."""
+
+    b: tuple[Vec, ...]
+    c: tuple[Vec, ...]
+    e: tuple[Fraction, ...]
+
+
+def _power_of_two(x: float) -> Fraction:
+    return Fraction(2) ** round(math.log2(x)) if x > 0 and math.isfinite(x) else Fraction(1)
+
+
+def lft_of(polytope: ZohPolytope, *, integrator: bool = False,
+           vertex_generators: int = 0) -> Lft:
+    """The polytope as points and directions: the vertices over its first
+    ``vertex_generators`` (nonzero) generators are the points, the other generators and
+    the remainder's half-widths the directions.
+
+    ``integrator``: a_n = -1 - Σ_{i<n} a_i is not a coordinate of its own (as in
+    :meth:`ZohPolytope.vertices`): a direction moving a_i (i < n) moves a_n by its negative,
+    and the remainder of a_n is not used.
+    """
+    n = polytope.n
+    dim = len(polytope.centre)
+    keep = [i for i in range(dim) if not (integrator and i == n - 1)]
+
+    def full(v: Sequence[Fraction], affine: bool) -> tuple[Fraction, ...]:
+        out = list(v)
+        if integrator:
+            out[n - 1] = (Fraction(-1) if affine else Fraction(0)) - sum(out[:n - 1], Fraction(0))
+        return tuple(out)
+
+    gens = [full(g, False) for g in polytope.generators if any(g[i] for i in keep)]
+    mid = [(lo + hi) / 2 for lo, hi in polytope.remainder]
+    base = full([polytope.centre[i] + mid[i] for i in range(dim)], True)
+    rem = []
+    for i in keep:
+        lo, hi = polytope.remainder[i]
+        if hi != lo:
+            f = [Fraction(0)] * dim
+            f[i] = (hi - lo) / 2
+            rem.append(full(f, False))
+    k = min(vertex_generators, len(gens))
+    points = []
+    for signs in itertools.product((-1, 1), repeat=k):
+        p = list(base)
+        for sgn, g in zip(signs, gens[:k], strict=True):
+            p = [a + sgn * x for a, x in zip(p, g, strict=True)]
+        points.append(tuple(p))
+    return Lft(points=tuple(points), directions=tuple(gens[k:]) + tuple(rem))
+
+
+def channels_of(loop: LureLoop, lft: Lft) -> Channels:
+    """The exact rank-one factors of every direction (channels scaled by powers of two so
+    that |b_j| ~ |c_j|); a direction that moves nothing is dropped.
+
+    Raises ValueError if a direction does not act through one rank-one term with B_v, B_ψ,
+    D_sv unchanged (the structure of :meth:`LureLoop.matrices` this module relies on).
+    """
+    p0 = lft.points[0]
+    A0, Bv0, Bp0, Cs0, D0 = loop.matrices(p0)
+    nx = loop.nx
+    bs, cs, es = [], [], []
+    for f in lft.directions:
+        A1, Bv1, Bp1, Cs1, D1 = loop.matrices([a + b for a, b in zip(p0, f, strict=True)])
+        if Bv1 != Bv0 or Bp1 != Bp0 or D1 != D0:
+            raise ValueError("a direction changes B_v, B_psi or D_sv: not a channel of h_y")
+        dA = [[A1[i][j] - A0[i][j] for j in range(nx)] for i in range(nx)]
+        dC = [Cs1[j] - Cs0[j] for j in range(nx)]
+        r = next((i for i in range(nx) if any(dA[i])), None)
+        if r is None:
+            if any(dC):
+                raise ValueError("a direction moves C_s but not A")
+            continue
+        c = dA[r]
+        k = next(j for j in range(nx) if c[j])
+        b = [dA[i][k] / c[k] for i in range(nx)]
+        e = dC[k] / c[k]
+        if any(dA[i][j] != b[i] * c[j] for i in range(nx) for j in range(nx)) or \
+                any(dC[j] != e * c[j] for j in range(nx)):
+            raise ValueError("a direction is not a rank-one term b c^T of A(theta)")
+        scale = _power_of_two(math.sqrt(max(abs(float(x)) for x in b)
+                                        / max(abs(float(x)) for x in c)))
+        bs.append([x / scale for x in b])
+        cs.append([x * scale for x in c])
+        es.append(e / scale)
+    return Channels(b=tuple(bs), c=tuple(cs), e=tuple(es))
+
+
+def _float(M: Sequence[Sequence[Fraction]]) -> np.ndarray:
+    return np.array([[float(x) for x in row] for row in M])
+
+
+def _vec(v: Sequence[Fraction]) -> np.ndarray:
+    return np.array([float(x) for x in v])
+
+
+def _build(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels, V_bar: Fraction,
+           T: np.ndarray, margin: float):  # type: ignore[no-untyped-def]
+    """The float SDP in coordinates x = T x_z, α a parameter; min Q_11 (blocks as N above)."""
+    import cvxpy as cp
+
+    nx, m = loop.nx, len(ch.c)
+    robust = loop.has_dead_zone
+    Ti = np.linalg.inv(T)
+    alpha = cp.Parameter(nonneg=True)
+    Q = cp.Variable((nx, nx), symmetric=True)
+    mu = cp.Variable(m) if m else None
+    Y = cp.Variable((1, nx)) if robust else None
+    S = cp.Variable() if robust else None
+    cons = [Q >> margin * np.eye(nx)]
+    if mu is not None:
+        cons.append(mu >= margin)
+    Bz = np.column_stack([Ti @ _vec(b) for b in ch.b]) if m else np.zeros((nx, 0))
+    Cz = np.column_stack([T.T @ _vec(c) for c in ch.c]) if m else np.zeros((nx, 0))
+    e = _vec(ch.e).reshape(1, m)
+    M = cp.diag(mu) if mu is not None else None
+    Z = np.zeros
+    for theta in points:
+        A, B_v, B_psi, C_s, D_sv = loop.matrices(theta)
+        Az = Ti @ _float(A) @ T
+        bv = (Ti @ _vec(B_v) * float(V_bar)).reshape(nx, 1)
+        dsv = np.array([[float(D_sv * V_bar)]])
+        AQ = Az @ Q
+        one_minus = cp.reshape(1 - alpha, (1, 1), order="F")
+        # block order: ξ, v', [ψ̃], [ω], x+, [z]
+        r_xi: list[object] = [alpha * Q, Z((nx, 1))]
+        r_v: list[object] = [Z((1, nx)), one_minus]
+        r_p: list[object] = []
+        if robust:
+            assert Y is not None
+            assert S is not None
+            bp = (Ti @ _vec(B_psi)).reshape(nx, 1)
+            r_xi.append(-Y.T)
+            r_v.append(-dsv)
+            r_p = [-Y, -dsv, cp.reshape(2 * S, (1, 1), order="F")]
+        if M is not None:
+            r_xi.append(Z((nx, m)))
+            r_v.append(Z((1, m)))
+            if robust:
+                r_p.append(-e @ M)
+        r_xi += [-AQ.T] + ([-Q @ Cz] if m else [])
+        r_v += [-bv.T] + ([Z((1, m))] if m else [])
+        if robust:
+            assert S is not None
+            r_p += [-S * bp.T] + ([Z((1, m))] if m else [])
+        rows: list[list[object]] = [r_xi, r_v] + ([r_p] if robust else [])
+        if M is not None:
+            r_w: list[object] = [Z((m, nx)), Z((m, 1))]
+            if robust:
+                r_w.append(-M @ e.T)
+            r_w += [M, -M @ Bz.T, Z((m, m))]
+            rows.append(r_w)
+        r_x: list[object] = [-AQ, -bv]
+        if robust:
+            assert S is not None
+            r_x.append(-S * bp)
+        if M is not None:
+            r_x.append(-Bz @ M)
+        r_x += [Q] + ([Z((nx, m))] if m else [])
+        rows.append(r_x)
+        if M is not None:
+            r_z: list[object] = [-Cz.T @ Q, Z((m, 1))]
+            if robust:
+                r_z.append(Z((m, 1)))
+            r_z += [Z((m, m)), Z((m, nx)), M]
+            rows.append(r_z)
+        N = cp.bmat(rows)
+        size = 2 * nx + 1 + (1 if robust else 0) + 2 * m
+        cons.append((N + N.T) / 2 >> margin * np.eye(size))
+        if robust:
+            assert Y is not None
+            csz = _vec(C_s).reshape(1, nx) @ T
+            R = cp.bmat([[Q, (csz @ Q - Y).T], [csz @ Q - Y, np.array([[float(loop.Phi) ** 2]])]])
+            cons.append((R + R.T) / 2 >> margin * np.eye(nx + 1))
+    if robust:
+        assert S is not None
+        cons.append(S >= margin)
+    t0 = T[0, :]
+    prob = cp.Problem(cp.Minimize(t0 @ Q @ t0), cons)
+    return prob, alpha, Q, Y, S, mu
+
+
+def _solve(built, T: np.ndarray, alpha_value: float,  # type: ignore[no-untyped-def]
+           deadline: Deadline | None):
+    import cvxpy as cp
+
+    prob, alpha, Q, Y, S, mu = built
+    alpha.value = alpha_value
+    try:
+        with warnings.catch_warnings():  # "inaccurate" is a status, judged by the re-check
+            warnings.simplefilter("ignore")
+            prob.solve(solver=cp.CLARABEL, **budget.solver_options(deadline))
+    except cp.error.SolverError:
+        return LmiStatus.SOLVER_ERROR, None
+    status = LmiStatus.of_solver(prob.status)
+    if status not in _CANDIDATE or Q.value is None:
+        return status, None
+    Qx = T @ Q.value @ T.T
+    Yx = (Y.value @ T.T).ravel() if Y is not None and Y.value is not None else None
+    Sv = float(S.value) if S is not None and S.value is not None else None
+    mv = np.asarray(mu.value, dtype=float) if mu is not None and mu.value is not None else np.zeros(0)
+    return status, (Qx, Yx, Sv, mv)
+
+
+def _mul(A: Matrix, Q: Matrix) -> Matrix:
+    n = len(Q)
+    zero = Fraction(0)
+    return [[sum((A[i][t] * Q[t][j] for t in range(n)), zero) for j in range(n)]
+            for i in range(len(A))]
+
+
+def _setter(N: Matrix):  # type: ignore[no-untyped-def]
+    """Symmetric assignment N[i][j] = N[j][i] = x."""
+    def put(i: int, j: int, x: Fraction) -> None:
+        N[i][j] = x
+        N[j][i] = x
+    return put
+
+
+def exact_check(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels,
+                V_bar: Fraction, alpha: Fraction, Q: Matrix, Y: Vec | None, S: Fraction | None,
+                mu: Vec) -> bool:
+    """Steps 1 of the module's chain, exactly: Q ≻ 0, S > 0, μ_j > 0, N(θ_v) ⪰ 0 and the
+    region LMI at every point."""
+    nx, m = loop.nx, len(ch.c)
+    robust = loop.has_dead_zone
+    if len(mu) != m or any(x <= 0 for x in mu) or not is_positive_definite(Q):
+        return False
+    if robust and (S is None or Y is None or S <= 0):
+        return False
+    zero = Fraction(0)
+    CQ = [[sum((c[t] * Q[t][j] for t in range(nx)), zero) for j in range(nx)] for c in ch.c]
+    r = 1 if robust else 0
+    i_v, i_p, i_w = nx, nx + 1, nx + 1 + r
+    i_x = i_w + m
+    i_z = i_x + nx
+    size = i_z + m
+    for theta in points:
+        A, B_v, B_psi, C_s, D_sv = loop.matrices(theta)
+        AQ = _mul(A, Q)
+        N = [[zero] * size for _ in range(size)]
+        put = _setter(N)
+
+        for i in range(nx):
+            for j in range(nx):
+                N[i][j] = alpha * Q[i][j]
+                N[i_x + i][i_x + j] = Q[i][j]
+                N[i_x + i][j] = N[j][i_x + i] = -AQ[i][j]
+            put(i_x + i, i_v, -V_bar * B_v[i])
+        N[i_v][i_v] = 1 - alpha
+        if robust:
+            assert Y is not None
+            assert S is not None
+            N[i_p][i_p] = 2 * S
+            put(i_p, i_v, -V_bar * D_sv)
+            for i in range(nx):
+                put(i_p, i, -Y[i])
+                put(i_x + i, i_p, -S * B_psi[i])
+            for j in range(m):
+                put(i_w + j, i_p, -ch.e[j] * mu[j])
+        for j in range(m):
+            N[i_w + j][i_w + j] = mu[j]
+            N[i_z + j][i_z + j] = mu[j]
+            for i in range(nx):
+                put(i_x + i, i_w + j, -ch.b[j][i] * mu[j])
+                put(i_z + j, i, -CQ[j][i])
+        if not is_positive_semidefinite(N):
+            return False
+        if robust:
+            assert Y is not None
+            row = [sum((C_s[t] * Q[t][j] for t in range(nx)), zero) - Y[j] for j in range(nx)]
+            R = [list(Q[i]) + [row[i]] for i in range(nx)] + [row + [loop.Phi ** 2]]
+            if not is_positive_semidefinite(R):
+                return False
+    return True
+
+
+def _rho_max(loop: LureLoop, lft: Lft) -> float:
+    """Largest spectral radius of A(θ) at the points and at the centre ± each direction
+    (floats; it only places the α search)."""
+    p0 = lft.points[0]
+    probes = [list(p) for p in lft.points]
+    probes += [[a + s * b for a, b in zip(p0, f, strict=True)] for f in lft.directions for s in (-1, 1)]
+    return max(float(np.max(np.abs(np.linalg.eigvals(_float(loop.matrices(t)[0]))))) for t in probes)
+
+
+def solve_multiplier(loop: LureLoop, lft: Lft, V_bar: Fraction, *,
+                     deadline: Deadline | None = None) -> BoxLmi:
+    """Search α in (ρ², 1), solve the multiplier SDP, rationalize and re-check exactly.
+
+    The result reads as :func:`slidecert.analysis.lmi.box.solve_box`'s (``status``
+    ``UNSTABLE_VERTEX`` if A(θ) at a point or a probe has spectral radius >= 1).
+    """
+    ch = channels_of(loop, lft)
+    rho = _rho_max(loop, lft)
+    if rho >= 1:
+        return BoxLmi(solved=False, rechecked=False, status=LmiStatus.UNSTABLE_VERTEX)
+    T = np.diag([float(x) for x in state_scale(loop)])
+    stopped = BoxLmi(solved=False, rechecked=False, status=budget.STATUS, V_bar=V_bar)
+    built_at: dict[float, object] = {}
+
+    def built(margin: float):  # type: ignore[no-untyped-def]
+        if margin not in built_at:
+            built_at[margin] = _build(loop, lft.points, ch, V_bar, T, margin)
+        return built_at[margin]
+
+    def exact(alpha_f: float, sol) -> tuple[Fraction, Matrix] | None:  # type: ignore[no-untyped-def]
+        Qx, Yx, Sv, mv = sol
+        alpha_r = Fraction(alpha_f)
+        Q = [[Fraction(float(x)) for x in row] for row in (Qx + Qx.T) / 2]
+        Y = [Fraction(float(x)) for x in Yx] if Yx is not None else None
+        S = Fraction(Sv) if Sv is not None else None
+        mu = [Fraction(float(x)) for x in mv]
+        ok = exact_check(loop, lft.points, ch, V_bar, alpha_r, Q, Y, S, mu)
+        return (alpha_r, Q) if ok else None
+
+    status = LmiStatus.INFEASIBLE
+    lo = rho ** 2
+    candidates = []
+    for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
+        if budget.expired(deadline):
+            return stopped
+        alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
+        st, sol = _solve(built(MARGIN), T, alpha, deadline)
+        if sol is not None:
+            candidates.append((float(sol[0][0, 0]), alpha, sol))
+        elif not candidates:
+            status = st
+    candidates.sort(key=lambda c: c[0])
+    found = None
+    for _, alpha_f, sol in candidates[:_RECHECKS]:
+        if budget.expired(deadline):
+            return stopped
+        found = exact(alpha_f, sol)
+        for margin in _STRICTER:
+            if found is not None:
+                break
+            if budget.expired(deadline):
+                return stopped
+            _, sol2 = _solve(built(margin), T, alpha_f, deadline)
+            if sol2 is not None:
+                found = exact(alpha_f, sol2)
+        if found is not None:
+            break
+        status = LmiStatus.RECHECK_FAILED
+    if found is None:
+        if budget.expired(deadline):
+            return stopped
+        return BoxLmi(solved=status is LmiStatus.RECHECK_FAILED, rechecked=False, status=status,
+                      V_bar=V_bar)
+    alpha_r, Q = found
+    return BoxLmi(solved=True, rechecked=True, status=LmiStatus.OPTIMAL, alpha=alpha_r, V_bar=V_bar,
+                  tracking_error=sqrt_upper(quad_form(Q, loop.c_error())),
+                  s_bound=sqrt_upper(quad_form(Q, loop.c_s_past())), Q=Q)
+
+
+VERTEX_LIMIT = 32
+"""At most this many polytope vertices: the vertex LMIs of :mod:`.box` (exact for the
+polytope, no multiplier conservatism, and cheap).  Above it, :func:`plan`'s LFT."""
+HYBRID_GENERATORS = 0
+"""Up to this many generators stay vertices (2^4 = 16 points) and only the remainder's
+coordinates, small, become multiplier channels; above it every direction is a channel."""
+
+
+def vertex_count(polytope: ZohPolytope, *, integrator: bool = False) -> int:
+    """Number of vertices :meth:`ZohPolytope.vertices` would list (without listing them)."""
+    lft = lft_of(polytope, integrator=integrator)
+    return 2 ** len(lft.directions)
+
+
+def plan(polytope: ZohPolytope, *, integrator: bool = False) -> Lft | None:
+    """The LMIs for one polytope: None for the vertex LMIs (:data:`VERTEX_LIMIT`), else the
+    hybrid or all-multiplier :class:`Lft` (:data:`HYBRID_GENERATORS`)."""
+    if vertex_count(polytope, integrator=integrator) <= VERTEX_LIMIT:
+        return None
+    gens = sum(1 for g in polytope.generators if any(g))
+    return lft_of(polytope, integrator=integrator,
+                  vertex_generators=gens if gens <= HYBRID_GENERATORS else 0)
+REACHING_VERTEX_LIMIT = 64
+"""(28)'s reaching certificate (:mod:`.reaching`) is written at the polytope's vertices;
+a box with more is not given it (it is split instead)."""
