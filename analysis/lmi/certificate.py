@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from slidecert.analysis.exact.poly import roots_z
-from slidecert.analysis.lmi import budget
+from slidecert.analysis.lmi import budget, multiplier
 from slidecert.analysis.lmi.box import solve_box, vertices
 from slidecert.analysis.lmi.budget import TIME_LIMIT, Deadline
 from slidecert.analysis.lmi.lure import (
@@ -58,12 +58,13 @@ from slidecert.analysis.lmi.reference_bound import (
     v_cumsum_range,
     v_sup,
 )
+from slidecert.analysis.lmi.reference_lft import v_sup_lft
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.spec import Spec
 from slidecert.analysis.model.zoh import ZohRefused, zoh
-from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
+from slidecert.analysis.plant_sets.interval_zoh import Box, ZohPolytope, zoh_enclosure
 from slidecert.errors import SpecError
 from slidecert.vocabulary.laws import Law
 from slidecert.vocabulary.statuses import LmiStatus, SetKind, SetMethod
@@ -227,22 +228,36 @@ _STOPPED = _Outcome(rechecked=False, solved=False, status=budget.STATUS)
 
 def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
                  counters: list[int], thetas: list[list[Fraction]] | None = None,
-                 deadline: Deadline | None = None) -> tuple[_Outcome, Fraction]:
+                 deadline: Deadline | None = None,
+                 polytope: ZohPolytope | None = None) -> tuple[_Outcome, Fraction]:
     """The invariant ellipsoid of the whole loop; for (28), the reaching certificate when
     that fails (runs leaving the boundary layer).  ``loop``: the set's deviation loop
     (built once per set); ``thetas``: vertices of a polytope inside ``box`` containing the
     members (default: the box's, a_n eliminated for an integrator); v is affine in θ, so
     its bounds over the polytope are those at the vertices.  ``deadline``: past it, the
-    box is left undecided (:data:`_STOPPED`)."""
+    box is left undecided (:data:`_STOPPED`).  ``polytope``: the members' ZOH polytope,
+    instead of ``thetas``: :func:`.multiplier.plan` chooses its vertex LMIs (few vertices)
+    or the multiplier LMIs of :mod:`.multiplier`, whose size is linear in its directions."""
     na = loop.na
-    given = thetas is not None
-    if thetas is None:
+    lft = None
+    if polytope is not None:
+        lft = multiplier.plan(polytope, integrator=integrator)
+        if lft is None:
+            thetas = polytope.vertices(integrator=integrator)
+    given = thetas is not None or lft is not None
+    if lft is not None:  # the zonotope's own bound on v, no vertex enumerated
+        V = min(max(v_sup_lft(ctx.enc, lft.points, lft.directions, na),
+                    Fraction(V_FLOOR) * Fraction(ctx.y_max)), _v_bar(ctx, box, na))
+        res = multiplier.solve_multiplier(loop, lft, V, deadline=deadline)
+    elif thetas is None:
         thetas = integrator_vertices(box, na) if integrator else vertices(box)
         V = _v_bar(ctx, box, na)
     else:  # the members lie in the polytope and in the box: either bound holds, keep the better
         V = min(max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas),
                 _v_bar(ctx, box, na))
-    res = solve_box(loop, box, V, _rho_max(loop, thetas), thetas=thetas, deadline=deadline)
+    if lft is None:
+        assert thetas is not None
+        res = solve_box(loop, box, V, _rho_max(loop, thetas), thetas=thetas, deadline=deadline)
     if res.rechecked:
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=res.status,
@@ -254,6 +269,11 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
         return _STOPPED, V
     if ctx.law is not Law.ROBUST:
         return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
+    if thetas is None:  # the reaching certificate is written at the vertices
+        assert polytope is not None
+        if multiplier.vertex_count(polytope, integrator=integrator) > multiplier.REACHING_VERTEX_LIMIT:
+            return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
+        thetas = polytope.vertices(integrator=integrator)
     if given:  # the running sum of v is needed only here (the reaching certificate)
         ends = [_cumsum(ctx, tuple((t, t) for t in th), na) for th in thetas]
         box_lo, box_hi = _cumsum(ctx, box, na)
@@ -393,12 +413,13 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
         return None, _STOPPED, Fraction(0), counters
     enclosure = zoh_enclosure(bnum, bden, ctx.Ts, field=name)
     box = enclosure.box.theta
-    thetas = None
+    polytope = None
     if any(lo != hi for lo, hi in bnum + bden):  # the first-order polytope keeps the
         # correlation of the coefficients through the physical parameters: the box's
         # corners are plants no member is near (e.g. a's from one T2, c's from another)
-        thetas = enclosure.polytope.vertices(integrator=integrator)
-    res, V = _certify_box(ctx, loop, box, integrator, counters, thetas, deadline)
+        polytope = enclosure.polytope
+    res, V = _certify_box(ctx, loop, box, integrator, counters, deadline=deadline,
+                          polytope=polytope)
     return None, res, V, counters
 
 
