@@ -41,6 +41,9 @@ HEAD = EXAMPLE.read_text().split("[[plants]]")[0]
 CENTRE = {"num0": "0.0", "K": "155.0", "den0": "4e-7", "den1": "0.0022", "den2": "1.0", "den3": "0.0"}
 RANGE = {"num0": "[0.0, 2e-4]", "K": "[153.0, 157.0]", "den0": "[3.96e-7, 4.04e-7]",
          "den1": "[0.002178, 0.002222]", "den2": "[0.99, 1.01]", "den3": "[0.0, 0.001]"}
+MAX_VERTEX_P = 4
+"""Vertex runs only up to this p (p = 6 has 2^12 = 4096 vertices; its SDP build ran far past
+a 120 s limit on the loaded machine, the deadline being checked only before solves)."""
 FREE = {1: ["K"], 2: ["K", "den1"], 3: ["K", "den0", "den1"], 4: ["K", "den0", "den1", "den2"],
         6: ["num0", "K", "den0", "den1", "den2", "den3"]}
 
@@ -63,6 +66,10 @@ def main(argv: list[str]) -> int:
     for p in FREE:
         spec = loads(family(p))
         for method in ("multiplier", "vertex"):
+            if method == "vertex" and p > MAX_VERTEX_P:
+                print(f"{p:>2} {method:<10} not run: box.solve_box checks its deadline only before "
+                      f"a solve, and building 2^{p + 6} vertex blocks alone outlasts the limit")
+                continue
             multiplier.VERTEX_LIMIT = 10**18 if method == "vertex" else default_limit
             limit = vertex_limit if method == "vertex" else 600.0
             t0 = time.perf_counter()
