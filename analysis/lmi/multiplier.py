@@ -476,9 +476,13 @@ def solve_multiplier(loop: LureLoop, lft: Lft, V_bar: Fraction, *,
                   s_bound=sqrt_upper(quad_form(Q, loop.c_s_past())), Q=Q)
 
 
-VERTEX_LIMIT = 32
-"""At most this many polytope vertices: the vertex LMIs of :mod:`.box` (exact for the
-polytope, no multiplier conservatism, and cheap).  Above it, :func:`plan`'s LFT."""
+VERTEX_LIMIT = 16
+"""At most this many polytope vertices: the vertex LMIs of :mod:`.box` (exact for a common
+Q on the polytope).  Above it, :func:`plan`'s LFT.  Measured on the example's family
+(32 vertices per box, 2 workers, loaded machine, same process): (24) 117.5 s and
+|e| <= 0.6860 um with the multipliers vs 362.5 s and 0.6842 um with the vertices; (28)
+206.6 s and 3.3574 um with the multipliers (issue 13's bars: 0.690, 3.358).  One free
+coefficient with an integrator has 16 vertices and keeps the vertex LMIs."""
 HYBRID_GENERATORS = 0
 """Up to this many generators stay vertices (2^4 = 16 points) and only the remainder's
 coordinates, small, become multiplier channels; above it every direction is a channel."""
