@@ -278,3 +278,29 @@ def test_third_order_family_with_four_free_coefficients_is_decided_and_sound() -
     assert np.all(batch.diverged_at < 0)
     assert float(np.max(np.abs(e))) <= float(res.tracking_error)
     assert float(np.max(np.abs(batch.rec[2]))) <= float(res.s_ultimate)
+
+
+@pytest.mark.slow  # two certify_lmi runs of one box (~40 s on a loaded machine)
+def test_failed_multiplier_recheck_is_never_certified(spec: Spec, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A family box routed to the multiplier LMIs whose solution fails the exact re-check is
+    inconclusive and counted as a failed re-check, never certified (the control: the same
+    box without the patch is certified)."""
+    from slidecert.spec import loads
+
+    text = (EXAMPLES / "cho_noncircular.toml").read_text().split("[[plants]]")[0]
+    fam = loads(text + '[[plants]]\nname = "nominal"\n\n[[families]]\nname = "small"\nsamples = 4\n'
+                "continuous = { num = [[150.0, 150.5]], den = [[0.002, 0.00201], 1.0, 0.0] }\n")
+    ok = certify_lmi(fam, controller="ptc", include_plants=False, refine=0, max_boxes=1)
+    assert ok.verdict is Verdict.CERTIFIED
+    calls: list[int] = []
+
+    def reject(*args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        return False
+
+    monkeypatch.setattr(multiplier, "exact_check", reject)
+    cert = certify_lmi(fam, controller="ptc", include_plants=False, refine=0, max_boxes=1)
+    assert calls
+    assert cert.verdict is Verdict.INCONCLUSIVE
+    assert cert.exact_rechecked == 0
+    assert cert.exact_failed == 1
