@@ -23,7 +23,7 @@ from slidecert.analysis.lmi.multiplier import (
     lft_of,
     solve_multiplier,
 )
-from slidecert.analysis.lmi.reference_bound import reference_enclosure, v_sup
+from slidecert.analysis.lmi.reference_bound import ReferenceEnclosure, reference_enclosure, v_sup
 from slidecert.analysis.lmi.reference_lft import v_sup_lft
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.plant_sets.interval_zoh import ZohPolytope, zoh_polytope
@@ -53,10 +53,19 @@ def small(spec: Spec) -> ZohPolytope:
     return _polytope(spec, (F(150), F(301, 2)), (F(2, 1000), F(201, 100000)))
 
 
+_ENCLOSURES: dict[int, ReferenceEnclosure] = {}
+
+
+def _enc(spec: Spec) -> ReferenceEnclosure:
+    """The spec's reference enclosure, built once per spec object (it takes seconds)."""
+    if id(spec) not in _ENCLOSURES:
+        y_m = reference_signal(spec.reference, spec.reference.steps + spec.plant.d)
+        _ENCLOSURES[id(spec)] = reference_enclosure(spec.plant, y_m, spec.design)
+    return _ENCLOSURES[id(spec)]
+
+
 def _V(spec: Spec, lft: Lft, na: int) -> Fraction:
-    y_m = reference_signal(spec.reference, spec.reference.steps + spec.plant.d)
-    enc = reference_enclosure(spec.plant, y_m, spec.design)
-    return v_sup_lft(enc, lft.points, lft.directions, na)
+    return v_sup_lft(_enc(spec), lft.points, lft.directions, na)
 
 
 def _random_member(lft: Lft, rng: np.random.Generator,
@@ -109,8 +118,7 @@ def test_member_theta_lies_in_the_lft(spec: Spec) -> None:
 def test_zonotope_v_bound_covers_every_vertex_and_is_no_looser_than_their_max(spec: Spec,
                                                                              small: ZohPolytope) -> None:
     """v_sup_lft >= the proved sup |v| at every vertex, and within 1e-9 relative of their max."""
-    y_m = reference_signal(spec.reference, spec.reference.steps + spec.plant.d)
-    enc = reference_enclosure(spec.plant, y_m, spec.design)
+    enc = _enc(spec)
     lft = lft_of(small, integrator=True)
     V = v_sup_lft(enc, lft.points, lft.directions, 2)
     at_vertices = max(v_sup(enc, tuple((x, x) for x in th), 2)
