@@ -44,10 +44,11 @@ def test_cover_vertices_keep_the_zero_the_first_order_corners_break(spec: Spec, 
     assert spec.plant.Ts is not None
     loop = lure_loop(spec.plant, spec.design, Law(law), 2, 2)
     num, den = list(fam.num), list(fam.den)
-    _, old = _enclose(num, den, spec.plant.Ts, fam.name, True, cover=False)
-    _, new = _enclose(num, den, spec.plant.Ts, fam.name, True)
-    assert old is not None
-    assert new is not None
+    _, old_cover = _enclose(num, den, spec.plant.Ts, fam.name, True, cover=False)
+    _, new_cover = _enclose(num, den, spec.plant.Ts, fam.name, True)
+    assert old_cover is not None
+    assert new_cover is not None
+    old, new = old_cover.vertices(integrator=True), new_cover.vertices(integrator=True)
     rho_old, rho_new = max(_rho(loop, v) for v in old), max(_rho(loop, v) for v in new)
     assert rho_old > 1.3
     if law == "robust":
@@ -56,9 +57,9 @@ def test_cover_vertices_keep_the_zero_the_first_order_corners_break(spec: Spec, 
         assert rho_new < 1.02
         (lo, hi) = den[0]
         for half in ((lo, (lo + hi) / 2), ((lo + hi) / 2, hi)):
-            _, verts = _enclose(num, [half] + den[1:], spec.plant.Ts, fam.name, True)
-            assert verts is not None
-            assert max(_rho(loop, v) for v in verts) < 1
+            _, half_cover = _enclose(num, [half] + den[1:], spec.plant.Ts, fam.name, True)
+            assert half_cover is not None
+            assert max(_rho(loop, v) for v in half_cover.vertices(integrator=True)) < 1
 
 
 @pytest.mark.slow  # a branch and bound and 200 simulated members per law

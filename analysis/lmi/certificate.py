@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from slidecert.analysis.exact.poly import roots_z
-from slidecert.analysis.lmi import budget
+from slidecert.analysis.lmi import budget, multiplier
 from slidecert.analysis.lmi.box import solve_box, vertices
 from slidecert.analysis.lmi.budget import TIME_LIMIT, Deadline
 from slidecert.analysis.lmi.lure import (
@@ -60,12 +60,13 @@ from slidecert.analysis.lmi.reference_bound import (
     v_cumsum_range,
     v_sup,
 )
+from slidecert.analysis.lmi.reference_lft import v_sup_lft
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.spec import Spec
 from slidecert.analysis.model.zoh import ZohRefused, zoh
-from slidecert.analysis.plant_sets.cover import zoh_cover
+from slidecert.analysis.plant_sets.cover import ZohCover, zoh_cover
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
 from slidecert.errors import SpecError
 from slidecert.vocabulary.laws import Law
@@ -255,22 +256,37 @@ _STOPPED = _Outcome(rechecked=False, solved=False, status=budget.STATUS)
 
 def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
                  counters: list[int], thetas: list[list[Fraction]] | None = None,
-                 deadline: Deadline | None = None) -> tuple[_Outcome, Fraction]:
+                 deadline: Deadline | None = None,
+                 cover: ZohCover | None = None) -> tuple[_Outcome, Fraction]:
     """The invariant ellipsoid of the whole loop; for (28), the reaching certificate when
     that fails (runs leaving the boundary layer).  ``loop``: the set's deviation loop
     (built once per set); ``thetas``: vertices of a polytope inside ``box`` containing the
     members (default: the box's, a_n eliminated for an integrator); v is affine in θ, so
     its bounds over the polytope are those at the vertices.  ``deadline``: past it, the
-    box is left undecided (:data:`_STOPPED`)."""
+    box is left undecided (:data:`_STOPPED`).  ``cover``: polytopes whose convex hull holds
+    the members (:func:`_enclose`), instead of ``thetas``: :func:`.multiplier.plan_cover`
+    chooses their vertex LMIs (few vertices) or the multiplier LMIs of :mod:`.multiplier`,
+    whose size is linear in the directions."""
     na = loop.na
-    given = thetas is not None
-    if thetas is None:
+    lft = None
+    if cover is not None:
+        lft = multiplier.plan_cover(cover.polytopes, integrator=integrator)
+        if lft is None:
+            thetas = cover.vertices(integrator=integrator)
+    given = thetas is not None or lft is not None
+    if lft is not None:  # the zonotope's own bound on v, no vertex enumerated
+        V = min(max(v_sup_lft(ctx.enc, lft.points, lft.directions, na),
+                    Fraction(V_FLOOR) * Fraction(ctx.y_max)), _v_bar(ctx, box, na))
+        res = multiplier.solve_multiplier(loop, lft, V, deadline=deadline)
+    elif thetas is None:
         thetas = integrator_vertices(box, na) if integrator else vertices(box)
         V = _v_bar(ctx, box, na)
     else:  # the members lie in the polytope and in the box: either bound holds, keep the better
         V = min(max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas),
                 _v_bar(ctx, box, na))
-    res = solve_box(loop, box, V, _rho_max(loop, thetas), thetas=thetas, deadline=deadline)
+    if lft is None:
+        assert thetas is not None
+        res = solve_box(loop, box, V, _rho_max(loop, thetas), thetas=thetas, deadline=deadline)
     if res.rechecked:
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=res.status,
@@ -282,6 +298,12 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
         return _STOPPED, V
     if ctx.law is not Law.ROBUST:
         return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
+    if thetas is None:  # the reaching certificate is written at the vertices
+        assert cover is not None
+        if (multiplier.cover_vertex_count(cover.polytopes, integrator=integrator)
+                > multiplier.REACHING_VERTEX_LIMIT):
+            return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
+        thetas = cover.vertices(integrator=integrator)
     if given:  # the running sum of v is needed only here (the reaching certificate)
         ends = [_cumsum(ctx, tuple((t, t) for t in th), na) for th in thetas]
         box_lo, box_hi = _cumsum(ctx, box, na)
@@ -432,9 +454,9 @@ def _box_once(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
             return ce, None, Fraction(0), counters
     if budget.expired(deadline):
         return None, _STOPPED, Fraction(0), counters
-    box, thetas = _enclose(bnum, bden, ctx.Ts, name, integrator)
-    res, V = _certify_box(ctx, loop, box, integrator, counters, thetas, deadline)
-    if (retry and not res.rechecked and not res.stopped and thetas is not None
+    box, cover = _enclose(bnum, bden, ctx.Ts, name, integrator)
+    res, V = _certify_box(ctx, loop, box, integrator, counters, deadline=deadline, cover=cover)
+    if (retry and not res.rechecked and not res.stopped and cover is not None
             and (res.status in SOLVER_FAILURES or res.reaching in SOLVER_FAILURES)):
         retried = _retry_halves(ctx, name, loop, integrator, bnum, bden, deadline, counters)
         if retried is not None:
@@ -481,25 +503,27 @@ def _retry_halves(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
 
 def _enclose(bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
              Ts: Fraction, name: str, integrator: bool,
-             cover: bool = True) -> tuple[Box, list[list[Fraction]] | None]:
-    """The box of every member's θ, and the vertices of a polytope holding them (None: one
-    plant, the box is all).  The vertices are the cover's (:func:`.cover.zoh_cover`: the
+             cover: bool = True) -> tuple[Box, ZohCover | None]:
+    """The box of every member's θ, and polytopes whose convex hull holds them (None: one
+    plant, the box is all).  The polytopes are the cover's (:func:`.cover.zoh_cover`: the
     numerator at its corners, w = 1/den[0]), which keeps the correlation of the
     coefficients through the physical parameters: a box's corners are plants no member is
     near (a's from one T2, c's from another).  The box is the interval ZOH's
     (:func:`.interval_zoh.zoh_box`) cut to the cover's bounding box (both hold every member).
-    ``cover=False``: the first-order polytope of :func:`.interval_zoh.zoh_polytope` instead
-    (the enclosure before the cover, kept for the comparison in bench/bench_enclosure.py)."""
+    ``cover=False``: the first-order polytope of :func:`.interval_zoh.zoh_polytope` alone
+    (the enclosure before the cover, kept for the comparison in bench/bench_enclosure.py).
+    ``integrator`` is the caller's (the vertices are listed with it, by ``_certify_box``)."""
+    del integrator
     enclosure = zoh_enclosure(bnum, bden, Ts, field=name)
     box = enclosure.box.theta
     if not any(lo != hi for lo, hi in bnum + bden):
         return box, None
     if not cover:
-        return box, enclosure.polytope.vertices(integrator=integrator)
+        return box, ZohCover(n=enclosure.polytope.n, polytopes=(enclosure.polytope,))
     union = zoh_cover(bnum, bden, Ts, field=name)
     box = tuple((max(lo, clo), min(hi, chi))
                 for (lo, hi), (clo, chi) in zip(box, union.box(), strict=True))
-    return box, union.vertices(integrator=integrator)
+    return box, union
 
 
 def _ignore_sigint() -> None:
