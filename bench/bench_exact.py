@@ -13,7 +13,7 @@ Old and new run in the same process on the same inputs, and their results are co
    (53-bit mantissas, exponents -70..0); ``backend="fraction"`` against ``"flint"``.
    Compared: the same verdicts (and the same rationals for solve / quad_form).
 
-Run: ``SLIDECERT_WORKERS=1 .venv/bin/python bench/bench_exact.py``.
+Run: ``SLIDECERT_SCHEDULER=serial .venv/bin/python bench/bench_exact.py``.
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ import numpy as np
 from slidecert.analysis.model.spec import Family
 from slidecert.errors import SpecError
 
-__all__ = ["Draw", "allocate", "draw_members", "expm_batch", "zoh_batch"]
+__all__ = ["Draw", "allocate", "draw_members", "expm_batch", "uniform_coefficients", "zoh_batch"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -130,6 +130,19 @@ def _poly_from_roots(r: np.ndarray) -> np.ndarray:
     return p.real
 
 
+def uniform_coefficients(family: Family, count: int, rng: np.random.Generator,
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` members' (num, den), each coefficient uniform on its interval (numerator
+    first, then denominator, from ``rng``)."""
+    lo_n = np.array([float(lo) for lo, _ in family.num])
+    hi_n = np.array([float(hi) for _, hi in family.num])
+    lo_d = np.array([float(lo) for lo, _ in family.den])
+    hi_d = np.array([float(hi) for _, hi in family.den])
+    num = lo_n + (hi_n - lo_n) * rng.random((count, len(family.num)))
+    den = lo_d + (hi_d - lo_d) * rng.random((count, len(family.den)))
+    return num, den
+
+
 ZOH_CHUNK = 65536
 """Members discretised per zoh_batch call (the deadline is checked between calls)."""
 
@@ -160,12 +173,7 @@ def draw_members(families: Sequence[Family], total: int, Ts: float, seed: int,
     for i, (f, cnt) in enumerate(zip(families, counts, strict=True)):
         if cnt == 0:
             continue
-        lo_n = np.array([float(lo) for lo, _ in f.num])
-        hi_n = np.array([float(hi) for _, hi in f.num])
-        lo_d = np.array([float(lo) for lo, _ in f.den])
-        hi_d = np.array([float(hi) for _, hi in f.den])
-        num = lo_n + (hi_n - lo_n) * rng.random((cnt, len(f.num)))
-        den = lo_d + (hi_d - lo_d) * rng.random((cnt, len(f.den)))
+        num, den = uniform_coefficients(f, cnt, rng)
         scaling = zoh_scaling(den, Ts, ZOH_CHUNK)
         for lo in range(0, cnt, ZOH_CHUNK):
             if deadline is not None:

@@ -37,17 +37,19 @@ from slidecert.limits import (
     check_time_limit,
 )
 from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.progress import ProgressCallback
 
-from .batch import Batch, run_batch
 from .controller import controller_coefficients
 from .crosscheck import BoundCheck, CheckStatus
 from .crosscheck import crosscheck as check_bounds
 from .eta import Eta, EtaMode
-from .families import Draw, draw_members
+from .monte_carlo import Context as McContext
+from .monte_carlo import Runs, monte_carlo_runs
 from .run import Trace, run
 
 if TYPE_CHECKING:  # the chain (sympy) is imported only when a run is cross-checked
     from slidecert.analysis.chain.certificate import Certificate
+    from slidecert.executor import Executor
 
 __all__ = ["MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "run_result", "simulate"]
 
@@ -189,7 +191,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
              monte_carlo: int = 0, seed: int = 0, eta_mode: EtaMode | str | None = None,
              mu: float | None = None, design: Design | None = None,
              crosscheck: bool = True, certificate: Certificate | None = None,
-             time_limit: float | None = None) -> SimulationResult:
+             time_limit: float | None = None, executor: Executor | str | None = None,
+             progress: ProgressCallback | None = None) -> SimulationResult:
     """Run every (true plant, controller) pair of ``spec``; optionally a Monte-Carlo sweep.
 
     The memory the runs need (their traces, the Monte-Carlo draw) is estimated first
@@ -220,6 +223,15 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     time_limit : float, optional
         Wall-time budget (s) of the Monte-Carlo sweep; past it
         :class:`~slidecert.limits.TimeLimitReached` says how many members ran.
+    executor : Executor or str, optional
+        Where the Monte-Carlo batches run (:mod:`slidecert.sim.monte_carlo`): an open
+        :class:`~slidecert.executor.Executor` or an address (``"serial"``,
+        ``"processes:2"``, ``"local:2"``, ``"tcp://host:8786"``); default the one of an
+        enclosing :func:`slidecert.executor.using`, else ``SLIDECERT_SCHEDULER``, else
+        this process.  The result does not depend on it.
+    progress : callable, optional
+        Called after each Monte-Carlo batch with a
+        :class:`~slidecert.vocabulary.progress.ProgressEvent` (members run of N).
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise SpecError("seed", f"seed={seed!r} must be an integer >= 0")
@@ -268,14 +280,19 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
             raise SpecError("plant.Ts", "Monte-Carlo families are continuous: the nominal "
                             "plant needs Ts")
         deadline = Deadline.after(None if time_limit is None else check_time_limit(time_limit))
-        draw = draw_members(spec.families, monte_carlo, float(spec.plant.Ts), seed, deadline)
+        deadline.check(f"Monte-Carlo: 0 of {monte_carlo} members run, nothing is concluded "
+                       "from a partial sweep")
+        members = monte_carlo_runs(_mc_context(spec, des, ctrls, eta), monte_carlo, seed,
+                                   max(1, min(MC_CHUNK, MC_CHUNK_STEPS // max(T, 1))),
+                                   deadline=deadline, executor=executor, progress=progress,
+                                   unit=spec.reference.unit)
         mc = MonteCarloResult(
             members=monte_carlo, seed=seed, families=tuple(f.name for f in spec.families),
-            members_per_family=tuple(int(np.sum(draw.family == i))
+            members_per_family=tuple(int(np.sum(members.family == i))
                                      for i in range(len(spec.families))),
             plant_steps=monte_carlo * T * len(ctrls),
-            by_controller=tuple(_monte_carlo(spec, des, c, draw, seed, eta, deadline)
-                                for c in ctrls))
+            by_controller=tuple(_monte_carlo(spec, des, c, members, j)
+                                for j, c in enumerate(ctrls)))
     unexpected = [f"{r.plant} ({r.controller.value}) at k={r.diverged_at}" for r in runs
                   if r.diverged and not r.expect_diverge]
     if mc is not None:
@@ -289,33 +306,36 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                             diverged_unexpectedly=tuple(unexpected))
 
 
-def _monte_carlo(spec: Spec, design: Design, controller: Law, draw: Draw, seed: int,
-                 eta: Eta, deadline: Deadline | None = None) -> MonteCarloSummary:
-    total = draw.a.shape[0]
+def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> McContext:
+    """What every Monte-Carlo batch shares: the controller, the reference, the families."""
+    assert spec.plant.Ts is not None
     coeffs = controller_coefficients(spec.plant, design)
     T = spec.reference.steps
     y_m = reference_signal(spec.reference, T + coeffs.d)
+    y_m.setflags(write=False)
+    return McContext(coefficients=coeffs, laws=laws, y_m=y_m,
+                     sigma=float(spec.uncertainty.sigma),
+                     y_bound=float(spec.simulation.divergence_bound),
+                     steady_start=max(0, T - spec.simulation.steady_revs
+                                      * spec.reference.points_per_rev),
+                     eta=eta, Ts=float(spec.plant.Ts), families=tuple(spec.families))
+
+
+def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
+                 law_index: int) -> MonteCarloSummary:
+    """The statistics of every member under one law (row ``law_index`` of the runs)."""
+    total = members.family.shape[0]
+    T = spec.reference.steps
     steady_start = max(0, T - spec.simulation.steady_revs * spec.reference.points_per_rev)
-    parts: list[Batch] = []
-    chunk = max(1, min(MC_CHUNK, MC_CHUNK_STEPS // max(T, 1)))
-    for lo in range(0, total, chunk):
-        if deadline is not None:
-            deadline.check(f"Monte-Carlo: {lo} of {total} members run under "
-                           f"{controller.value}, nothing is concluded from a partial sweep")
-        sl = slice(lo, min(total, lo + chunk))
-        parts.append(run_batch(coeffs, draw.a[sl], draw.c[sl], controller, y_m,
-                               sigma=float(spec.uncertainty.sigma),
-                               y_bound=float(spec.simulation.divergence_bound),
-                               steady_start=steady_start, eta=eta))
-    stats = np.concatenate([b.stats for b in parts])
-    div_at = np.concatenate([b.diverged_at for b in parts])
+    stats = members.stats[law_index]
+    div_at = members.diverged_at[law_index]
     diverged = div_at >= 0
     rms, peak_e, peak_u, peak_s, inside = _stats(stats, T - steady_start, diverged,
                                                   float(design.Phi))
     ok = ~diverged
     worst = int(np.nanargmax(rms)) if ok.any() else None
     expected = np.array([f.expect_diverge for f in spec.families], dtype=bool)
-    unexpected = int(np.sum(diverged & ~expected[draw.family])) if len(expected) else 0
+    unexpected = int(np.sum(diverged & ~expected[members.family])) if len(expected) else 0
 
     def _max(x: np.ndarray) -> float:
         return float(np.max(x[ok])) if ok.any() else math.nan
@@ -326,6 +346,6 @@ def _monte_carlo(spec: Spec, design: Design, controller: Law, draw: Draw, seed: 
         median_rms_error=float(np.median(rms[ok])) if ok.any() else math.nan,
         worst_peak_error=_max(peak_e), worst_peak_u=_max(peak_u),
         worst_max_abs_s_steady=_max(peak_s), worst_member=worst,
-        worst_member_num=None if worst is None else tuple(float(x) for x in draw.num[worst]),
-        worst_member_den=None if worst is None else tuple(float(x) for x in draw.den[worst]),
+        worst_member_num=None if worst is None else tuple(float(x) for x in members.num[worst]),
+        worst_member_den=None if worst is None else tuple(float(x) for x in members.den[worst]),
         diverged_unexpectedly=unexpected)

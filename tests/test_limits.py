@@ -292,12 +292,12 @@ def test_stiff_family_member_under_lmi_is_a_spec_error() -> None:
 
     text = _sub("den = [[0.002, 0.005], 1.0, 0.0]", "den = [[1e-12, 0.005], 1.0, 0.0]")
     spec = loads(text.split("[[plants]]")[0] + "[[families]]" + text.split("[[families]]")[1])
-    os.environ["SLIDECERT_WORKERS"] = "1"
+    os.environ["SLIDECERT_SCHEDULER"] = "serial"
     try:
         with pytest.raises(SpecError, match="too stiff") as exc:
             certify_lmi(spec, controller="ptc")
     finally:
-        del os.environ["SLIDECERT_WORKERS"]
+        del os.environ["SLIDECERT_SCHEDULER"]
     assert exc.value.field == "families[0].continuous.den"
 
 

@@ -368,9 +368,9 @@ def test_worker_processes_give_the_serial_result(monkeypatch: pytest.MonkeyPatch
     """Boxes of a family processed in two worker processes give exactly the serial run's
     certificate (every box is independent and deterministic)."""
     fam = _family_spec("K2 T2 small", "[159.0, 160.0]", "[0.002, 0.0021], 1.0, 0.0")
-    monkeypatch.setenv("SLIDECERT_WORKERS", "1")
+    monkeypatch.setenv("SLIDECERT_SCHEDULER", "serial")
     serial = certify_lmi(fam, controller="robust", include_plants=False, max_boxes=3, refine=1)
-    monkeypatch.setenv("SLIDECERT_WORKERS", "2")
+    monkeypatch.setenv("SLIDECERT_SCHEDULER", "processes:2")
     parallel = certify_lmi(fam, controller="robust", include_plants=False, max_boxes=3, refine=1)
     assert serial.exact_rechecked >= 3  # the root and its two children (run in parallel)
     assert dumps(parallel) == dumps(serial)

@@ -65,10 +65,11 @@ def _slow_half_box(ctx, name, loop, integrator, bnum, bden, deadline=None):  # t
     return None, _FAILED, Fraction(1, 10), [0, 0]
 
 
-def _stuck_box(ctx, name, loop, integrator, bnum, bden, deadline=None):  # type: ignore[no-untyped-def]
-    """A stand-in box that ignores the deadline: the whole box fails at once, every
+def _stuck_box(shared, item):  # type: ignore[no-untyped-def]
+    """A stand-in for a worker's box (lmi_certificate._run_box, which a worker process
+    imports from here) that ignores the deadline: the whole box fails at once, every
     smaller box takes 60 s (only stopping its worker ends it)."""
-    if _is_root(bnum, bden):
+    if _is_root(item.num, item.den):
         return None, _FAILED, Fraction(1, 10), [0, 0]
     time.sleep(60)
     return None, _CERTIFIED, Fraction(1, 10), [1, 0]
@@ -85,7 +86,7 @@ def test_time_limit_5_stops_a_family_that_needs_more(tmp_path: Path, monkeypatch
     """`--time-limit 5` on the example's family under (28) (about 100 s of work) answers
     inconclusive with "time limit" in the JSON within 20 s (a loaded 2-core machine), its
     box counts adding up, and no worker process left running."""
-    monkeypatch.setenv("SLIDECERT_WORKERS", "2")
+    monkeypatch.setenv("SLIDECERT_SCHEDULER", "processes:2")
     path = tmp_path / "family.toml"
     path.write_text(FAMILY_ONLY)
     t0 = time.monotonic()
@@ -115,7 +116,7 @@ def test_boxes_decided_before_the_deadline_are_kept(monkeypatch: pytest.MonkeyPa
     """When the budget runs out the certified boxes stay in the result, the set and the
     spec are inconclusive, the text table names the time limit, and the run ends within
     one box of the deadline.  (The budget includes the reference enclosure, a few s.)"""
-    monkeypatch.setenv("SLIDECERT_WORKERS", "1")
+    monkeypatch.setenv("SLIDECERT_SCHEDULER", "serial")
     monkeypatch.setattr(lmi_certificate, "_process_box", _slow_half_box)
     spec = _family_only()
     t0 = time.monotonic()
@@ -138,8 +139,8 @@ def test_boxes_decided_before_the_deadline_are_kept(monkeypatch: pytest.MonkeyPa
 def test_worker_processes_are_stopped_at_the_deadline(monkeypatch: pytest.MonkeyPatch) -> None:
     """Boxes in worker processes that do not return are abandoned at the deadline (plus
     a grace second) and their processes terminated: the run ends within seconds, not 60 s."""
-    monkeypatch.setenv("SLIDECERT_WORKERS", "2")
-    monkeypatch.setattr(lmi_certificate, "_process_box", _stuck_box)
+    monkeypatch.setenv("SLIDECERT_SCHEDULER", "processes:2")
+    monkeypatch.setattr(lmi_certificate, "_run_box", _stuck_box)
     t0 = time.monotonic()
     cert = certify_lmi(_family_only(), controller="ptc", time_limit=8, include_plants=False)
     elapsed = time.monotonic() - t0
@@ -206,7 +207,7 @@ def test_time_limit_applies_to_method_lmi_only() -> None:
 def test_max_boxes_bounds_the_boxes_solved(max_boxes: int, monkeypatch: pytest.MonkeyPatch) -> None:
     """--max-boxes N solves at most N boxes of a family (the real boxes, counted): the
     example's family under (24) fails its first boxes, so without the bound it would split on."""
-    monkeypatch.setenv("SLIDECERT_WORKERS", "1")
+    monkeypatch.setenv("SLIDECERT_SCHEDULER", "serial")
     monkeypatch.setattr(lmi_certificate, "_process_box", _counting_box)
     _CALLS.clear()
     cert = certify_lmi(_family_only(), controller="ptc", max_boxes=max_boxes,

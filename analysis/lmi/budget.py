@@ -5,7 +5,7 @@ before each box and each level, and the box solvers (:mod:`slidecert.analysis.lm
 :mod:`slidecert.analysis.lmi.reaching`) check it before each SDP solve and each exact
 re-check and hand the time left to Clarabel (its ``time_limit`` setting), so one slow box
 overruns the budget by at most one cvxpy canonicalisation and one exact re-check.  Worker
-processes still running at the deadline are stopped (:class:`certificate._Mapper`).  A box
+processes still running at the deadline are stopped (the :mod:`slidecert.executor` session).  A box
 stopped this way is undecided, never certified; its status is :data:`STATUS`.
 """
 

@@ -33,7 +33,10 @@ inconclusive otherwise; the spec's verdict is refuted if one set is, certified i
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import contextlib
+import math
+from collections import deque
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from types import MappingProxyType
@@ -65,7 +68,10 @@ from slidecert.analysis.model.spec import Spec
 from slidecert.analysis.model.zoh import ZohRefused, zoh
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
 from slidecert.errors import SpecError
+from slidecert.executor import NOT_BACK, Executor, PortableDeadline, WorkQueue, executor_for
+from slidecert.executor.serial import SerialExecutor
 from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 from slidecert.vocabulary.statuses import LmiStatus, SetKind, SetMethod
 from slidecert.vocabulary.verdicts import Verdict
 
@@ -82,8 +88,8 @@ EXACT_RECHECK = ("rational LDL^T of every vertex LMI (Q, Y, S rationalized from 
 """How a certified box is re-checked (in the JSON's ``exact_recheck``)."""
 
 _GRACE = 1.0
-"""Seconds past the deadline the parent waits for boxes in worker processes (each stops
-itself at its next solve) before it stops the processes."""
+"""Seconds past the deadline the parent waits for boxes on workers (each stops itself at
+its next solve) before it abandons them and stops the worker processes."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -402,153 +408,192 @@ def _process_box(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
     return None, res, V, counters
 
 
-def _ignore_sigint() -> None:
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+_Cbox = tuple[list[tuple[Fraction, Fraction]], list[tuple[Fraction, Fraction]]]
 
 
-class _Mapper:
-    """Boxes processed in worker processes (``SLIDECERT_WORKERS``, default the CPU count,
-    at most 4; 1 = in this process; forked where the platform can).  Each box is
-    independent and deterministic, so the results are those of a serial run, in order.
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _BoxItem:
+    """One box of a family as a work item; the family's context reaches a worker once
+    (the session's ``shared``: the context, the set's name, its loop, the integrator flag)."""
 
-    With a deadline, a box not back :data:`_GRACE` s after it is None (undecided) and the
-    worker processes are stopped (terminated), so none keeps running past the budget."""
+    num: list[tuple[Fraction, Fraction]]
+    den: list[tuple[Fraction, Fraction]]
+    deadline: PortableDeadline | None = None
 
-    def __init__(self) -> None:
-        import os
 
-        env = os.environ.get("SLIDECERT_WORKERS", "")
-        self.workers = int(env) if env.isdigit() and int(env) > 0 else min(4, os.cpu_count() or 1)
-        self._pool: Any = None
-
-    def map(self, fn: Any, items: list[tuple[Any, ...]],
-            deadline: Deadline | None = None) -> list[Any]:
-        if self.workers <= 1 or len(items) < 2:  # fn itself stops at the deadline
-            return [fn(*it) for it in items]
-        if self._pool is None:
-            import multiprocessing
-
-            # fork where there is one (Linux): a spawned worker re-imports the caller's
-            # __main__, which breaks any script that calls certify_lmi at top level
-            methods = multiprocessing.get_all_start_methods()
-            ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-            self._pool = ctx.Pool(processes=self.workers, initializer=_ignore_sigint)
-        pending = [self._pool.apply_async(fn, it) for it in items]
-        out: list[Any] = []
-        for i, r in enumerate(pending):
-            r.wait(None if deadline is None else max(deadline.remaining(), 0.0) + _GRACE)
-            if not r.ready():  # past the deadline: keep what is back, stop the rest
-                out += [q.get() if q.ready() else None for q in pending[i:]]
-                self.close(terminate=True)
-                return out
-            out.append(r.get())
-        return out
-
-    def close(self, *, terminate: bool = False) -> None:
-        """Stop the worker processes: after their boxes, or at once (``terminate``)."""
-        if self._pool is not None:
-            pool, self._pool = self._pool, None
-            if terminate:
-                pool.terminate()
-            else:
-                pool.close()
-            pool.join()
+def _run_box(shared: tuple[_Context, str, LureLoop, bool], item: _BoxItem,
+             ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
+    """A worker's call: :func:`_process_box` of one box, the deadline on the worker's clock."""
+    ctx, name, loop, integrator = shared
+    deadline = None if item.deadline is None else item.deadline.local()
+    return _process_box(ctx, name, loop, integrator, item.num, item.den, deadline)
 
 
 def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             den: list[tuple[Fraction, Fraction]], kind: SetKind, max_boxes: int,
-            counters: list[int], refine: int = 0, mapper: _Mapper | None = None,
-            deadline: Deadline | None = None) -> SetResult:
-    """Branch and bound over the continuous box (breadth first, a level at a time); then
-    refine the loosest certified boxes.  At most ``max_boxes`` boxes are solved (at
-    least the whole box); past ``deadline`` no box is started or split, the boxes decided
-    are kept and the rest are inconclusive."""
+            counters: list[int], refine: int = 0, executor: Executor | None = None,
+            deadline: Deadline | None = None, progress: ProgressCallback | None = None,
+            unit: str = "") -> SetResult:
+    """Branch and bound over the continuous box as a work queue; then refine the loosest
+    certified boxes.  At most ``max_boxes`` boxes are solved (at least the whole box);
+    past ``deadline`` no box is started or split, the boxes decided are kept and the rest
+    are inconclusive.
+
+    A box is known by its path of splits (``""`` the whole box, ``"01"`` the upper half of
+    its lower half).  The run is that of a serial breadth-first search: boxes are taken in
+    the order of their ids (by length, then lexicographically), and each decision (keep,
+    split, stop) is made from the boxes taken before.  Meanwhile ``executor``'s workers
+    (default: serial) solve the boxes queued and, when one is idle, the children a box
+    still running would get if it fails (:class:`~slidecert.executor.WorkQueue`): a box's
+    result depends on the box alone, so the result is the serial run's, byte for byte,
+    on any executor.  ``progress`` is called after each box with the worst certified
+    |y - y_m| bound so far (in ``unit``)."""
     n = len(den) - 1
     na, L = n, n
     integrator = den[-1] == (0, 0)  # every member has a pole at s = 0, so A_t(1) = 0
-    Cbox = tuple[list[tuple[Fraction, Fraction]], list[tuple[Fraction, Fraction]]]
-    processed = 0
     stopped = False  # the deadline stopped a box or the search
     notes: list[str] = []
-    mapper = mapper if mapper is not None else _Mapper()
     loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)  # once for every box
+    boxes: dict[str, _Cbox] = {"": (num, den)}
+    until = (None if deadline is None or not math.isfinite(deadline.at)
+             else deadline.at + _GRACE)
+    queue: deque[str] = deque([""])  # ids created, not yet taken (breadth first)
+    leaves: list[tuple[_Cbox, Any, Fraction, bool, str]] = []  # (box, result, V, refinable, id)
+    undecided: list[_Cbox] = []
+    created = 1  # boxes created (each is solved once): the budget max_boxes counts these
+    taken = 0
 
-    def process_all(boxes: list[Cbox]) -> list[tuple[Counterexample | None, Any, Fraction]]:
-        nonlocal processed
-        processed += len(boxes)
-        out: list[tuple[Counterexample | None, Any, Fraction]] = []
-        for r in mapper.map(_process_box, [(ctx, name, loop, integrator, b, d, deadline)
-                                           for b, d in boxes], deadline):
-            if r is None:  # its worker was stopped at the deadline
-                out.append((None, _STOPPED, Fraction(0)))
+    def children(bid: str) -> list[str]:
+        kids = [bid + "0", bid + "1"]
+        if kids[0] not in boxes:
+            boxes.update(zip(kids, _split(*boxes[bid]), strict=True))
+        return kids
+
+    def splittable(bid: str) -> bool:
+        bnum, bden = boxes[bid]
+        return any(lo != hi for lo, hi in bnum + bden)
+
+    def item(bid: str) -> _BoxItem:
+        return _BoxItem(num=boxes[bid][0], den=boxes[bid][1], deadline=PortableDeadline.of(deadline))
+
+    def search_hints(head: str) -> Iterator[tuple[str, _BoxItem]]:
+        """The box taken next and the queue (each is solved unless a counterexample or the
+        deadline ends the run), then the children boxes would get if they all failed,
+        breadth first, within the budget (speculative: they start on idle workers only)."""
+        level = [head, *queue]
+        yield from ((b, item(b)) for b in level)
+        budget_left = max_boxes - created
+        while level and budget_left >= 2:
+            nxt: list[str] = []
+            for b in level:
+                if budget_left < 2:
+                    break
+                if splittable(b):
+                    budget_left -= 2
+                    kids = children(b)
+                    nxt += kids
+                    yield from ((k, item(k)) for k in kids)
+            level = nxt
+
+    def refine_hints(order: list[int], budget_left: int, steps: int) -> Iterator[tuple[str, _BoxItem]]:
+        """The children of the loosest refinable leaf, then those of the next loosest."""
+        for j in order:
+            if budget_left < 2 or steps < 1:
+                return
+            bid = leaves[j][4]
+            if splittable(bid):
+                budget_left -= 2
+                steps -= 1
+                yield from ((k, item(k)) for k in children(bid))
+
+    def take(bid: str) -> tuple[Counterexample | None, Any, Fraction]:
+        nonlocal taken
+        r = work.take(bid, item(bid), until)
+        taken += 1
+        if r is NOT_BACK:  # its worker did not return by the deadline and the grace
+            return None, _STOPPED, Fraction(0)
+        ce, res, V, cnt = r
+        counters[0] += cnt[0]
+        counters[1] += cnt[1]
+        return ce, res, V
+
+    def report(finished: bool = False) -> None:
+        if progress is None:
+            return
+        e = max((leaf[1].tracking_error for leaf in leaves), default=None)
+        progress(ProgressEvent(task=f"{kind.value} {name!r}", done=taken,
+                               total=taken + len(queue),
+                               best=None if e is None else f"|y - y_m| <= {float(e):.4g} {unit}",
+                               finished=finished))
+
+    session = (executor or SerialExecutor()).session(_run_box, (ctx, name, loop, integrator))
+    try:
+        work = WorkQueue(session)
+        while queue:
+            bid = queue.popleft()
+            expired = budget.expired(deadline)
+            if expired and not work.started(bid):  # not started before the deadline
+                stopped = True
+                undecided.append(boxes[bid])
                 continue
-            ce, res, V, cnt = r
-            counters[0] += cnt[0]
-            counters[1] += cnt[1]
-            out.append((ce, res, V))
-        return out
-
-    queue: list[Cbox] = [(num, den)]
-    leaves: list[tuple[Cbox, Any, Fraction, bool]] = []  # (box, result, V, refinable)
-    undecided: list[Cbox] = []
-    while queue:
-        if budget.expired(deadline):  # no box of this level is started
-            stopped = True
-            undecided += queue
-            break
-        level, queue = queue, []
-        for k, ((bnum, bden), (ce, res, V)) in enumerate(zip(level, process_all(level), strict=True)):
+            work.want([] if expired else search_hints(bid))
+            ce, res, V = take(bid)
+            report()
             if ce is not None:
                 notes.append("the counterexample's coefficients are its 60-digit ZOH values "
                              "(relative error <= 1e-45, far below its margin rho - 1)")
                 return SetResult(name=name, kind=kind, verdict=Verdict.REFUTED,
                                  certified=len(leaves), refuted=1,
-                                 inconclusive=len(undecided) + len(level) - k - 1 + len(queue),
+                                 inconclusive=len(undecided) + len(queue),
                                  s_ultimate=None, tracking_error=None, V_bar=None,
                                  counterexample=ce, notes=tuple(notes),
                                  time_limit_reached=stopped)
             if res.rechecked:
-                leaves.append(((bnum, bden), res, V, True))
+                leaves.append((boxes[bid], res, V, True, bid))
                 continue
             if res.stopped or budget.expired(deadline):  # undecided, and not split
                 stopped = True
-                undecided.append((bnum, bden))
+                undecided.append(boxes[bid])
                 continue
-            splittable = any(lo != hi for lo, hi in bnum + bden)
-            # the budget of a serial run: boxes processed (this whole level included) plus
-            # boxes waiting, plus the two children
-            if splittable and processed + len(queue) + 2 <= max_boxes:
-                queue.extend(_split(bnum, bden))
+            # the budget of a serial run: boxes created (solved or queued) plus the two children
+            if splittable(bid) and created + 2 <= max_boxes:
+                queue.extend(children(bid))
+                created += 2
             else:
-                undecided.append((bnum, bden))
+                undecided.append(boxes[bid])
                 notes.append(f"a box was left undecided: {res.detail}")
-    # refinement: split the certified box with the largest bound while the budget allows;
-    # the parent's certificate stays valid if a child fails
-    refined = 0
-    while not undecided and processed + 2 <= max_boxes and refined < refine:
-        if budget.expired(deadline):
-            stopped = True
-            notes.append("the time limit stopped the refinement (every box was already "
-                         "certified; the bound is that of the boxes refined so far)")
-            break
-        refined += 1
-        refinable = [i for i, leaf in enumerate(leaves) if leaf[3]]
-        if not refinable:
-            break
-        i = max(refinable, key=lambda j: leaves[j][1].tracking_error)
-        (bnum, bden), parent, Vp, _ = leaves[i]
-        if not any(lo != hi for lo, hi in bnum + bden):
-            leaves[i] = ((bnum, bden), parent, Vp, False)
-            continue
-        children = _split(bnum, bden)
-        kids = [(child, *r) for child, r in zip(children, process_all(children), strict=True)]
-        if (all(ce is None and res.rechecked for _, ce, res, _ in kids)
-                and max(res.tracking_error for _, _, res, _ in kids) < parent.tracking_error):
-            leaves[i:i + 1] = [(child, res, V, True) for child, _, res, V in kids]
-        else:
-            leaves[i] = ((bnum, bden), parent, Vp, False)
+        # refinement: split the certified box with the largest bound while the budget allows;
+        # the parent's certificate stays valid if a child fails
+        refined = 0
+        while not undecided and created + 2 <= max_boxes and refined < refine:
+            if budget.expired(deadline):
+                stopped = True
+                notes.append("the time limit stopped the refinement (every box was already "
+                             "certified; the bound is that of the boxes refined so far)")
+                break
+            refined += 1
+            refinable = [i for i, leaf in enumerate(leaves) if leaf[3]]
+            if not refinable:
+                break
+            i = max(refinable, key=lambda j: leaves[j][1].tracking_error)
+            cbox, parent, Vp, _, bid = leaves[i]
+            if not splittable(bid):
+                leaves[i] = (cbox, parent, Vp, False, bid)
+                continue
+            order = sorted(refinable, key=lambda j: -leaves[j][1].tracking_error)  # i first
+            work.want(refine_hints(order, max_boxes - created, refine - refined + 1))
+            kid_ids = children(bid)
+            kids = [(k, *take(k)) for k in kid_ids]
+            created += 2
+            report()
+            if (all(ce is None and res.rechecked for _, ce, res, _ in kids)
+                    and max(res.tracking_error for _, _, res, _ in kids) < parent.tracking_error):
+                leaves[i:i + 1] = [(boxes[k], res, V, True, k) for k, _, res, V in kids]
+            else:
+                leaves[i] = (cbox, parent, Vp, False, bid)
+    finally:
+        session.close(abandon=True)  # what still runs was speculative (or an error unwinds)
+        report(finished=True)
     if stopped and undecided:
         assert deadline is not None
         notes.append(budget.note(deadline))
@@ -611,13 +656,21 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
 
 def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int = MAX_BOXES,
                 refine: int = REFINE, include_plants: bool = True,
-                include_families: bool = True, time_limit: float = TIME_LIMIT) -> LmiCertificate:
+                include_families: bool = True, time_limit: float = TIME_LIMIT,
+                executor: Executor | str | None = None,
+                progress: ProgressCallback | None = None) -> LmiCertificate:
     """The LMI certificate of every true plant and family of ``spec`` for one law.
 
     ``max_boxes``: boxes solved per family (>= 1); ``time_limit``: the wall-time budget in
     seconds of the whole call (finite, > 0; default :data:`TIME_LIMIT`): when it runs out
     the branch and bound stops, the boxes decided so far are kept, the others are
     inconclusive and the sets stopped say so (``time_limit_reached``, a note).
+    ``executor``: where the families' boxes are solved, an open
+    :class:`~slidecert.executor.Executor` or an address (``"serial"``, ``"processes:2"``,
+    ``"local:2"``, ``"tcp://host:8786"``); default the one of an enclosing
+    :func:`slidecert.executor.using`, else ``SLIDECERT_SCHEDULER``, else local processes.
+    The result does not depend on it.  ``progress`` is called after each box of a set
+    with a :class:`~slidecert.vocabulary.progress.ProgressEvent`.
     """
     deadline = Deadline.after(budget.check_time_limit(time_limit))
     if isinstance(max_boxes, bool) or not isinstance(max_boxes, int) or max_boxes < 1:
@@ -627,38 +680,39 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     nominal: Plant = spec.plant
     if nominal.Ts is None and include_families and spec.families:
         raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
-    y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
-    y_m.setflags(write=False)  # held by the frozen context
-    ctx = _Context(nominal=nominal, design=spec.design, law=law,
-                   Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
-                   enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))))
-    counters = [0, 0]
-    sets: list[SetResult] = []
-    if include_plants:
-        for tp in spec.plants:
-            pl = tp.plant
-            if pl.continuous_num is not None and pl.continuous_den is not None:
-                sets.append(_family(ctx, tp.name, [(c, c) for c in pl.continuous_num],
-                                    [(c, c) for c in pl.continuous_den], SetKind.PLANT, 1, counters,
-                                    deadline=deadline))
-            else:
-                sets.append(_discrete_plant(ctx, tp.name, pl, counters, deadline))
-    if include_families:
-        mapper = _Mapper()
-        try:
+    families = include_families and bool(spec.families)
+    # (Ctrl-C included) each family's session stops its workers, and an executor opened
+    # here (a LocalCluster) is stopped when the block ends; opened before the reference
+    # enclosure so that its workers start meanwhile
+    with (executor_for(executor, work="boxes") if families else contextlib.nullcontext()) as ex:
+        if ex is not None:
+            ex.warm()
+        y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
+        y_m.setflags(write=False)  # held by the frozen context
+        ctx = _Context(nominal=nominal, design=spec.design, law=law,
+                       Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
+                       enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))))
+        counters = [0, 0]
+        sets: list[SetResult] = []
+        if include_plants:
+            for tp in spec.plants:
+                pl = tp.plant
+                if pl.continuous_num is not None and pl.continuous_den is not None:
+                    sets.append(_family(ctx, tp.name, [(c, c) for c in pl.continuous_num],
+                                        [(c, c) for c in pl.continuous_den], SetKind.PLANT, 1, counters,
+                                        deadline=deadline, progress=progress,
+                                        unit=spec.reference.unit))
+                else:
+                    sets.append(_discrete_plant(ctx, tp.name, pl, counters, deadline))
+        if families:
             for i, fam in enumerate(spec.families):
                 try:
                     sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den),
-                                        SetKind.FAMILY, max_boxes, counters, refine, mapper,
-                                        deadline))
+                                        SetKind.FAMILY, max_boxes, counters, refine, ex,
+                                        deadline, progress, spec.reference.unit))
                 except ZohRefused as exc:  # a member outside what the exact ZOH handles
                     raise SpecError(f"families[{i}].continuous.den", f"a member of family "
                                     f"{fam.name!r}: {exc}") from None
-        except BaseException:  # (Ctrl-C included) no worker keeps running
-            mapper.close(terminate=True)
-            raise
-        finally:
-            mapper.close()
     if any(s.verdict is Verdict.REFUTED for s in sets):
         verdict = Verdict.REFUTED
     elif sets and all(s.verdict is Verdict.CERTIFIED for s in sets):
