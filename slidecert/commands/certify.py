@@ -7,7 +7,12 @@ import sys
 
 from slidecert.vocabulary.laws import Law
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["SCHEDULER_HELP", "add_arguments", "run"]
+
+SCHEDULER_HELP = ("where the work runs: serial, processes[:N] (local processes), local[:N] (a "
+                  "Dask LocalCluster started and stopped here) or tcp://HOST:PORT (a running "
+                  "Dask cluster); default SLIDECERT_SCHEDULER, else local processes for boxes "
+                  "and this process for Monte-Carlo; the result does not depend on it")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -26,6 +31,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="for --method lmi: wall-time budget of the whole run (default 1200); "
                         "when it runs out the branch and bound stops and the result is "
                         "inconclusive, with the boxes decided so far")
+    from slidecert.executor import parse_scheduler
+
+    p.add_argument("--scheduler", type=parse_scheduler, default=None, metavar="ADDRESS",
+                   help="for --method lmi: " + SCHEDULER_HELP)
     p.add_argument("--no-audit", action="store_true",
                    help="do not attach the audit's verdicts of the claims the chain rests on")
     p.add_argument("--sigma-p", type=str, default=None,
@@ -49,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
                             "(Proposition 3)")
     # an option of the other method would be silently ignored: say so instead
     wrong = ([("--controller", args.controller), ("--max-boxes", args.max_boxes),
-              ("--time-limit", args.time_limit)]
+              ("--time-limit", args.time_limit), ("--scheduler", args.scheduler)]
              if args.method == "paper" else
              [("--sigma-p", args.sigma_p), ("--nu2-form", args.nu2_form),
               ("--no-audit", "" if args.no_audit else None)])
@@ -66,8 +75,11 @@ def run(args: argparse.Namespace) -> int:
             raise SpecError("--max-boxes", f"max_boxes={args.max_boxes} must be >= 1")
         if args.time_limit is not None:
             check_time_limit(args.time_limit, "--time-limit")
-        lmi = api.certify(spec, method="lmi", controller=args.controller or "robust",
-                          max_boxes=args.max_boxes, time_limit=args.time_limit)
+        from slidecert.executor import using
+
+        with using(args.scheduler):  # a cluster it starts is stopped when the block ends
+            lmi = api.certify(spec, method="lmi", controller=args.controller or "robust",
+                              max_boxes=args.max_boxes, time_limit=args.time_limit)
         sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
         return 0 if lmi.verdict is Verdict.CERTIFIED else 1
     try:

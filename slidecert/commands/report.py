@@ -30,6 +30,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="leave out the simulation section (faster)")
     p.add_argument("--no-search", action="store_true", help="leave out the design search")
     p.add_argument("--no-audit", action="store_true", help="leave out the audit of the claims")
+    from slidecert.commands.certify import SCHEDULER_HELP
+    from slidecert.executor import parse_scheduler
+
+    p.add_argument("--scheduler", type=parse_scheduler, default=None, metavar="ADDRESS",
+                   help="for the LMI certificates and simulations: " + SCHEDULER_HELP)
     p.add_argument("--no-lmi", action="store_true",
                    help="leave out the LMI certificate of both laws (faster: it is most of "
                         "the report's time on a spec with families)")
@@ -58,7 +63,9 @@ def run(args: argparse.Namespace) -> int:
         raise SpecError("-o", f"{str(figures)!r} exists and is not a directory: the report "
                         "writes its figures there; it is left as it is (move it away or "
                         "choose another -o)")
-    with output_dir(args.output, "-o"):
+    from slidecert.executor import using
+
+    with output_dir(args.output, "-o"), using(args.scheduler):
         result = build_report(spec, args.output, timeout=args.timeout,
                               with_simulation=not args.no_simulation,
                               with_search=not args.no_search, with_audit=not args.no_audit,

@@ -41,6 +41,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-limit", type=parse_time_limit, default=None, metavar="SECONDS",
                    help="wall-time budget of --monte-carlo (default "
                         f"{MONTE_CARLO_TIME_LIMIT:g} s); past it the run ends with 'time limit'")
+    from slidecert.commands.certify import SCHEDULER_HELP
+    from slidecert.executor import parse_scheduler
+
+    p.add_argument("--scheduler", type=parse_scheduler, default=None, metavar="ADDRESS",
+                   help="for --monte-carlo: " + SCHEDULER_HELP)
     p.add_argument("--eta", choices=["none", "random", "adversarial"], default="none",
                    help="additive modelling error |eta(k)| <= mu m(k) (A2) on every run")
     p.add_argument("--mu", type=float, default=None,
@@ -160,6 +165,9 @@ def run(args: argparse.Namespace) -> int:
     if args.time_limit is not None and args.monte_carlo is None:
         raise SpecError("--time-limit", "applies to --monte-carlo N only (the single runs are "
                         "bounded by the reference's length)")
+    if args.scheduler is not None and args.monte_carlo is None:
+        raise SpecError("--scheduler", "applies to --monte-carlo N only (the single runs are "
+                        "in this process)")
     if args.seed is not None and args.monte_carlo is None and args.eta != "random":
         warnings.warn(f"--seed {args.seed} is ignored: nothing is random without --monte-carlo "
                       "or --eta random", SeedIgnored, stacklevel=1)
@@ -183,7 +191,10 @@ def run(args: argparse.Namespace) -> int:
                   if args.trace_dir is not None else None)
         figures = (stack.enter_context(output_dir(args.figures, "--figures"))
                    if args.figures is not None else None)
+        from slidecert.executor import using
+
         try:
+            stack.enter_context(using(args.scheduler))  # stopped (a cluster) before the exit
             res = simulate(spec, plant=args.plant, controller=args.controller,
                            monte_carlo=args.monte_carlo or 0, seed=seed,
                            eta_mode=args.eta, mu=args.mu, crosscheck=not args.no_crosscheck,

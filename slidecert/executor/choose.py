@@ -67,6 +67,7 @@ def using(address: Address | str | None) -> Iterator[Executor | None]:
     executor = open_executor(addr)
     token = _CURRENT.set(executor)
     try:
+        executor.warm()  # an unreachable scheduler is an error now, before any work
         yield executor
     finally:
         _CURRENT.reset(token)

@@ -23,7 +23,7 @@ from .base import Executor, Session, Ticket, WorkerLost
 
 __all__ = ["CONNECT_SECONDS", "RESULT_PACKAGES", "DaskExecutor", "DaskSession"]
 
-CONNECT_SECONDS = 5.0
+CONNECT_SECONDS = 3.0
 """How long joining a scheduler (and waiting for its first worker) may take."""
 RESULT_PACKAGES = ("slidecert", "numpy", "scipy", "cvxpy", "clarabel", "flint", "numba")
 """Packages whose versions decide the numbers: a worker must have this process's."""
@@ -134,6 +134,11 @@ class DaskExecutor(Executor):
                                 "could differ from this process's; install the same versions")
         self._client = client
         return client
+
+    def warm(self) -> None:
+        """Join the scheduler (or start the LocalCluster) now: an unreachable address is
+        an error before any work, within :data:`CONNECT_SECONDS`."""
+        self._start()
 
     @property
     def workers(self) -> int:
