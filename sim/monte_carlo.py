@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slidecert.analysis.model.spec import Family
+from slidecert.errors import SpecError
 from slidecert.executor import NOT_BACK, Executor, WorkQueue, executor_for
 from slidecert.limits import Deadline
 from slidecert.vocabulary.laws import Law
@@ -121,6 +122,12 @@ def monte_carlo_runs(ctx: Context, total: int, seed: int, chunk: int, *,
     :func:`slidecert.executor.executor_for` (default: this process, the kernel's
     threads use every core); ``progress`` is called after each batch with the members
     run so far and the worst steady-state peak |e| among those that did not diverge."""
+    if not ctx.families:
+        raise SpecError("families", "--monte-carlo needs at least one [[families]] table in the "
+                        "spec (name, samples, continuous = { num, den } with [lo, hi] intervals); "
+                        "none is given, and slidecert does not invent plant uncertainty")
+    if total < 1:
+        raise SpecError("monte_carlo", f"monte_carlo={total} must be >= 1")
     items = batches(ctx.families, total, chunk, seed)
     until = None if deadline is None or not math.isfinite(deadline.at) else deadline.at
     parts: list[Part] = []

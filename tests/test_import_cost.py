@@ -13,8 +13,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-HEAVY = ("sympy", "cvxpy", "matplotlib")
-"""Modules loaded only by the entry points that need them (the chain, the LMIs, figures)."""
+HEAVY = ("sympy", "cvxpy", "matplotlib", "distributed")
+"""Modules loaded only by the entry points that need them (the chain, the LMIs, figures, a
+Dask executor)."""
 
 CASES = {
     "load a spec": ("import slidecert\n"
