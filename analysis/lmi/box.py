@@ -26,12 +26,14 @@ re-checked in exact rational arithmetic (LDL^T); only what passes is a certifica
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Literal
 
 import numpy as np
 
@@ -43,8 +45,10 @@ from slidecert.analysis.exact.linalg import (
     sqrt_upper,
 )
 from slidecert.analysis.lmi import budget
+from slidecert.analysis.lmi.alpha_search import line_minimum
 from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import LureLoop
+from slidecert.analysis.lmi.sdp import Sdp
 from slidecert.vocabulary.statuses import LmiStatus
 
 __all__ = ["MARGIN", "BoxLmi", "solve_box", "state_scale", "vertices"]
@@ -96,14 +100,128 @@ def _blocks(loop: LureLoop, theta: Sequence[Fraction], V_bar: Fraction):  # type
     return A, [V_bar * b for b in B_v], B_psi, C_s, V_bar * D_sv
 
 
+Engine = Literal["clarabel", "cvxpy"]
+"""Which modelling path poses the float SDP: the direct Clarabel layer of
+:mod:`slidecert.analysis.lmi.sdp` (the default), or cvxpy (the previous path, kept for the
+benchmark and as the oracle of the tests)."""
+AlphaSearch = Literal["golden", "grid"]
+"""How α is searched: golden-section on log(1 - α) (the default, few solves), or the grid of
+:data:`_ALPHA_STEPS` points (the previous path)."""
+
+
+def _check_engine(engine: str, alpha_search: str) -> None:
+    if engine not in ("clarabel", "cvxpy"):
+        from slidecert.errors import SpecError
+
+        raise SpecError("engine", f"engine={engine!r} is not one of 'clarabel', 'cvxpy'")
+    if alpha_search not in ("golden", "grid"):
+        from slidecert.errors import SpecError
+
+        raise SpecError("alpha_search", f"alpha_search={alpha_search!r} is not one of "
+                        "'golden', 'grid'")
+
+
+@dataclass(frozen=True, slots=True)
+class _Data:
+    """The float vertex data of one box in the balanced coordinates x = T z."""
+
+    A: list[np.ndarray]
+    bv: list[np.ndarray]
+    bp: list[np.ndarray]
+    cs: list[np.ndarray]
+    dsv: list[float]
+    T: np.ndarray
+    Phi2: float
+
+
+def _data(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction, T: np.ndarray) -> _Data:
+    nx = loop.nx
+    Ti = np.linalg.inv(T)
+    out: _Data = _Data([], [], [], [], [], T, float(loop.Phi) ** 2)
+    for theta in thetas:
+        A, B_v, B_psi, C_s, D_sv = _blocks(loop, theta, V_bar)
+        out.A.append(Ti @ _float(A) @ T)
+        out.bv.append((Ti @ np.array([float(b) for b in B_v])).reshape(nx, 1))
+        out.bp.append((Ti @ np.array([float(b) for b in B_psi])).reshape(nx, 1))
+        out.cs.append(np.array([float(c) for c in C_s]).reshape(1, nx) @ T)
+        out.dsv.append(float(D_sv))
+    return out
+
+
+_ONE = np.ones((1, 1))
+
+
+@functools.lru_cache(maxsize=32)
+def _structure(nx: int, robust: bool, nverts: int) -> Sdp:
+    """The SDP of :func:`_build` for a box shape (order, law, number of vertices): the same
+    LMIs, posed once on :class:`~slidecert.analysis.lmi.sdp.Sdp`; the numbers are parameters."""
+    pr = Sdp()
+    Q = pr.symmetric("Q", nx)
+    alpha = pr.parameter("alpha")
+    margin = pr.parameter("margin")
+    pr.lmi([nx], ">>", margin).add(0, 0, Q)
+    if robust:
+        Y = pr.matrix("Y", 1, nx)
+        S = pr.scalar("S")
+        pr.nonneg([(S, 1.0)], const_times=[(-1.0, margin)])  # S >= margin
+        phi2 = pr.parameter("Phi2", (1, 1))
+    for v in range(nverts):
+        Az = pr.parameter(f"A{v}", (nx, nx))
+        bv = pr.parameter(f"bv{v}", (nx, 1))
+        if robust:
+            bp = pr.parameter(f"bp{v}", (nx, 1))
+            cs = pr.parameter(f"cs{v}", (1, nx))
+            dsv = pr.parameter(f"dsv{v}", (1, 1))
+            L = pr.lmi([nx, 1, 1, nx], "<<", margin)
+            L.add(0, 0, Q, scale=-1, times=alpha)
+            L.const(1, 1, _ONE, scale=-1).const(1, 1, _ONE, times=alpha)
+            L.add(2, 0, Y).const(2, 1, dsv).add(2, 2, S, left=_ONE, scale=-2)
+            L.add(3, 0, Q, left=Az).const(3, 1, bv).add(3, 2, S, left=bp).add(3, 3, Q, scale=-1)
+            R = pr.lmi([nx, 1], ">>", margin)
+            R.add(0, 0, Q).add(1, 0, Q, left=cs).add(1, 0, Y, scale=-1).const(1, 1, phi2)
+        else:
+            L = pr.lmi([nx, 1, nx], "<<", margin)
+            L.add(0, 0, Q, scale=-1, times=alpha)
+            L.const(1, 1, _ONE, scale=-1).const(1, 1, _ONE, times=alpha)
+            L.add(2, 0, Q, left=Az).const(2, 1, bv).add(2, 2, Q, scale=-1)
+    pr.minimize([(Q, pr.parameter("t0", (nx,)))])
+    return pr
+
+
+@dataclass(frozen=True, slots=True)
+class _Built:
+    """A box's SDP: the structure, its vertex data, and (cvxpy engine) the cvxpy problem."""
+
+    engine: str
+    robust: bool
+    data: _Data
+    values: dict[str, np.ndarray]
+    margin: float
+    cvx: tuple | None = None  # type: ignore[type-arg]
+
+
 def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
-           T: np.ndarray, margin: float = MARGIN):  # type: ignore[no-untyped-def]
+           T: np.ndarray, margin: float = MARGIN, engine: Engine = "clarabel") -> _Built:
     """The float SDP (coordinates x = T z) with α a parameter; min Q_11."""
+    data = _data(loop, thetas, V_bar, T)
+    robust = loop.has_dead_zone
+    if engine == "cvxpy":
+        return _Built(engine, robust, data, {}, margin, _build_cvxpy(loop, data, margin))
+    values: dict[str, np.ndarray] = {"margin": np.array(margin), "t0": T[0, :],
+                                     "Phi2": np.array([[data.Phi2]])}
+    for v in range(len(thetas)):
+        values[f"A{v}"], values[f"bv{v}"] = data.A[v], data.bv[v]
+        values[f"bp{v}"], values[f"cs{v}"] = data.bp[v], data.cs[v]
+        values[f"dsv{v}"] = np.array([[data.dsv[v]]])
+    return _Built(engine, robust, data, values, margin)
+
+
+def _build_cvxpy(loop: LureLoop, data: _Data, margin: float):  # type: ignore[no-untyped-def]
+    """The previous path: the same SDP in cvxpy (α a cvxpy Parameter)."""
     import cvxpy as cp
 
     nx = loop.nx
     robust = loop.has_dead_zone
-    Ti = np.linalg.inv(T)
     alpha = cp.Parameter(nonneg=True)
     Qz = cp.Variable((nx, nx), symmetric=True)
     cons = [Qz >> margin * np.eye(nx)]
@@ -111,17 +229,11 @@ def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
     S = cp.Variable() if robust else None
     eps = margin
     one_minus = cp.reshape(alpha - 1, (1, 1), order="F")
-    for theta in thetas:
-        A, B_v, B_psi, C_s, D_sv = _blocks(loop, theta, V_bar)
-        Az = Ti @ _float(A) @ T
-        bv = (Ti @ np.array([float(b) for b in B_v])).reshape(nx, 1)
+    for Az, bv, bp, csz, dsv in zip(data.A, data.bv, data.bp, data.cs, data.dsv, strict=True):
         AQ = Az @ Qz
         if robust:
             assert Y is not None
             assert S is not None
-            bp = (Ti @ np.array([float(b) for b in B_psi])).reshape(nx, 1)
-            csz = np.array([float(c) for c in C_s]).reshape(1, nx) @ T
-            dsv = float(D_sv)
             M = cp.bmat([
                 [-alpha * Qz, np.zeros((nx, 1)), Y.T, AQ.T],
                 [np.zeros((1, nx)), one_minus, np.array([[dsv]]), bv.T],
@@ -130,7 +242,7 @@ def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
             ])
             cons.append((M + M.T) / 2 << -eps * np.eye(2 * nx + 2))
             R = cp.bmat([[Qz, (csz @ Qz - Y).T],
-                         [csz @ Qz - Y, np.array([[float(loop.Phi) ** 2]])]])
+                         [csz @ Qz - Y, np.array([[data.Phi2]])]])
             cons.append((R + R.T) / 2 >> eps * np.eye(nx + 1))
         else:
             M = cp.bmat([
@@ -142,17 +254,33 @@ def _build(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
     if robust:
         assert S is not None
         cons.append(S >= eps)
-    t0 = T[0, :]
+    t0 = data.T[0, :]
     prob = cp.Problem(cp.Minimize(t0 @ Qz @ t0), cons)
-    return prob, alpha, Qz, Y, S, T
+    return prob, alpha, Qz, Y, S
 
 
-def _solve(built, alpha_value: float, deadline: Deadline | None = None):  # type: ignore[no-untyped-def]
+def _solve(built: _Built, alpha_value: float, deadline: Deadline | None = None):  # type: ignore[no-untyped-def]
     """Solve the built SDP for one α; an optimal or almost optimal status gives a candidate.
     The solver gets the time left before ``deadline`` (it then stops: "user_limit")."""
+    T = built.data.T
+    if built.engine == "cvxpy":
+        return _solve_cvxpy(built, alpha_value, deadline)
+    pr = _structure(len(T), built.robust, len(built.data.A))
+    sol = pr.solve({**built.values, "alpha": np.array(alpha_value)}, deadline=deadline)
+    if sol.status not in _CANDIDATE or sol.values is None:
+        return sol.status, None, None, None
+    Qx = T @ sol["Q"] @ T.T
+    Yx = sol["Y"] @ T.T if built.robust else None
+    Sv = float(sol["S"]) if built.robust else None
+    return sol.status, Qx, Yx, Sv
+
+
+def _solve_cvxpy(built: _Built, alpha_value: float, deadline: Deadline | None = None):  # type: ignore[no-untyped-def]
     import cvxpy as cp
 
-    prob, alpha, Qz, Y, S, T = built
+    assert built.cvx is not None
+    prob, alpha, Qz, Y, S = built.cvx
+    T = built.data.T
     alpha.value = alpha_value
     try:
         with warnings.catch_warnings():  # "inaccurate" is a status, judged below
@@ -216,9 +344,14 @@ def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
     return True
 
 
+class _Stopped(Exception):
+    """The deadline passed during the α search."""
+
+
 def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: Fraction,
               rho_max: float, *, thetas: list[list[Fraction]] | None = None,
-              deadline: Deadline | None = None) -> BoxLmi:
+              deadline: Deadline | None = None, engine: Engine = "clarabel",
+              alpha_search: AlphaSearch = "golden") -> BoxLmi:
     """Search α in (ρ_max², 1), solve the vertex SDP, rationalize and re-check exactly.
 
     ``rho_max`` is the largest spectral radius of A(θ) over the vertices (floats); the
@@ -228,6 +361,7 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     ``deadline``: checked before every solve and exact re-check; once it has passed the
     box is left undecided with status :data:`slidecert.analysis.lmi.budget.STATUS`.
     """
+    _check_engine(engine, alpha_search)
     exact_vertices = vertices(box) if thetas is None else thetas
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
     centre = [sum(c, Fraction(0)) / len(exact_vertices) for c in zip(*exact_vertices, strict=True)]
@@ -242,7 +376,7 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
 
     def built(margin: float):  # type: ignore[no-untyped-def]
         if margin not in built_at:
-            built_at[margin] = _build(loop, float_vertices, V_bar, np.diag(scale), margin)
+            built_at[margin] = _build(loop, float_vertices, V_bar, np.diag(scale), margin, engine)
         return built_at[margin]
 
     def exact(alpha_f: float, Qx, Yx, Sv) -> tuple[Fraction, Matrix] | None:  # type: ignore[no-untyped-def]
@@ -254,15 +388,30 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
 
     stopped = BoxLmi(solved=False, rechecked=False, status=budget.STATUS, V_bar=V_bar)
     candidates = []
-    for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
+    statuses: list[LmiStatus] = []
+
+    def q11(t: float) -> float:
         if budget.expired(deadline):
-            return stopped
+            raise _Stopped
         alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
         st, Qx, Yx, Sv = _solve(built(MARGIN), alpha, deadline)
         if st in _CANDIDATE and Qx is not None:
             candidates.append((float(Qx[0, 0]), alpha, Qx, Yx, Sv))
-        elif not candidates:
-            status = st
+            return float(Qx[0, 0])
+        if not candidates:
+            statuses.append(st)
+        return math.inf
+
+    try:
+        if alpha_search == "grid":
+            for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
+                q11(float(t))
+        else:
+            line_minimum(q11)
+    except _Stopped:
+        return stopped
+    if statuses:
+        status = statuses[-1]
     candidates.sort(key=lambda c: c[0])
     for _, alpha_f, Qx, Yx, Sv in candidates[:_RECHECKS]:
         if budget.expired(deadline):

@@ -1,0 +1,105 @@
+"""The line search on the decay rate α of the invariant-ellipsoid LMIs: few solves.
+
+For a fixed α the vertex LMIs of :mod:`slidecert.analysis.lmi.box` and
+:mod:`slidecert.analysis.lmi.reaching` are an SDP; the optimal bound f(α) is, on every box
+of the example (``bench/bench_lmi_scaling.py``), finite on one interval of α and unimodal
+there (Boyd et al. 1994, Sec. 6.1.3: the S-procedure multiplier α makes the problem
+quasi-convex along α only in this empirical sense, so nothing below relies on it for
+soundness: every candidate is re-checked exactly, and a wrong guess costs tightness,
+never correctness).  α is searched as u = log t, α = 1 - t (1 - ρ²): three starting
+points, an expansion towards the lower side until the minimum is bracketed, then
+successive parabolic interpolation (golden-section steps where a parabola is not
+defined), within a budget of solves.  When every starting point is infeasible, the
+points of the previous 9-step grid are tried, in turn, until one is feasible.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = ["GRID", "T_RANGE", "line_minimum"]
+
+T_RANGE = (0.002, 0.999)
+"""Range of t = (1 - α) / (1 - ρ²): α from just above ρ² to just below 1."""
+START = (0.8, 0.55, 0.3)
+"""Starting t's: the minima of the example's boxes lie at t = 0.45-0.76 (families, (28)'s
+plants) and t -> 1 ((24)'s explicit plants)."""
+GRID = tuple(float(t) for t in np.geomspace(0.6, 0.005, 9))
+"""The previous grid of t (9 steps), the fallback when no starting point is feasible."""
+_INVPHI = (math.sqrt(5) - 1) / 2
+
+
+def line_minimum(f: Callable[[float], float], *, max_evals: int = 7, rel_tol: float = 2e-3,
+                 u_tol: float = 0.03) -> list[tuple[float, float]]:
+    """Minimize ``f(t)`` (``inf`` = infeasible) over :data:`T_RANGE` in u = log t.
+
+    Returns every evaluation (t, f(t)), in order; at most ``max_evals`` of them unless
+    the starting points are all infeasible (then the :data:`GRID` points are tried too,
+    until one is feasible, and the search goes on from there).  Stops when the bracket is
+    narrower than ``u_tol`` or a step changes the best value by less than ``rel_tol``.
+    """
+    lo, hi = math.log(T_RANGE[0]), math.log(T_RANGE[1])
+    seen: dict[float, float] = {}
+    out: list[tuple[float, float]] = []
+
+    def ev(u: float) -> float:
+        u = min(max(u, lo), hi)
+        if u not in seen:
+            t = math.exp(u)
+            seen[u] = float(f(t))
+            out.append((t, seen[u]))
+        return seen[u]
+
+    for t in START:
+        ev(math.log(t))
+    if all(math.isinf(v) for v in seen.values()):
+        for t in GRID:
+            if math.isfinite(ev(math.log(t))):
+                break
+        else:
+            return out
+    budget = max_evals + len(out) - len(START)
+    # bracket: expand beyond the best end point (steps doubling in u) until it is interior
+    while len(out) < budget:
+        us = sorted(seen)
+        best = min(us, key=lambda u: seen[u])
+        i = us.index(best)
+        if 0 < i < len(us) - 1 or (i == 0 and best <= lo) or (i == len(us) - 1 and best >= hi):
+            break
+        width = us[1] - us[0] if len(us) > 1 else 0.5
+        nxt = best - 2 * width if i == 0 else best + 2 * width
+        ev(nxt)
+    # successive parabolic interpolation around the best point
+    while len(out) < budget:
+        us = sorted(seen)
+        best = min(us, key=lambda u: seen[u])
+        i = us.index(best)
+        a = us[i - 1] if i > 0 else None
+        c = us[i + 1] if i < len(us) - 1 else None
+        if a is None or c is None:  # the best is at the end of the range
+            nb = c if a is None else a
+            if nb is None or abs(nb - best) < u_tol:
+                break
+            ev(best + (1 - _INVPHI) * (nb - best))
+            continue
+        if c - a < u_tol:
+            break
+        fa, fb, fc = seen[a], seen[best], seen[c]
+        u_new = None
+        if math.isfinite(fa) and math.isfinite(fc):
+            num = (best - a) ** 2 * (fb - fc) - (best - c) ** 2 * (fb - fa)
+            den = (best - a) * (fb - fc) - (best - c) * (fb - fa)
+            if den != 0:
+                cand = best - 0.5 * num / den
+                if a + u_tol / 4 < cand < c - u_tol / 4 and abs(cand - best) >= u_tol / 4:
+                    u_new = cand
+        if u_new is None:  # golden step into the larger side
+            u_new = best + (1 - _INVPHI) * ((c - best) if c - best > best - a else (a - best))
+        before = fb
+        after = ev(u_new)
+        if math.isfinite(after) and after <= before and before - after < rel_tol * before:
+            break
+    return out
