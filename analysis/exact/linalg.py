@@ -19,8 +19,10 @@ from typing import Literal
 import numpy as np
 from flint import fmpq, fmpq_mat
 
-__all__ = ["ExactBackend", "Matrix", "is_positive_definite", "is_positive_semidefinite", "mat_mul",
-           "quad_form", "rationalize", "solve", "sqrt_upper", "transpose"]
+__all__ = ["ExactBackend", "Matrix", "fmpq_matrix", "is_positive_definite",
+           "is_positive_definite_fmpq", "is_positive_semidefinite", "is_positive_semidefinite_fmpq",
+           "mat_mul", "quad_form", "rationalize", "round_up_dyadic", "solve", "sqrt_upper",
+           "transpose"]
 
 Matrix = list[list[Fraction]]
 ExactBackend = Literal["flint", "fraction"]
@@ -249,3 +251,65 @@ def sqrt_upper(x: Fraction) -> Fraction:
     while y * y < x:
         y *= Fraction(1 + 2**-40)
     return y
+
+
+def round_up_dyadic(x: Fraction, bits: int = 48) -> Fraction:
+    """The least m / 2^k >= x with 2^(bits-1) <= |x| 2^k < 2^bits (so |m| <= 2^bits): a
+    short dyadic upper bound of x, within 2^(1-bits) relative.  Exact, and checked."""
+    if bits < 2:
+        raise ValueError(f"bits={bits} must be >= 2")
+    if x == 0:
+        return Fraction(0)
+    k = bits - 1 - (abs(x.numerator).bit_length() - x.denominator.bit_length())
+    scaled = x * (Fraction(2) ** k)
+    if abs(scaled) < 2 ** (bits - 1):  # the bit lengths' estimate is one short
+        k += 1
+        scaled *= 2
+    m = -((-scaled.numerator) // scaled.denominator)  # ceil
+    y = Fraction(m) / Fraction(2) ** k
+    assert y >= x
+    return y
+
+
+def fmpq_matrix(M: Sequence[Sequence[Fraction | fmpq | int]]) -> fmpq_mat:
+    """A FLINT fmpq_mat of a list of rows (Fraction, fmpq or int entries), exactly."""
+    rows = len(M)
+    cols = len(M[0]) if rows else 0
+    flat = [x if isinstance(x, fmpq) else (fmpq(x.numerator, x.denominator)
+                                           if isinstance(x, Fraction) else fmpq(x))
+            for row in M for x in row]
+    return fmpq_mat(rows, cols, flat)
+
+
+def _fmpq_symmetric(Q: fmpq_mat) -> bool:
+    return Q.nrows() == Q.ncols() and Q == Q.transpose()
+
+
+def is_positive_definite_fmpq(Q: fmpq_mat) -> bool:
+    """:func:`is_positive_definite` of a matrix already in FLINT (no conversion)."""
+    if not _fmpq_symmetric(Q):
+        return False
+    if Q.nrows() == 0:
+        return True
+    signs = _leading_minor_signs(Q)
+    if signs is None:
+        return _pd_elimination(_entries(Q))
+    return all(x > 0 for x in signs)
+
+
+def is_positive_semidefinite_fmpq(Q: fmpq_mat) -> bool:
+    """:func:`is_positive_semidefinite` of a matrix already in FLINT (no conversion)."""
+    if not _fmpq_symmetric(Q):
+        return False
+    if Q.nrows() == 0:
+        return True
+    signs = _leading_minor_signs(Q)
+    if signs is not None:
+        for x in signs:
+            if x < 0:
+                return False
+            if x == 0:
+                break
+        else:
+            return True
+    return _psd_elimination(_entries(Q))

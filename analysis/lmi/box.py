@@ -36,12 +36,17 @@ from fractions import Fraction
 from typing import Literal
 
 import numpy as np
+from flint import fmpq
 
 from slidecert.analysis.exact.linalg import (
     Matrix,
+    fmpq_matrix,
     is_positive_definite,
+    is_positive_definite_fmpq,
     is_positive_semidefinite,
+    is_positive_semidefinite_fmpq,
     quad_form,
+    round_up_dyadic,
     sqrt_upper,
 )
 from slidecert.analysis.lmi import budget
@@ -61,6 +66,10 @@ _CANDIDATE = (LmiStatus.OPTIMAL, LmiStatus.OPTIMAL_INACCURATE)
 """Solver statuses whose solution is handed to the exact re-check.  The re-check decides,
 not the status: Clarabel often stops at "almost solved" on these ill-scaled SDPs (Q's
 entries span 1e4) with a solution that passes it, and the best bounds are among them."""
+_V_BITS = 48
+"""V̄ is rounded up to a dyadic of this many bits before the LMIs (it arrives with ~1000-bit
+numerators from the interval reference bound; the rounded value is the one checked and
+reported, within 2^-47 relative of the proved one)."""
 _STRICTER = (10 * MARGIN, 100 * MARGIN, 1000 * MARGIN, 10000 * MARGIN)
 """Margins tried, in turn, at an α whose solution did not survive the exact re-check."""
 
@@ -300,9 +309,68 @@ def _solve_cvxpy(built: _Built, alpha_value: float, deadline: Deadline | None = 
 def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
                  alpha: Fraction, Q: Matrix, Y: list[Fraction] | None,
                  S: Fraction | None) -> bool:
-    """Every vertex LMI, exactly: Q ≻ 0, S > 0, -L(θ) ⪰ 0, R(θ) ⪰ 0."""
+    """Every vertex LMI, exactly: Q ≻ 0, S > 0, -L(θ) ⪰ 0, R(θ) ⪰ 0, built and decided in
+    FLINT (``fmpq_mat``; LDL^T signs from its fraction-free LU).  The same matrices as
+    :func:`_exact_check_fraction`, the oracle of the tests."""
     nx = loop.nx
-    if not is_positive_definite(Q):
+    Qm = fmpq_matrix(Q)
+    if not is_positive_definite_fmpq(Qm):
+        return False
+    robust = loop.has_dead_zone
+    if robust and (S is None or Y is None or S <= 0):
+        return False
+    a = fmpq(alpha.numerator, alpha.denominator)
+    q = [[Qm[i, j] for j in range(nx)] for i in range(nx)]
+    zero = fmpq(0)
+    Sq = fmpq(S.numerator, S.denominator) if S is not None else zero
+    Yq = [fmpq(y.numerator, y.denominator) for y in Y] if Y is not None else []
+    phi2 = fmpq(loop.Phi.numerator, loop.Phi.denominator) ** 2
+    for theta in thetas:
+        A, B_v, B_psi, C_s, D_sv = _blocks(loop, theta, V_bar)
+        AQm = fmpq_matrix(A) * Qm
+        aq = [[AQm[i, j] for j in range(nx)] for i in range(nx)]
+        bv = [fmpq(b.numerator, b.denominator) for b in B_v]
+        size = 2 * nx + (2 if robust else 1)
+        o = nx + (2 if robust else 1)
+        N = [[zero] * size for _ in range(size)]  # N = -L
+        for i in range(nx):
+            Ni, No = N[i], N[o + i]
+            for j in range(nx):
+                Ni[j] = a * q[i][j]
+                No[o + j] = q[i][j]
+                No[j] = -aq[i][j]
+                N[j][o + i] = -aq[i][j]
+        N[nx][nx] = 1 - a
+        for i in range(nx):
+            N[o + i][nx] = N[nx][o + i] = -bv[i]
+        if robust:
+            w = nx + 1
+            bp = [fmpq(b.numerator, b.denominator) for b in B_psi]
+            dsv = fmpq(D_sv.numerator, D_sv.denominator)
+            for i in range(nx):
+                N[w][i] = N[i][w] = -Yq[i]
+                N[o + i][w] = N[w][o + i] = -Sq * bp[i]
+            N[w][nx] = N[nx][w] = -dsv
+            N[w][w] = 2 * Sq
+            if not is_positive_semidefinite_fmpq(fmpq_matrix(N)):
+                return False
+            CQ = fmpq_matrix([C_s]) * Qm
+            row = [CQ[0, j] - Yq[j] for j in range(nx)]
+            R = [q[i] + [row[i]] for i in range(nx)] + [row + [phi2]]
+            if not is_positive_semidefinite_fmpq(fmpq_matrix(R)):
+                return False
+        elif not is_positive_semidefinite_fmpq(fmpq_matrix(N)):
+            return False
+    return True
+
+
+def _exact_check_fraction(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
+                          alpha: Fraction, Q: Matrix, Y: list[Fraction] | None,
+                          S: Fraction | None) -> bool:
+    """Every vertex LMI, exactly, in :class:`fractions.Fraction` (the previous re-check, kept
+    as the oracle of :func:`_exact_check`)."""
+    nx = loop.nx
+    if not is_positive_definite(Q, backend="fraction"):
         return False
     robust = loop.has_dead_zone
     if robust and (S is None or Y is None or S <= 0):
@@ -333,13 +401,13 @@ def _exact_check(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
                 N[o + i][w] = N[w][o + i] = -S * B_psi[i]
             N[w][nx] = N[nx][w] = -D_sv
             N[w][w] = 2 * S
-            if not is_positive_semidefinite(N):
+            if not is_positive_semidefinite(N, backend="fraction"):
                 return False
             row = [sum((C_s[t] * Q[t][j] for t in range(nx)), zero) - Y[j] for j in range(nx)]
             R = [list(Q[i]) + [row[i]] for i in range(nx)] + [row + [loop.Phi ** 2]]
-            if not is_positive_semidefinite(R):
+            if not is_positive_semidefinite(R, backend="fraction"):
                 return False
-        elif not is_positive_semidefinite(N):
+        elif not is_positive_semidefinite(N, backend="fraction"):
             return False
     return True
 
@@ -362,6 +430,7 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     box is left undecided with status :data:`slidecert.analysis.lmi.budget.STATUS`.
     """
     _check_engine(engine, alpha_search)
+    V_bar = round_up_dyadic(V_bar, _V_BITS)  # a larger V̄ is still a bound: the one checked
     exact_vertices = vertices(box) if thetas is None else thetas
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
     centre = [sum(c, Fraction(0)) / len(exact_vertices) for c in zip(*exact_vertices, strict=True)]

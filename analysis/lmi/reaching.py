@@ -51,25 +51,43 @@ and Control Theory*, SIAM 1994, Sec. 6.1.3 and 10.
 
 from __future__ import annotations
 
+import functools
+import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
+from flint import fmpq
 
 from slidecert.analysis.exact.linalg import (
     Matrix,
+    fmpq_matrix,
     is_positive_definite,
+    is_positive_definite_fmpq,
     is_positive_semidefinite,
+    is_positive_semidefinite_fmpq,
     mat_mul,
     quad_form,
+    round_up_dyadic,
     sqrt_upper,
 )
 from slidecert.analysis.lmi import budget
-from slidecert.analysis.lmi.box import MARGIN, state_scale, vertices
+from slidecert.analysis.lmi.alpha_search import line_minimum
+from slidecert.analysis.lmi.box import (
+    _V_BITS,
+    MARGIN,
+    AlphaSearch,
+    Engine,
+    _check_engine,
+    _Stopped,
+    state_scale,
+    vertices,
+)
 from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import LureLoop
+from slidecert.analysis.lmi.sdp import Sdp
 from slidecert.vocabulary.statuses import LmiStatus, ReachingMode
 
 __all__ = ["ReachingResult", "integrator_vertices", "outside_loop", "reduced_vertices",
@@ -223,51 +241,154 @@ def _balance(verts: list[_Vertex], V_bar: float, K: float) -> np.ndarray:
         return np.eye(len(X))
 
 
-def _build(verts: list[_Vertex], V_bar: float, K: float, e0: np.ndarray, pull: float | None,
-           sigma: float | None, T: np.ndarray, margin: float = MARGIN):  # type: ignore[no-untyped-def]
-    """Float SDP in Q' (Q = T Q' T^T), β_v, β_φ for a parameter α; minimizes a weighted sum
-    of the bounds.  The vertex LMI is posed in the congruent form diag(T^-1, I, T^-1)."""
-    import cvxpy as cp
+@functools.lru_cache(maxsize=32)
+def _structure(m: int, nverts: int, with_g: bool) -> Sdp:
+    """The SDP of :func:`_build` for a shape (order m, vertices, whether g is bounded)."""
+    pr = Sdp()
+    Q = pr.symmetric("Q", m)
+    b0, b1, tw = pr.scalar("beta0"), pr.scalar("beta1"), pr.scalar("tw")
+    alpha, margin = pr.parameter("alpha"), pr.parameter("margin")
+    pr.lmi([m], ">>", margin).add(0, 0, Q)
+    for v in (b0, b1, tw):
+        pr.nonneg([(v, 1.0)])
+    pr.nonneg([(b0, -1.0), (b1, -1.0)], const=1.0, const_times=[(-1.0, alpha), (-1.0, margin)])
+    e1, e2 = np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0, 0.0], [0.0, 1.0]])
+    g_cap = pr.parameter("g_cap") if with_g else None
+    for v in range(nverts):
+        Ab, Bs = pr.parameter(f"A{v}", (m, m)), pr.parameter(f"B{v}", (m, 2))
+        L = pr.lmi([m, 2, m], ">>", margin)
+        L.add(0, 0, Q, times=alpha).add(1, 1, b0, left=e1).add(1, 1, b1, left=e2)
+        L.add(2, 0, Q, left=Ab).const(2, 1, Bs).add(2, 2, Q)
+        pr.nonneg([(tw, 1.0), (Q, pr.parameter(f"cw{v}", (m,)), -1.0)])
+        if g_cap is not None:
+            pr.nonneg([(Q, pr.parameter(f"g{v}", (m,)), -1.0)], const_times=[(1.0, g_cap)])
+    pr.minimize([(tw, pr.parameter("weight")), (Q, pr.parameter("e0", (m,)))])
+    return pr
 
+
+def _build(verts: list[_Vertex], V_bar: float, K: float, e0: np.ndarray, pull: float | None,
+           sigma: float | None, T: np.ndarray, margin: float = MARGIN,
+           engine: Engine = "clarabel"):  # type: ignore[no-untyped-def]
+    """Float SDP in Q' (Q = T Q' T^T), β_v, β_φ for a parameter α; minimizes a weighted sum
+    of the bounds.  The vertex LMI is posed in the congruent form diag(T^-1, I, T^-1).
+    Returns a function of α giving (status, objective, Q', β) (Q', β None without a point)."""
     m = len(verts[0].Abar)
     Ti = np.linalg.inv(T)
+    with_g = pull is not None and bool(verts[0].g)
+    weight = 1.0 / sigma ** 2 if sigma else 1.0
+    vals: dict[str, np.ndarray] = {"margin": np.array(margin), "e0": T.T @ e0,
+                                   "weight": np.array(weight)}
+    if with_g:
+        assert pull is not None
+        vals["g_cap"] = np.array((_PULL_SHARE * pull) ** 2)
+    for v, vt in enumerate(verts):
+        vals[f"A{v}"] = Ti @ np.array([[float(x) for x in row] for row in vt.Abar]) @ T
+        vals[f"B{v}"] = Ti @ np.column_stack([V_bar * np.array([float(x) for x in vt.Bv]),
+                                              K * np.array([float(x) for x in vt.Bphi])])
+        vals[f"cw{v}"] = T.T @ np.array([float(x) for x in vt.cw])
+        if with_g:
+            vals[f"g{v}"] = T.T @ np.array([float(x) for x in vt.g])
+    if engine == "cvxpy":
+        return _build_cvxpy(vals, m, len(verts), with_g)
+    pr = _structure(m, len(verts), with_g)
+
+    def solve(a: float, deadline: Deadline | None):  # type: ignore[no-untyped-def]
+        sol = pr.solve({**vals, "alpha": np.array(a)}, deadline=deadline)
+        if sol.values is None:
+            return sol.status, None, None, None
+        return (sol.status, sol.objective, sol["Q"],
+                np.array([float(sol["beta0"]), float(sol["beta1"])]))
+    return solve
+
+
+def _build_cvxpy(vals: dict[str, np.ndarray], m: int, nverts: int, with_g: bool):  # type: ignore[no-untyped-def]
+    """The previous path: the same SDP in cvxpy (α a cvxpy Parameter)."""
+    import cvxpy as cp
+
+    margin = float(vals["margin"])
     alpha = cp.Parameter(nonneg=True)
     Q = cp.Variable((m, m), symmetric=True)
     beta = cp.Variable(2, nonneg=True)
     tw = cp.Variable(nonneg=True)
     cons = [Q >> margin * np.eye(m), cp.sum(beta) <= 1 - alpha - margin]
-    e0 = T.T @ e0
-    for vt in verts:
-        Ab = Ti @ np.array([[float(x) for x in row] for row in vt.Abar]) @ T
-        Bs = Ti @ np.column_stack([V_bar * np.array([float(x) for x in vt.Bv]),
-                                   K * np.array([float(x) for x in vt.Bphi])])
+    for v in range(nverts):
+        Ab, Bs = vals[f"A{v}"], vals[f"B{v}"]
         AQ = Ab @ Q
         L = cp.bmat([[alpha * Q, np.zeros((m, 2)), AQ.T],
                      [np.zeros((2, m)), cp.diag(beta), Bs.T],
                      [AQ, Bs, Q]])
         cons.append((L + L.T) / 2 >> margin * np.eye(2 * m + 2))
-        cw = T.T @ np.array([float(x) for x in vt.cw])
+        cw = vals[f"cw{v}"]
         cons.append(cw @ Q @ cw <= tw)
-        if pull is not None and vt.g:
-            g = T.T @ np.array([float(x) for x in vt.g])
-            cons.append(g @ Q @ g <= (_PULL_SHARE * pull) ** 2)
-    te = e0 @ Q @ e0
-    weight = 1.0 / sigma ** 2 if sigma else 1.0
-    prob = cp.Problem(cp.Minimize(weight * tw + te), cons)
-    return prob, alpha, Q, beta
+        if with_g:
+            g = vals[f"g{v}"]
+            cons.append(g @ Q @ g <= float(vals["g_cap"]))
+    e0 = vals["e0"]
+    prob = cp.Problem(cp.Minimize(float(vals["weight"]) * tw + e0 @ Q @ e0), cons)
+
+    def solve(a: float, deadline: Deadline | None):  # type: ignore[no-untyped-def]
+        alpha.value = a
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                prob.solve(solver=cp.CLARABEL, **budget.solver_options(deadline))
+        except cp.error.SolverError:
+            return LmiStatus.SOLVER_ERROR, None, None, None
+        st = LmiStatus.of_solver(prob.status)
+        if Q.value is None:
+            return st, None, None, None
+        return st, float(prob.value), Q.value, beta.value
+    return solve
 
 
 def _exact_check(verts: list[_Vertex], V_bar: Fraction, K: Fraction, alpha: Fraction, Q: Matrix,
                  beta: Sequence[Fraction]) -> bool:
-    """Q ≻ 0, β >= 0, α + Σβ <= 1 and every vertex LMI, exactly."""
+    """Q ≻ 0, β >= 0, α + Σβ <= 1 and every vertex LMI, exactly, built and decided in FLINT
+    (``fmpq_mat``); the same matrices as :func:`_exact_check_fraction`, the tests' oracle."""
     if any(b < 0 for b in beta) or alpha < 0 or alpha + sum(beta) > 1:
         return False
-    if not is_positive_definite(Q):
+    Qm = fmpq_matrix(Q)
+    if not is_positive_definite_fmpq(Qm):
+        return False
+    m = len(Q)
+    zero = fmpq(0)
+    a = fmpq(alpha.numerator, alpha.denominator)
+    q = [[Qm[i, j] for j in range(m)] for i in range(m)]
+    b0, b1 = (fmpq(b.numerator, b.denominator) for b in beta)
+    V, Kq = fmpq(V_bar.numerator, V_bar.denominator), fmpq(K.numerator, K.denominator)
+    for vt in verts:
+        AQm = fmpq_matrix(vt.Abar) * Qm
+        size = 2 * m + 2
+        N = [[zero] * size for _ in range(size)]
+        o = m + 2
+        for i in range(m):
+            for j in range(m):
+                N[i][j] = a * q[i][j]
+                N[o + i][o + j] = q[i][j]
+                N[o + i][j] = N[j][o + i] = AQm[i, j]
+        N[m][m], N[m + 1][m + 1] = b0, b1
+        for i in range(m):
+            bv = fmpq(vt.Bv[i].numerator, vt.Bv[i].denominator)
+            bp = fmpq(vt.Bphi[i].numerator, vt.Bphi[i].denominator)
+            N[o + i][m] = N[m][o + i] = V * bv
+            N[o + i][m + 1] = N[m + 1][o + i] = Kq * bp
+        if not is_positive_semidefinite_fmpq(fmpq_matrix(N)):
+            return False
+    return True
+
+
+def _exact_check_fraction(verts: list[_Vertex], V_bar: Fraction, K: Fraction, alpha: Fraction, Q: Matrix,
+                 beta: Sequence[Fraction]) -> bool:
+    """Q ≻ 0, β >= 0, α + Σβ <= 1 and every vertex LMI, exactly, in Fraction (the previous
+    re-check, kept as the oracle of :func:`_exact_check`)."""
+    if any(b < 0 for b in beta) or alpha < 0 or alpha + sum(beta) > 1:
+        return False
+    if not is_positive_definite(Q, backend="fraction"):
         return False
     m = len(Q)
     zero = Fraction(0)
     for vt in verts:
-        AQ = mat_mul(vt.Abar, Q)
+        AQ = mat_mul(vt.Abar, Q, backend="fraction")
         size = 2 * m + 2
         N = [[zero] * size for _ in range(size)]
         o = m + 2
@@ -280,7 +401,7 @@ def _exact_check(verts: list[_Vertex], V_bar: Fraction, K: Fraction, alpha: Frac
         for i in range(m):
             N[o + i][m] = N[m][o + i] = V_bar * vt.Bv[i]
             N[o + i][m + 1] = N[m + 1][o + i] = K * vt.Bphi[i]
-        if not is_positive_semidefinite(N):
+        if not is_positive_semidefinite(N, backend="fraction"):
             return False
     return True
 
@@ -323,7 +444,8 @@ def reduced_vertices(loop: LureLoop, thetas: list[list[Fraction]], *, integrator
 
 def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction,
                    cumsum: tuple[Fraction, Fraction], *, integrator: bool,
-                   tiny: bool = False, deadline: Deadline | None = None) -> ReachingResult:
+                   tiny: bool = False, deadline: Deadline | None = None,
+                   engine: Engine = "clarabel", alpha_search: AlphaSearch = "golden") -> ReachingResult:
     """The reaching certificate for the box whose exact vertices are ``thetas``.
 
     ``integrator``: every member has A_t(1) = 0 and ``thetas`` satisfy it
@@ -332,9 +454,10 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     SDP is posed at the vertices' centre only (the exact re-check still takes them all).
     ``deadline``: checked before every solve and exact re-check; once it has passed the
     result is not a certificate, with status :data:`slidecert.analysis.lmi.budget.STATUS`.
+    ``engine``, ``alpha_search``: as :func:`slidecert.analysis.lmi.box.solve_box`.
     """
-    import cvxpy as cp
-
+    _check_engine(engine, alpha_search)
+    V_bar = round_up_dyadic(V_bar, _V_BITS)  # a larger V̄ is still a bound: the one checked
     K, Phi = loop.K, loop.Phi
     mode = ReachingMode.INTEGRATOR if integrator else ReachingMode.STABLE
     split = reduced_vertices(loop, thetas, integrator=integrator, tiny=tiny)
@@ -376,42 +499,50 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     T = _balance(fverts, float(V_bar), float(K))
     Tq = [[Fraction(float(x)) for x in row] for row in T]
     stopped = ReachingResult(rechecked=False, solved=False, mode=mode, status=budget.STATUS)
-    for margin in _MARGINS:
-        if budget.expired(deadline):
-            return stopped
-        built = _build(fverts, float(V_bar), float(K), e0, None if pull is None else float(pull),
-                       float(sigma_min) or None, T, margin)
-        prob, alpha, Qv, beta = built
-        cands = []
-        for t in np.geomspace(0.6, 0.003, _ALPHA_STEPS):
+    try:
+        for margin in _MARGINS:
             if budget.expired(deadline):
                 return stopped
-            a = float(Fraction(1 - t * (1 - rho ** 2)).limit_denominator(10 ** 6))
-            alpha.value = a
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    prob.solve(solver=cp.CLARABEL, **budget.solver_options(deadline))
-            except cp.error.SolverError:
-                status = LmiStatus.SOLVER_ERROR
-                continue
-            if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and Qv.value is not None:
-                cands.append((float(prob.value), a, Qv.value, beta.value))
-            elif not cands:
-                status = LmiStatus.of_solver(prob.status)
-        cands.sort(key=lambda c: c[0])
-        for _, a, Qf, bf in cands[:_RECHECKS]:
-            if budget.expired(deadline):
-                return stopped
-            Qp = [[Fraction(float(x)) for x in row] for row in (Qf + Qf.T) / 2]
-            Q = mat_mul(mat_mul(Tq, Qp), [list(r) for r in zip(*Tq, strict=True)])
-            bet = [max(Fraction(float(b)), Fraction(0)) for b in bf]
-            if _exact_check(verts, V_bar, K, Fraction(a), Q, bet):
-                found = (Q, Fraction(a), (bet[0], bet[1]))
+            solve = _build(fverts, float(V_bar), float(K), e0, None if pull is None else float(pull),
+                           float(sigma_min) or None, T, margin, engine)
+            cands: list[tuple[float, float, np.ndarray, np.ndarray]] = []
+            statuses: list[LmiStatus] = []
+
+            def objective(t: float, solve=solve, cands=cands, statuses=statuses) -> float:  # type: ignore[no-untyped-def]
+                if budget.expired(deadline):
+                    raise _Stopped
+                a = float(Fraction(1 - t * (1 - rho ** 2)).limit_denominator(10 ** 6))
+                st, val, Qf, bf = solve(a, deadline)
+                if st in (LmiStatus.OPTIMAL, LmiStatus.OPTIMAL_INACCURATE) and Qf is not None \
+                        and val is not None:
+                    cands.append((float(val), a, Qf, bf))
+                    return float(val)
+                if not cands:
+                    statuses.append(st)
+                return math.inf
+
+            if alpha_search == "grid":
+                for t in np.geomspace(0.6, 0.003, _ALPHA_STEPS):
+                    objective(float(t))
+            else:
+                line_minimum(objective)
+            if statuses:
+                status = statuses[-1]
+            cands.sort(key=lambda c: c[0])
+            for _, a, Qf, bf in cands[:_RECHECKS]:
+                if budget.expired(deadline):
+                    return stopped
+                Qp = [[Fraction(float(x)) for x in row] for row in (Qf + Qf.T) / 2]
+                Q = mat_mul(mat_mul(Tq, Qp), [list(r) for r in zip(*Tq, strict=True)])
+                bet = [max(Fraction(float(b)), Fraction(0)) for b in bf]
+                if _exact_check(verts, V_bar, K, Fraction(a), Q, bet):
+                    found = (Q, Fraction(a), (bet[0], bet[1]))
+                    break
+                status = LmiStatus.RECHECK_FAILED
+            if found is not None:
                 break
-            status = LmiStatus.RECHECK_FAILED
-        if found is not None:
-            break
+    except _Stopped:
+        return stopped
     if found is None:
         if budget.expired(deadline):  # the solver stopped at the deadline ("user_limit")
             return stopped
