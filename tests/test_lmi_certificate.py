@@ -297,15 +297,20 @@ def test_non_optimal_box_sdp_is_never_certified(monkeypatch: pytest.MonkeyPatch,
     """(63) under (24) is certified (control, test_paper_plants_verdicts); when every SDP is
     solved for real but reported as ``status``, the same plant is inconclusive.  (An
     almost-optimal status does hand its solution to the exact re-check, which decides:
-    test_failed_exact_recheck_of_a_box_is_never_certified.)"""
+    test_failed_exact_recheck_of_a_box_is_never_certified.)  The SDPs are posed on the
+    direct Clarabel layer (analysis/lmi/sdp.py): its solve is the one patched."""
+    import dataclasses
+
+    from slidecert.analysis.lmi.sdp import Sdp
+    from slidecert.vocabulary.statuses import LmiStatus
+
     assert _set(certs["ptc"], "parameter (63)").verdict is Verdict.CERTIFIED
+    real = Sdp.solve
 
     def solve(self, *args, **kwargs):  # type: ignore[no-untyped-def]
-        out = _REAL_SOLVE(self, *args, **kwargs)
-        self._status = status
-        return out
+        return dataclasses.replace(real(self, *args, **kwargs), status=LmiStatus(status))
 
-    monkeypatch.setattr(cp.Problem, "solve", solve)
+    monkeypatch.setattr(Sdp, "solve", solve)
     cert = certify_lmi(loads(PLANT_63), controller="ptc")
     (res,) = cert.sets
     assert res.verdict is Verdict.INCONCLUSIVE

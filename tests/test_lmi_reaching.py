@@ -196,3 +196,40 @@ def test_hypothesis_servos_certified_bounds_hold_in_simulation(gain: float, tau:
         assert float(np.max(np.abs(trace.s))) <= float(res.s_ultimate)
     elif res.verdict is Verdict.REFUTED:
         assert trace.diverged
+
+
+def test_reaching_engines_same_optimum_and_flint_recheck_equals_fraction() -> None:
+    """The reaching SDP on the direct Clarabel layer and on cvxpy: the same optimum at the
+    same α; the FLINT re-check agrees with the Fraction one (the oracle) on the solution
+    and on broken variants (smaller α, larger β, larger V̄), which both reject."""
+    from slidecert.analysis.lmi.reaching import _balance, _build, _exact_check_fraction
+
+    spec = _spec({"K735": FAR_OUT["K735"]})
+    loop, thetas, V, cs = _inputs(spec, *FAR_OUT["K735"])
+    res = solve_reaching(loop, thetas, V, cs, integrator=True, tiny=True)
+    assert res.rechecked
+    assert res.Q is not None
+    assert res.alpha is not None
+    assert res.beta is not None
+    split = reduced_vertices(loop, thetas, integrator=True, tiny=True)
+    assert not isinstance(split, LmiStatus)
+    sp, verts, fverts = split
+    T = _balance(fverts, float(V), float(loop.K))
+    e0 = np.array([float(x) for x in sp.E[0]])
+    a = float(res.alpha)
+    optima = []
+    for engine in ("clarabel", "cvxpy"):
+        solve = _build(fverts, float(V), float(loop.K), e0, float(res.pull) if res.pull else None,
+                       None, T, engine=engine)  # type: ignore[arg-type]
+        st_, val, _, _ = solve(a, None)
+        assert st_ in (LmiStatus.OPTIMAL, LmiStatus.OPTIMAL_INACCURATE)
+        optima.append(val)
+    np.testing.assert_allclose(optima[0], optima[1], rtol=1e-4)  # one solver, two layers
+    args = (verts, V, loop.K, res.alpha, res.Q, res.beta)
+    assert _exact_check(*args)
+    assert _exact_check_fraction(*args)
+    for broken in [(verts, V, loop.K, res.alpha / 2, res.Q, res.beta),
+                   (verts, V, loop.K, res.alpha, res.Q, (res.beta[0], res.beta[1] + 1)),
+                   (verts, 10 * V, loop.K, res.alpha, res.Q, res.beta)]:
+        assert not _exact_check(*broken)
+        assert not _exact_check_fraction(*broken)
