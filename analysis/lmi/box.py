@@ -160,7 +160,7 @@ def _data(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction, T: np.n
 _ONE = np.ones((1, 1))
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=8)
 def _structure(nx: int, robust: bool, nverts: int) -> Sdp:
     """The SDP of :func:`_build` for a box shape (order, law, number of vertices): the same
     LMIs, posed once on :class:`~slidecert.analysis.lmi.sdp.Sdp`; the numbers are parameters."""

@@ -241,7 +241,7 @@ def _balance(verts: list[_Vertex], V_bar: float, K: float) -> np.ndarray:
         return np.eye(len(X))
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=8)
 def _structure(m: int, nverts: int, with_g: bool) -> Sdp:
     """The SDP of :func:`_build` for a shape (order m, vertices, whether g is bounded)."""
     pr = Sdp()

@@ -87,6 +87,9 @@ class Param:
     shape: tuple[int, ...]
 
 
+_CACHE = 16
+"""Basis tensors kept per LMI (one per term and value of its matrices)."""
+
 Coef = np.ndarray | Param | None
 """A term's L or R: a constant matrix, a parameter, or None (the identity)."""
 
@@ -138,6 +141,7 @@ class Lmi:
     sense: str
     margin: float | Param
     terms: list[_Term] = field(default_factory=list)
+    _cache: dict[tuple, np.ndarray] = field(default_factory=dict, repr=False)  # type: ignore[type-arg]
 
     @property
     def order(self) -> int:
@@ -162,12 +166,25 @@ class Lmi:
         self.terms.append(_Term(i, j, None, M, None, scale, times))
         return self
 
+    def _basis(self, k: int, t: _Term, values: Mapping[str, np.ndarray], p: int, q: int) -> np.ndarray:
+        """:func:`_basis_tensor` of term ``k``, kept while its L and R keep their values (a
+        re-solve at a new α refills only the scales); at most :data:`_CACHE` entries."""
+        assert t.var is not None
+        key = (k, *(values[c.name].tobytes() for c in (t.left, t.right) if isinstance(c, Param)))
+        hit = self._cache.get(key)
+        if hit is None:
+            if len(self._cache) >= _CACHE:
+                self._cache.clear()
+            hit = _basis_tensor(t.var, _resolve(t.left, values), _resolve(t.right, values), p, q)
+            self._cache[key] = hit
+        return hit
+
     def _fill(self, nvar: int, values: Mapping[str, np.ndarray]) -> np.ndarray:
         """F as a tensor (1 + nvar, order, order): the constant, then one matrix per unknown."""
         m = self.order
         starts = np.concatenate([[0], np.cumsum(self.sizes)]).astype(int)
         F = np.zeros((1 + nvar, m, m))
-        for t in self.terms:
+        for k, t in enumerate(self.terms):
             p, q = self.sizes[t.i], self.sizes[t.j]
             c = _scale(t.scale, t.times, values)
             if c == 0:
@@ -178,8 +195,7 @@ class Lmi:
                 block = c * np.asarray(M, dtype=float).reshape(1, p, q)
                 cols = slice(0, 1)
             else:
-                block = c * _basis_tensor(t.var, _resolve(t.left, values),
-                                          _resolve(t.right, values), p, q)
+                block = c * self._basis(k, t, values, p, q)
                 cols = slice(1 + t.var.offset, 1 + t.var.offset + t.var.size)
             if t.i == t.j:
                 F[cols, r0:r0 + p, c0:c0 + q] += (block + block.transpose(0, 2, 1)) / 2
