@@ -1,16 +1,17 @@
 """The line search on the decay rate α of the invariant-ellipsoid LMIs: few solves.
 
 For a fixed α the vertex LMIs of :mod:`slidecert.analysis.lmi.box` and
-:mod:`slidecert.analysis.lmi.reaching` are an SDP; the optimal bound f(α) is, on every box
-of the example (``bench/bench_lmi_scaling.py``), finite on one interval of α and unimodal
-there (Boyd et al. 1994, Sec. 6.1.3: the S-procedure multiplier α makes the problem
-quasi-convex along α only in this empirical sense, so nothing below relies on it for
-soundness: every candidate is re-checked exactly, and a wrong guess costs tightness,
-never correctness).  α is searched as u = log t, α = 1 - t (1 - ρ²): three starting
-points, an expansion towards the lower side until the minimum is bracketed, then
-successive parabolic interpolation (golden-section steps where a parabola is not
-defined), within a budget of solves.  When every starting point is infeasible, the
-points of the previous 9-step grid are tried, in turn, until one is feasible.
+:mod:`slidecert.analysis.lmi.reaching` are an SDP, with optimal bound f(α).  On 25-point
+profiles of twelve boxes of the example (its explicit plants under both laws, nine family
+boxes under (24); notes/sdp.md) f was finite on one interval of α and unimodal there.
+That is an observation, not a theorem (Boyd et al. 1994, Sec. 6.1.3, also search α by a
+line search), so soundness never rests on it: every candidate is re-checked exactly, and
+a wrong guess costs tightness, never correctness.  α is searched as u = log t,
+α = 1 - t (1 - ρ²): three starting points, an expansion beyond the best end point until
+the minimum is bracketed, then successive parabolic interpolation (golden-section steps
+where a parabola is not defined), within a budget of solves.  When every starting point
+is infeasible, the points of the previous 9-step grid are tried, in turn, until one is
+feasible.
 """
 
 from __future__ import annotations
