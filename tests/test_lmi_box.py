@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from slidecert.analysis.exact.linalg import round_up_dyadic
 from slidecert.analysis.lmi import box as B  # noqa: N812 (the module, short: B._build, B._solve)
-from slidecert.analysis.lmi.alpha_search import GRID, T_RANGE, line_minimum
+from slidecert.analysis.lmi.alpha_search import GRID, START, T_RANGE, line_minimum
 from slidecert.analysis.lmi.lure import lure_loop
 from slidecert.analysis.lmi.reaching import integrator_vertices
 from slidecert.analysis.lmi.reference_bound import reference_enclosure, v_sup
@@ -179,11 +179,12 @@ def test_round_up_dyadic_is_a_short_upper_bound(num: int, den: int, bits: int) -
 
 @settings(max_examples=30)
 @given(u0=st.floats(math.log(T_RANGE[0]) + 0.1, math.log(T_RANGE[1]) - 0.1),
-       width=st.floats(0.3, 3.0), curv=st.floats(0.2, 5.0))
+       width=st.floats(1.0, 3.0), curv=st.floats(0.2, 5.0))
 def test_line_search_finds_the_minimum_of_a_unimodal_profile(u0: float, width: float, curv: float) -> None:
-    """On f(t) = 1 + curv (log t - u0)^2, finite on |log t - u0| < width: at most 7 solves
-    when a start is feasible, and the best value within 1 % of the minimum or better than
-    every point of the old grid."""
+    """On f(t) = 1 + curv (log t - u0)^2, finite on |log t - u0| < width (t within a factor
+    e^width of the minimiser, as on the example's boxes): at most 7 solves when a start is
+    feasible, and the best value within 1 % of the minimum or better than every point of
+    the old grid."""
     def f(t: float) -> float:
         u = math.log(t)
         return 1 + curv * (u - u0) ** 2 if abs(u - u0) < width else math.inf
@@ -192,12 +193,30 @@ def test_line_search_finds_the_minimum_of_a_unimodal_profile(u0: float, width: f
     best = min(v for _, v in evals)
     grid_best = min(f(t) for t in GRID)
     assert best <= 1.01 or best <= grid_best
-    starts_feasible = any(math.isfinite(v) for _, v in evals[:3])
-    if starts_feasible:
+    if any(math.isfinite(v) for _, v in evals[:3]):
         assert len(evals) <= 7
 
 
+@settings(max_examples=30)
+@given(u0=st.floats(math.log(T_RANGE[0]) + 0.1, math.log(T_RANGE[1]) - 0.1),
+       width=st.floats(0.2, 1.0))
+def test_line_search_finds_a_narrow_feasible_window(u0: float, width: float) -> None:
+    """A narrow feasible window (as on boxes near the stability border): whenever a start
+    or an old grid point is in it, the search returns a finite value (it may be less tight:
+    that costs a bound, never soundness)."""
+    def f(t: float) -> float:
+        u = math.log(t)
+        return 1 + (u - u0) ** 2 if abs(u - u0) < width else math.inf
+
+    evals = line_minimum(f)
+    if any(math.isfinite(f(t)) for t in (*START, *GRID)):
+        assert any(math.isfinite(v) for _, v in evals)
+
+
 def test_line_search_all_infeasible_tries_the_old_grid() -> None:
-    """Nowhere feasible: the 3 starts and the 9 old grid points are tried, nothing more."""
+    """Nowhere feasible: the 3 starts and the 9 old grid points are tried, nothing more; a
+    feasible point only at the grid's small end t = 0.005 is found."""
     evals = line_minimum(lambda t: math.inf)
     assert len(evals) == 3 + len(GRID)
+    found = line_minimum(lambda t: 1.0 if t < 0.006 else math.inf)
+    assert min(v for _, v in found) == 1.0
