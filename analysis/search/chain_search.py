@@ -31,7 +31,7 @@ S. H. Cho, (2), (21)-(22), Propositions 2-3, (36)-(58), (63)-(64), (A.15).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,6 +48,7 @@ from slidecert.analysis.search.boundary_layer import (
 )
 from slidecert.analysis.search.coverage import Coverage, coverage_of_run
 from slidecert.analysis.search.mu0_search import Mu0Optimum, SigmaPoint, maximise_mu0
+from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 from slidecert.vocabulary.statuses import MuSource, Origin
 from slidecert.vocabulary.verdicts import Verdict
 
@@ -108,16 +109,37 @@ SWEEP_FROM, SWEEP_STRIDE = 0.5, 5
 (m(k) grows with σ, so μ_needed falls; small σ is never the favourable end)."""
 
 
+COVERAGE_TASK = "search: coverage of the plants"
+SWEEP_TASK = "search: coverage at best sigma"
+"""The progress tasks of :func:`search` after the K_p frontier (one item per coverage LP)."""
+
+
+def _tell(progress: ProgressCallback | None, task: str, done: int, total: int,
+          best: str | None = None) -> None:
+    if progress is not None:
+        progress(ProgressEvent(task=task, done=done, total=total, best=best,
+                               finished=done == total))
+
+
+def _covered_words(cover: Sequence[Coverage]) -> str:
+    return f"{sum(c.covered is True for c in cover)} of {len(cover)} covered"
+
+
 def _best_sigma_coverage(spec: Spec, run: Run, sweep: Sequence[SigmaPoint],
-                         at_best: Coverage) -> Coverage:
+                         at_best: Coverage, step: Callable[[], None] = lambda: None) -> Coverage:
     """Coverage at the σ of the frontier that minimises μ_needed(σ)/μ0(σ) for this run.
 
     m(k) and hence μ_needed depend on σ, and so does μ0; the verdict at the best σ is
-    the most favourable the chain can give this plant (on the sampled σ).
+    the most favourable the chain can give this plant (on the sampled σ).  ``step`` is
+    called after each LP.
     """
     name, u, y, eta_0, div = run
-    rows = [coverage_of_run(name, spec.plant, u, y, eta_0, p.sigma, p.mu0, diverged=div)
-            for p in sweep if p.mu0 > 0]
+    rows = []
+    for p in sweep:
+        if p.mu0 > 0:
+            rows.append(coverage_of_run(name, spec.plant, u, y, eta_0, p.sigma, p.mu0,
+                                        diverged=div))
+            step()
     finite = [c for c in (*rows, at_best) if c.factor is not None]
     if not finite:
         return at_best
@@ -127,14 +149,17 @@ def _best_sigma_coverage(spec: Spec, run: Run, sweep: Sequence[SigmaPoint],
 def search(spec: Spec, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Sequence[Run], time_limit: float | None = None) -> SearchResult:
+           runs: Sequence[Run], time_limit: float | None = None,
+           progress: ProgressCallback | None = None) -> SearchResult:
     """Run the design search on a spec (see the module docstring).
 
     ``runs`` are the closed-loop runs of the true plants for the coverage LP, one per
     plant of ``spec.plants`` (:func:`slidecert.api.search` supplies them from the
     simulator, which sits above ``analysis`` in the import order).  ``time_limit`` (s)
     bounds the wall time: past it :class:`~slidecert.limits.TimeLimitReached` says what
-    was computed.
+    was computed.  ``progress`` is called after each point of the K_p frontier
+    (:data:`~.mu0_search.FRONTIER_TASK`) and each coverage LP (:data:`COVERAGE_TASK`,
+    :data:`SWEEP_TASK`).
     """
     from slidecert.analysis.chain.certificate import NU2_FORMS
     from slidecert.errors import SpecError
@@ -147,7 +172,8 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
     forms = tuple(dict.fromkeys((nu_2_form, *forms)))
     D1 = spec.design.D1
     unc = spec.uncertainty
-    res = maximise_mu0(spec.plant, D1, unc, forms=forms, methods=methods, deadline=deadline)
+    res = maximise_mu0(spec.plant, D1, unc, forms=forms, methods=methods, deadline=deadline,
+                       progress=progress)
     best = next(o for o in res.optima if o.nu_2_form == nu_2_form)
     notes: list[str] = [f"best uses nu_2 {best.nu_2_ref} ({nu_2_form})"]
     notes += [f"{o.nu_2_form}: {b}" for o in res.optima for b in o.at_bound]
@@ -170,14 +196,26 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
     mu0_f = float(best.mu0)
     deadline.check("search: the mu0 optimum is computed, the coverage of the true plants is not")
     run_list = tuple(runs)
-    cover = tuple(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
-                                  diverged=div)
-                  for name, u, y, eta_0, div in run_list)
+    covered: list[Coverage] = []
+    for name, u, y, eta_0, div in run_list:
+        covered.append(coverage_of_run(name, spec.plant, u, y, eta_0, float(best.sigma), mu0_f,
+                                       diverged=div))
+        _tell(progress, COVERAGE_TASK, len(covered), len(run_list), _covered_words(covered))
+    cover = tuple(covered)
     deadline.check("search: the mu0 optimum and the coverage at its sigma are computed, the "
                    "coverage at each plant's best sigma is not")
     sweep = [p for p in res.mu0_frontier
              if p.nu_2_form == nu_2_form and p.sigma >= SWEEP_FROM][::SWEEP_STRIDE]
-    cover_best = tuple(c if c.covered is not False else _best_sigma_coverage(spec, r, sweep, c)
+    lps = sum(c.covered is False for c in cover) * sum(p.mu0 > 0 for p in sweep)
+    solved = 0
+
+    def step() -> None:
+        nonlocal solved
+        solved += 1
+        _tell(progress, SWEEP_TASK, solved, lps)
+
+    cover_best = tuple(c if c.covered is not False
+                       else _best_sigma_coverage(spec, r, sweep, c, step)
                        for c, r in zip(cover, run_list, strict=True))
     if best.status is not Verdict.CERTIFIED:
         status = Verdict.INCONCLUSIVE

@@ -42,6 +42,7 @@ from slidecert.analysis.model.diophantine import norm, solve_diophantine
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.search.lmi_exponential import FrontierPoint, frontier_point, prop3_filters
 from slidecert.errors import SolverFailure
+from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 from slidecert.vocabulary.verdicts import Verdict
 
 __all__ = ["Mu0Optimum", "Mu0Search", "SigmaPoint", "maximise_mu0", "nu_2_of_sigma",
@@ -52,6 +53,9 @@ SIGMA_RANGE = (Fraction(1, 1000), Fraction(999, 1000))
 
 GAP_RANGE = (1e-6, 0.95)
 """σ_p = r + t (1 - r), r the largest pole modulus, t in this range (log grid)."""
+
+FRONTIER_TASK = "search: K_p frontier"
+"""The progress task of :func:`maximise_mu0`: one item per point σ_p -> K_p computed."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -137,16 +141,40 @@ def _golden(f: Callable[[float], float], lo: float, hi: float, iters: int) -> fl
 def maximise_mu0(plant: Plant, D1: Poly, unc: Uncertainty, *, forms: tuple[str, ...] = ("derived",
                  "printed"), methods: tuple[str, ...] = ("lmi", "exponential"),
                  grid: int = 16, sigma_grid: int = 400, refine: int = 16,
-                 deadline: Any = None) -> Mu0Search:
+                 deadline: Any = None, progress: ProgressCallback | None = None) -> Mu0Search:
     """Maximise μ0 = d0_max/ν2 over σ and the certified frontier σ_p -> K_p (see module).
 
     ``deadline`` (a :class:`slidecert.limits.Deadline`) is checked before each new point
-    of the frontier; past it :class:`~slidecert.limits.TimeLimitReached` is raised."""
+    of the frontier; past it :class:`~slidecert.limits.TimeLimitReached` is raised.
+    ``progress`` is called after each new point (task :data:`FRONTIER_TASK`): ``total`` is
+    the points computed plus those the current stage still plans (the grid, then the
+    golden-section refinement of each ν2 form), ``best`` the largest μ0 of the first form
+    so far on the σ grid (a ranking value; the optimum is polished and exact)."""
     rho_1, rho_2 = rho_values(plant, D1, unc)
     r = max(max_pole_modulus(den) for _, _, den in prop3_filters(plant.A, plant.B, D1))
     cache: dict[float, FrontierPoint] = {}
+    s_lo, s_hi = float(SIGMA_RANGE[0]), float(SIGMA_RANGE[1])
+    sigmas = np.linspace(s_lo, s_hi, sigma_grid)
+    planned = grid
+    optima: list[Mu0Optimum] = []
+    best_seen = -math.inf
+    f_first = (_mu0_function(nu_2_of_sigma(plant, rho_1, rho_2, forms[0]))
+               if progress is not None and forms else None)
+
+    def tell(finished: bool = False) -> None:
+        if progress is None:
+            return
+        if finished and optima and optima[0].status is Verdict.CERTIFIED:
+            best_words: float | None = float(optima[0].mu0)  # the exact optimum
+        else:
+            best_words = best_seen if math.isfinite(best_seen) else None
+        best = None if best_words is None else f"mu0 {best_words:.4g}"
+        progress(ProgressEvent(task=FRONTIER_TASK, done=len(cache),
+                               total=len(cache) if finished else max(planned, len(cache)),
+                               best=best, finished=finished))
 
     def point(t: float) -> FrontierPoint | None:
+        nonlocal best_seen
         if t not in cache:
             if deadline is not None:
                 deadline.check(f"search: {len(cache)} points of the K_p frontier computed, "
@@ -156,6 +184,14 @@ def maximise_mu0(plant: Plant, D1: Poly, unc: Uncertainty, *, forms: tuple[str, 
                 cache[t] = frontier_point(plant.A, plant.B, D1, sp_val, methods=methods)
             except ValueError:  # rounding put σ_p on or below a pole modulus
                 return None
+            fp = cache[t]
+            if f_first is not None and fp.K_p is not None:
+                vals = np.broadcast_to(f_first(sigmas, float(fp.sigma_p), float(fp.K_p)),
+                                       sigmas.shape)
+                vals = vals[np.isfinite(vals)]
+                if vals.size:
+                    best_seen = max(best_seen, float(np.max(vals)))
+            tell()
         return cache[t]
 
     ts = np.geomspace(*GAP_RANGE, grid)
@@ -163,9 +199,6 @@ def maximise_mu0(plant: Plant, D1: Poly, unc: Uncertainty, *, forms: tuple[str, 
         point(float(t))
     if not cache:  # pragma: no cover - every grid point rounded onto a pole modulus
         raise SolverFailure("K_p frontier", "empty", f"no sigma_p above the pole modulus {r:.9g}")
-    s_lo, s_hi = float(SIGMA_RANGE[0]), float(SIGMA_RANGE[1])
-    sigmas = np.linspace(s_lo, s_hi, sigma_grid)
-    optima: list[Mu0Optimum] = []
     frontier: list[SigmaPoint] = []
     for form in forms:
         nu2 = nu_2_of_sigma(plant, rho_1, rho_2, form)
@@ -194,6 +227,7 @@ def maximise_mu0(plant: Plant, D1: Poly, unc: Uncertainty, *, forms: tuple[str, 
         j = max(range(len(keys)), key=lambda i: objective(math.log(keys[i])))
         cands = [keys[j]]
         if 0 < j < len(keys) - 1:  # interior: refine (unimodal); at an end: a supremum there
+            planned = len(cache) + refine + 2  # golden section: refine + 2 evaluations
             t_star = math.exp(_golden(objective, math.log(keys[j - 1]), math.log(keys[j + 1]),
                                       refine))
             if point(t_star) is not None:
@@ -209,6 +243,7 @@ def maximise_mu0(plant: Plant, D1: Poly, unc: Uncertainty, *, forms: tuple[str, 
                 v, p = max(vals, key=lambda x: x[0])
                 frontier.append(SigmaPoint(nu_2_form=form, sigma=float(s), mu0=v,
                                            sigma_p=float(p.sigma_p), K_p=float(p.K_p or 0)))
+    tell(finished=True)
     kp = tuple(cache[t] for t in sorted(cache))
     return Mu0Search(optima=tuple(optima), kp_frontier=kp, mu0_frontier=tuple(frontier),
                      pole_modulus=r, rho_1=rho_1, rho_2=rho_2)
