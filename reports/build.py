@@ -11,12 +11,16 @@ from __future__ import annotations
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .compile import DEFAULT_TIMEOUT, CompiledReport, LatexError, compile_report, find_tex
 from .context import build_context
 from .environment import make_environment
 from .inputs import ReportInputs, gather
+from .stages import LATEX_TASK, Stage
+
+if TYPE_CHECKING:
+    from slidecert.vocabulary.progress import ProgressCallback
 
 __all__ = ["ReportResult", "build_report", "render"]
 
@@ -41,8 +45,13 @@ def render(inputs: ReportInputs, *, math_statements: bool = True) -> str:
 
 def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIMEOUT,
                  with_simulation: bool = True, with_search: bool = True,
-                 with_audit: bool = True, with_lmi: bool = True) -> ReportResult:
+                 with_audit: bool = True, with_lmi: bool = True,
+                 progress: ProgressCallback | None = None) -> ReportResult:
     """Render and compile the report of ``spec`` into ``outdir``.
+
+    ``progress`` is called after each item of the report's stages
+    (:mod:`slidecert.reports.stages`; the last, :data:`~.stages.LATEX_TASK`, is rendering
+    and compiling) and goes on to the components (:func:`~.inputs.gather`).
 
     Raises
     ------
@@ -55,10 +64,13 @@ def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIME
     out = Path(outdir)
     with tempfile.TemporaryDirectory(prefix="slidecert-fig-") as tmp:
         inputs = gather(spec, Path(tmp), with_simulation=with_simulation,
-                        with_search=with_search, with_audit=with_audit, with_lmi=with_lmi)
+                        with_search=with_search, with_audit=with_audit, with_lmi=with_lmi,
+                        progress=progress)
+        latex = Stage(progress, LATEX_TASK, 2)
+        tex = render(inputs)
+        latex.step()
         try:
-            done: CompiledReport = compile_report(render(inputs), inputs.figures, out,
-                                                  timeout=timeout)
+            done: CompiledReport = compile_report(tex, inputs.figures, out, timeout=timeout)
         except LatexError:
             if not inputs.audit.ok:
                 raise
@@ -66,6 +78,7 @@ def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIME
             # show them all as escaped source rather than give no report
             done = compile_report(render(inputs, math_statements=False), inputs.figures, out,
                                   timeout=timeout)
+        latex.step()
     missing = tuple(p.name for p in (inputs.certificate, inputs.audit, inputs.simulation,
                                      inputs.search, inputs.lmi) if not p.ok)
     return ReportResult(pdf=done.pdf, tex=done.tex, figures=done.figures, seconds=done.seconds,

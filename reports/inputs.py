@@ -36,6 +36,9 @@ from slidecert.sim.figures import make_figures
 from slidecert.spec import Spec
 from slidecert.version import __version__
 from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.progress import ProgressCallback
+
+from .stages import CERTIFICATES_TASK, SEARCH_TASK, SIMULATIONS_TASK, Stage
 
 __all__ = ["DEPENDENCIES", "LMI_LAWS", "NOT_AVAILABLE", "Part", "ReportInputs", "gather",
            "versions"]
@@ -117,20 +120,30 @@ def _simulation(spec: Spec, certificate: Part[Certificate]) -> Part[SimulationRe
     return Part(name="simulation", result=simulate(spec, certificate=certificate.result))
 
 
-def _search(spec: Spec, simulation: Part[SimulationResult]) -> Part[SearchResult]:
+def _search(spec: Spec, simulation: Part[SimulationResult],
+            progress: ProgressCallback | None = None) -> Part[SearchResult]:
     # the coverage LP runs on the simulation's runs of (28) (the same runs: simulate's
     # defaults are those of coverage_runs), so law (28) is simulated once
-    return Part(name="search", result=search(spec, runs=coverage_runs(spec, simulation.result)))
+    return Part(name="search", result=search(spec, runs=coverage_runs(spec, simulation.result),
+                                             progress=progress))
 
 
-def _lmi(spec: Spec) -> Part[tuple[LmiCertificate, ...]]:
+def _lmi(spec: Spec, progress: ProgressCallback | None = None,
+         stage: Stage | None = None) -> Part[tuple[LmiCertificate, ...]]:
     """``certify_lmi`` once per law; ``result`` is the tuple of LmiCertificates in the order
-    of :data:`LMI_LAWS` (each carries its ``controller``)."""
+    of :data:`LMI_LAWS` (each carries its ``controller``).  ``progress`` goes to the branch
+    and bound, ``stage`` steps after each law."""
+    # the keyword only with a callback: without one, the call is the one made before progress
+    extra: dict[str, ProgressCallback] = {} if progress is None else {"progress": progress}
+    certs: list[LmiCertificate] = []
     try:
-        certs = tuple(certify_lmi(spec, controller=law) for law in LMI_LAWS)
+        for law in LMI_LAWS:
+            certs.append(certify_lmi(spec, controller=law, **extra))
+            if stage is not None:
+                stage.step()
     except SpecError as exc:  # the spec lacks what the method needs (as for Figures 5-8)
         return Part(name="lmi", missing=f"the LMI certificate does not apply to this spec: {exc}")
-    return Part(name="lmi", result=certs)
+    return Part(name="lmi", result=tuple(certs))
 
 
 def _sim_figures(spec: Spec, simulation: Part[SimulationResult],
@@ -147,28 +160,46 @@ def _sim_figures(spec: Spec, simulation: Part[SimulationResult],
 
 def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
            with_search: bool = True, with_audit: bool = True,
-           with_lmi: bool = True) -> ReportInputs:
-    """Run each component once on ``spec``; figures are written into ``figdir``."""
+           with_lmi: bool = True, progress: ProgressCallback | None = None) -> ReportInputs:
+    """Run each component once on ``spec``; figures are written into ``figdir``.
+
+    ``progress`` is called after each item of the stages :data:`CERTIFICATES_TASK` (the
+    chain, the audit, the LMI certificate of each law), :data:`SIMULATIONS_TASK` (the runs,
+    Figures 5-8) and :data:`SEARCH_TASK` (the search, its figures), and goes on to the LMI
+    branch and bound and the search.  The components run in that order; none depends on
+    the order but the simulation on the chain's certificate and the search on the runs."""
     from .compile import tex_version
     from .figures import search_figures
 
     figdir.mkdir(parents=True, exist_ok=True)
+    certificates = Stage(progress, CERTIFICATES_TASK,
+                         1 + with_audit + (len(LMI_LAWS) if with_lmi else 0))
     cert = _certificate(spec)
+    certificates.step()
     audit: Part[AuditResult] = (_audit(spec) if with_audit
                                 else Part(name="audit", missing="audit skipped (--no-audit)"))
+    if with_audit:
+        certificates.step()
+    lmi: Part[tuple[LmiCertificate, ...]] = (
+        _lmi(spec, progress, certificates) if with_lmi
+        else Part(name="lmi", missing="LMI certificate skipped (--no-lmi)"))
+    simulations = Stage(progress, SIMULATIONS_TASK, 2 if with_simulation else 0)
     sim: Part[SimulationResult] = (
         _simulation(spec, cert) if with_simulation
         else Part(name="simulation", missing="simulation skipped (--no-simulation)"))
-    search: Part[SearchResult] = (
-        _search(spec, sim) if with_search
-        else Part(name="search", missing="design search skipped (--no-search)"))
-    lmi: Part[tuple[LmiCertificate, ...]] = (
-        _lmi(spec) if with_lmi else Part(name="lmi", missing="LMI certificate skipped (--no-lmi)"))
+    simulations.step()
     figures, figures_missing = _sim_figures(spec, sim, figdir)
+    simulations.step()
+    searching = Stage(progress, SEARCH_TASK, 2 if with_search else 0)
+    search: Part[SearchResult] = (
+        _search(spec, sim, progress) if with_search
+        else Part(name="search", missing="design search skipped (--no-search)"))
+    searching.step()
     if search.result is not None:
         operating = ((float(cert.result.sigma), float(cert.result.mu0))
                      if cert.result is not None else None)
         figures.update(search_figures(search.result, figdir, operating=operating))
+    searching.step()
     return ReportInputs(spec=spec, certificate=cert, audit=audit, simulation=sim, search=search,
                         lmi=lmi, figures=figures, figures_missing=figures_missing, versions=versions(),
                         tex=tex_version())
