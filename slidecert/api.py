@@ -3,20 +3,33 @@
 from __future__ import annotations
 
 import importlib.util
+import os
 from collections.abc import Sequence
 from fractions import Fraction
-from typing import TYPE_CHECKING, Literal, overload
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 
 if TYPE_CHECKING:
     from slidecert.analysis.chain.certificate import Certificate
     from slidecert.analysis.lmi.certificate import LmiCertificate
     from slidecert.analysis.search.chain_search import Run, SearchResult
+    from slidecert.reports import ReportResult
     from slidecert.sim import SimulationResult
     from slidecert.spec import Spec
 
-__all__ = ["certify", "search", "true_plant_runs"]
+__all__ = ["certify", "report", "search", "simulate", "true_plant_runs"]
+
+RUNS_TASK = "search: runs of the true plants"
+"""The progress task of :func:`search` before the analysis: the coverage runs, one item."""
+
+
+def _progress_keyword(progress: ProgressCallback | None) -> dict[str, Any]:
+    """``{"progress": progress}``, or nothing when there is no callback: a call without one
+    (the API's default; every run whose stderr is not a terminal) is then exactly the call
+    made before progress existed."""
+    return {} if progress is None else {"progress": progress}
 
 
 def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
@@ -29,27 +42,31 @@ def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
 def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
-            time_limit: float | None = None) -> Certificate: ...
+            time_limit: float | None = None,
+            progress: ProgressCallback | None = None) -> Certificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: Literal["lmi"], nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
-            time_limit: float | None = None) -> LmiCertificate: ...
+            time_limit: float | None = None,
+            progress: ProgressCallback | None = None) -> LmiCertificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
-            time_limit: float | None = None) -> Certificate | LmiCertificate: ...
+            time_limit: float | None = None,
+            progress: ProgressCallback | None = None) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
-            time_limit: float | None = None) -> Certificate | LmiCertificate:
+            time_limit: float | None = None,
+            progress: ProgressCallback | None = None) -> Certificate | LmiCertificate:
     """The certificate of ``spec``; with the audit, the verdicts of the claims it rests on.
 
     Parameters
@@ -79,13 +96,18 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         :data:`slidecert.analysis.lmi.budget.TIME_LIMIT`, 1200 s); when it runs out the
         result is ``inconclusive`` with the boxes decided so far and ``time_limit_reached``.
         A bad value raises SpecError.
+    progress
+        For ``method="lmi"``: called with a
+        :class:`~slidecert.vocabulary.progress.ProgressEvent` after each box of the
+        branch and bound (what :mod:`slidecert.progress` shows on a terminal).
     """
     if method == "lmi":
         from slidecert.analysis.lmi.certificate import MAX_BOXES, TIME_LIMIT, certify_lmi
 
         return certify_lmi(spec, controller=controller,
                            max_boxes=MAX_BOXES if max_boxes is None else max_boxes,
-                           time_limit=TIME_LIMIT if time_limit is None else time_limit)
+                           time_limit=TIME_LIMIT if time_limit is None else time_limit,
+                           **_progress_keyword(progress))
     from slidecert.analysis.chain.certificate import certify as _certify
 
     cert = _certify(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
@@ -122,7 +144,8 @@ def true_plant_runs(spec: Spec, simulation: SimulationResult | None = None) -> l
 def search(spec: Spec, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Sequence[Run] | None = None, time_limit: float | None = None) -> SearchResult:
+           runs: Sequence[Run] | None = None, time_limit: float | None = None,
+           progress: ProgressCallback | None = None) -> SearchResult:
     """The design search (:func:`slidecert.analysis.search.chain_search.search`).
 
     Parameters
@@ -144,6 +167,10 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
     time_limit
         Wall-time budget (s) of the search; past it
         :class:`~slidecert.limits.TimeLimitReached` says what was computed.
+    progress
+        Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` after the
+        coverage runs (:data:`RUNS_TASK`), each point of the K_p frontier and each
+        coverage LP.
     """
     from slidecert.analysis.search.chain_search import search as _search
     from slidecert.limits import SEARCH_BYTES_PER_STEP, check_memory
@@ -154,6 +181,63 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
                      f"the coverage runs of {len(spec.plants)} true plants of "
                      f"{spec.reference.steps} steps (points_per_rev x revolutions)",
                      "shorten the reference")
+        if progress is not None:
+            progress(ProgressEvent(task=RUNS_TASK, done=0, total=1))
         runs = true_plant_runs(spec)
+        if progress is not None:
+            progress(ProgressEvent(task=RUNS_TASK, done=1, total=1, finished=True))
     return _search(spec, nu_2_form=nu_2_form, forms=forms, methods=methods, runs=runs,
-                   time_limit=time_limit)
+                   time_limit=time_limit, progress=progress)
+
+
+def simulate(spec: Spec, *, progress: ProgressCallback | None = None,
+             **options: Any) -> SimulationResult:
+    """Closed-loop runs of ``spec`` and the cross-check (:func:`slidecert.sim.simulate`).
+
+    Parameters
+    ----------
+    spec
+        A validated spec (:func:`slidecert.load`).
+    progress
+        Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` after each
+        batch of the Monte-Carlo sweep (``monte_carlo`` > 0).
+    **options
+        The keywords of :func:`slidecert.sim.simulate` (``plant``, ``controller``,
+        ``monte_carlo``, ``seed``, ``eta_mode``, ``mu``, ``crosscheck``, ``time_limit``, ...).
+
+    Returns
+    -------
+    SimulationResult
+        That of :func:`slidecert.sim.simulate`.
+    """
+    from slidecert.sim import simulate as _simulate
+
+    return _simulate(spec, **options, **_progress_keyword(progress))
+
+
+def report(spec: Spec, outdir: str | os.PathLike[str], *,
+           progress: ProgressCallback | None = None, **options: Any) -> ReportResult:
+    """The LaTeX/PDF report of ``spec`` in ``outdir`` (:func:`slidecert.reports.build_report`).
+
+    Parameters
+    ----------
+    spec
+        A validated spec (:func:`slidecert.load`).
+    outdir
+        The output directory (``report.pdf``, ``report.tex``, ``figures/``).
+    progress
+        Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` after each
+        item of the report's stages (certificates, simulations, search, LaTeX), and by
+        the LMI branch and bound and the search inside them.
+    **options
+        The keywords of :func:`slidecert.reports.build_report` (``timeout``,
+        ``with_simulation``, ``with_search``, ``with_audit``, ``with_lmi``).
+
+    Returns
+    -------
+    ReportResult
+        That of :func:`slidecert.reports.build_report`.
+    """
+    from slidecert.reports import build_report
+
+    return build_report(spec, outdir, progress=progress, **options)

@@ -43,6 +43,10 @@ COMMANDS: dict[str, str] = {
 }
 
 
+QUIET_HELP = ("no progress display on stderr (it is shown only when stderr is a terminal, "
+              "and never with --json)")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         sys.stderr.write(f"slidecert: usage error: {message}\n")
@@ -57,6 +61,7 @@ def _build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
     parser.add_argument("--version", action="version", version=f"slidecert {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="on an internal error (exit 3), print the traceback")
+    parser.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
     modules: dict[str, object] = {}
     for name, help_text in COMMANDS.items():
@@ -69,6 +74,8 @@ def _build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
         # also after the subcommand; SUPPRESS keeps the global flag's value when absent here
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help="on an internal error (exit 3), print the traceback")
+        p.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                       help=QUIET_HELP)
         mod.add_arguments(p)
         modules[name] = mod
     return parser, modules

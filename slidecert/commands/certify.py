@@ -66,8 +66,12 @@ def run(args: argparse.Namespace) -> int:
             raise SpecError("--max-boxes", f"max_boxes={args.max_boxes} must be >= 1")
         if args.time_limit is not None:
             check_time_limit(args.time_limit, "--time-limit")
-        lmi = api.certify(spec, method="lmi", controller=args.controller or "robust",
-                          max_boxes=args.max_boxes, time_limit=args.time_limit)
+        from slidecert.progress import progress_for
+
+        with progress_for(args) as progress:  # the branch and bound's boxes, on a terminal
+            lmi = api.certify(spec, method="lmi", controller=args.controller or "robust",
+                              max_boxes=args.max_boxes, time_limit=args.time_limit,
+                              progress=progress)
         sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
         return 0 if lmi.verdict is Verdict.CERTIFIED else 1
     try:

@@ -37,10 +37,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import slidecert
+    from slidecert import api
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
     from slidecert.outputs import output_dir
-    from slidecert.reports import build_report
+    from slidecert.progress import progress_for
 
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise SpecError("--timeout", f"timeout={args.timeout} must be > 0 seconds")
@@ -58,11 +59,11 @@ def run(args: argparse.Namespace) -> int:
         raise SpecError("-o", f"{str(figures)!r} exists and is not a directory: the report "
                         "writes its figures there; it is left as it is (move it away or "
                         "choose another -o)")
-    with output_dir(args.output, "-o"):
-        result = build_report(spec, args.output, timeout=args.timeout,
-                              with_simulation=not args.no_simulation,
-                              with_search=not args.no_search, with_audit=not args.no_audit,
-                              with_lmi=not args.no_lmi)
+    with output_dir(args.output, "-o"), progress_for(args) as progress:
+        result = api.report(spec, args.output, timeout=args.timeout,
+                            with_simulation=not args.no_simulation,
+                            with_search=not args.no_search, with_audit=not args.no_audit,
+                            with_lmi=not args.no_lmi, progress=progress)
     if args.json:
         sys.stdout.write(dumps(result) + "\n")
     else:

@@ -26,10 +26,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from slidecert.api import search
     from slidecert.jsonout import dumps
+    from slidecert.progress import progress_for
     from slidecert.spec import load
 
     spec = load(args.spec)
-    result = search(spec, nu_2_form=args.nu2_form, time_limit=args.time_limit)
+    with progress_for(args) as progress:
+        result = search(spec, nu_2_form=args.nu2_form, time_limit=args.time_limit,
+                        progress=progress)
     if args.json:
         print(dumps(result))
     else:

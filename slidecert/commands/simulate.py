@@ -147,13 +147,14 @@ def _trace_names(runs: object) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     import warnings
-    from contextlib import ExitStack
+    from contextlib import ExitStack, nullcontext
 
+    from slidecert import api
     from slidecert.errors import SpecError
     from slidecert.jsonout import dumps
     from slidecert.limits import MONTE_CARLO_TIME_LIMIT
     from slidecert.outputs import output_dir, writing
-    from slidecert.sim import simulate
+    from slidecert.progress import progress_for
     from slidecert.spec import load
 
     spec = load(args.spec)
@@ -183,12 +184,14 @@ def run(args: argparse.Namespace) -> int:
                   if args.trace_dir is not None else None)
         figures = (stack.enter_context(output_dir(args.figures, "--figures"))
                    if args.figures is not None else None)
-        try:
-            res = simulate(spec, plant=args.plant, controller=args.controller,
-                           monte_carlo=args.monte_carlo or 0, seed=seed,
-                           eta_mode=args.eta, mu=args.mu, crosscheck=not args.no_crosscheck,
-                           time_limit=(args.time_limit or MONTE_CARLO_TIME_LIMIT)
-                           if args.monte_carlo else None)
+        try:  # progress of the Monte-Carlo sweep on a terminal (the single runs are short)
+            with progress_for(args) if args.monte_carlo else nullcontext() as progress:
+                res = api.simulate(spec, plant=args.plant, controller=args.controller,
+                                   monte_carlo=args.monte_carlo or 0, seed=seed,
+                                   eta_mode=args.eta, mu=args.mu,
+                                   crosscheck=not args.no_crosscheck,
+                                   time_limit=(args.time_limit or MONTE_CARLO_TIME_LIMIT)
+                                   if args.monte_carlo else None, progress=progress)
         except SpecError as exc:
             if args.plant is not None and exc.field == "plant":  # the name came from --plant
                 raise SpecError("--plant", exc.message) from None
