@@ -15,6 +15,8 @@ Exit status, the same for every command (the README's table):
 
 Each subcommand lives in ``slidecert/commands/<name>.py`` and provides
 ``add_arguments(parser)`` and ``run(args) -> int``; heavy imports happen inside ``run``.
+The long ones show progress on stderr when it is a terminal (:mod:`slidecert.progress`),
+never with ``--json`` or ``--quiet``.
 """
 
 from __future__ import annotations

@@ -79,7 +79,7 @@ class ProgressBars:
         task_id = self._tasks.get(event.task)
         if task_id is None:
             task_id = self._progress.add_task(_cut(event.task, TASK_CHARS), total=total,
-                                              best=best)
+                                              completed=event.done, best=best)
             self._tasks[event.task] = task_id
         # (update, not add_task, marks a full bar finished: its eta reads 0:00:00)
         self._progress.update(task_id, completed=event.done, total=total, best=best)
