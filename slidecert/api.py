@@ -8,20 +8,33 @@ options and the computing code's source); ``with slidecert.cache.disabled():`` o
 from __future__ import annotations
 
 import importlib.util
+import os
 from collections.abc import Sequence
 from fractions import Fraction
-from typing import TYPE_CHECKING, Literal, overload
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 
 if TYPE_CHECKING:
     from slidecert.analysis.chain.certificate import Certificate
     from slidecert.analysis.lmi.certificate import LmiCertificate
     from slidecert.analysis.search.chain_search import Run, SearchResult
+    from slidecert.reports import ReportResult
     from slidecert.sim import SimulationResult
     from slidecert.spec import Spec
 
-__all__ = ["certify", "search", "simulate", "true_plant_runs"]
+__all__ = ["certify", "report", "search", "simulate", "true_plant_runs"]
+
+RUNS_TASK = "search: runs of the true plants"
+"""The progress task of :func:`search` before the analysis: the coverage runs, one item."""
+
+
+def _progress_keyword(progress: ProgressCallback | None) -> dict[str, Any]:
+    """``{"progress": progress}``, or nothing when there is no callback: a call without one
+    (the API's default; every run whose stderr is not a terminal) is then exactly the call
+    made before progress existed."""
+    return {} if progress is None else {"progress": progress}
 
 
 def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
@@ -34,27 +47,31 @@ def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
 def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
-            time_limit: float | None = None) -> Certificate: ...
+            time_limit: float | None = None,
+            progress: ProgressCallback | None = None) -> Certificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: Literal["lmi"], nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
-            time_limit: float | None = None) -> LmiCertificate: ...
+            time_limit: float | None = None,
+            progress: ProgressCallback | None = None) -> LmiCertificate: ...
 
 
 @overload
 def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
-            time_limit: float | None = None) -> Certificate | LmiCertificate: ...
+            time_limit: float | None = None,
+            progress: ProgressCallback | None = None) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
-            time_limit: float | None = None) -> Certificate | LmiCertificate:
+            time_limit: float | None = None,
+            progress: ProgressCallback | None = None) -> Certificate | LmiCertificate:
     """The certificate of ``spec``; with the audit, the verdicts of the claims it rests on.
 
     Parameters
@@ -84,6 +101,10 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         :data:`slidecert.analysis.lmi.budget.TIME_LIMIT`, 1200 s); when it runs out the
         result is ``inconclusive`` with the boxes decided so far and ``time_limit_reached``.
         A bad value raises SpecError.
+    progress
+        For ``method="lmi"``: called with a
+        :class:`~slidecert.vocabulary.progress.ProgressEvent` after each box of the
+        branch and bound (what :mod:`slidecert.progress` shows on a terminal).
 
     Returns
     -------
@@ -96,7 +117,8 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     from slidecert import cached  # results reused through slidecert.cache
 
     if method == "lmi":
-        return cached.lmi(spec, controller=controller, max_boxes=max_boxes, time_limit=time_limit)
+        return cached.lmi(spec, controller=controller, max_boxes=max_boxes, time_limit=time_limit,
+                          progress=progress)
     cert = cached.chain(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
     if with_audit and importlib.util.find_spec("slidecert.proofs.audit") is not None:
         from slidecert.analysis.chain.certificate import with_audit as _with_audit
@@ -136,7 +158,8 @@ def true_plant_runs(spec: Spec, simulation: SimulationResult | None = None) -> l
 def search(spec: Spec, *, nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           runs: Sequence[Run] | None = None, time_limit: float | None = None) -> SearchResult:
+           runs: Sequence[Run] | None = None, time_limit: float | None = None,
+           progress: ProgressCallback | None = None) -> SearchResult:
     """The design search (:func:`slidecert.analysis.search.chain_search.search`).
 
     Parameters
@@ -158,6 +181,10 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
     time_limit
         Wall-time budget (s) of the search; past it
         :class:`~slidecert.limits.TimeLimitReached` says what was computed.
+    progress
+        Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` after the
+        coverage runs (:data:`RUNS_TASK`), each point of the K_p frontier and each
+        coverage LP.
 
     Returns
     -------
@@ -171,20 +198,30 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
 
     if runs is not None:  # the caller's runs: computed as given, not cached
         return _search(spec, nu_2_form=nu_2_form, forms=forms, methods=methods, runs=runs,
-                       time_limit=time_limit)
+                       time_limit=time_limit, **_progress_keyword(progress))
     check_memory("reference.revolutions",
                  len(spec.plants) * spec.reference.steps * SEARCH_BYTES_PER_STEP,
                  f"the coverage runs of {len(spec.plants)} true plants of "
                  f"{spec.reference.steps} steps (points_per_rev x revolutions)",
                  "shorten the reference")
-    return cached.search(spec, runs=lambda: true_plant_runs(spec), nu_2_form=nu_2_form,
-                         forms=forms, methods=methods, time_limit=time_limit)
+
+    def simulated() -> list[Run]:  # only when the search is not in the cache
+        if progress is not None:
+            progress(ProgressEvent(task=RUNS_TASK, done=0, total=1))
+        out = true_plant_runs(spec)
+        if progress is not None:
+            progress(ProgressEvent(task=RUNS_TASK, done=1, total=1, finished=True))
+        return out
+
+    return cached.search(spec, runs=simulated, nu_2_form=nu_2_form, forms=forms,
+                         methods=methods, time_limit=time_limit, progress=progress)
 
 
 def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "both",
              monte_carlo: int = 0, seed: int = 0, eta_mode: str | None = None,
              mu: float | None = None, crosscheck: bool = True,
-             time_limit: float | None = None) -> SimulationResult:
+             time_limit: float | None = None,
+             progress: ProgressCallback | None = None) -> SimulationResult:
     """Every (true plant, law) run of ``spec`` and the cross-check with its chain certificate
     (:func:`slidecert.sim.simulate` with the spec's design), reused through
     :mod:`slidecert.cache`.
@@ -211,9 +248,46 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
         Wall-time budget (s) of the Monte-Carlo sweep; past it
         :class:`~slidecert.limits.TimeLimitReached` says how many members ran (nothing is
         cached then).
+    progress
+        Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` after each
+        batch of the Monte-Carlo sweep (``monte_carlo`` > 0).
+
+    Returns
+    -------
+    SimulationResult
+        That of :func:`slidecert.sim.simulate`: the runs, their cross-check and the
+        Monte-Carlo summary.
     """
     from slidecert import cached
 
     return cached.simulation(spec, plant=plant, controller=controller, monte_carlo=monte_carlo,
                              seed=seed, eta_mode=eta_mode, mu=mu, crosscheck=crosscheck,
-                             time_limit=time_limit)
+                             time_limit=time_limit, progress=progress)
+
+
+def report(spec: Spec, outdir: str | os.PathLike[str], *,
+           progress: ProgressCallback | None = None, **options: Any) -> ReportResult:
+    """The LaTeX/PDF report of ``spec`` in ``outdir`` (:func:`slidecert.reports.build_report`).
+
+    Parameters
+    ----------
+    spec
+        A validated spec (:func:`slidecert.load`).
+    outdir
+        The output directory (``report.pdf``, ``report.tex``, ``figures/``).
+    progress
+        Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` after each
+        item of the report's stages (certificates, simulations, search, LaTeX), and by
+        the LMI branch and bound and the search inside them.
+    **options
+        The keywords of :func:`slidecert.reports.build_report` (``timeout``,
+        ``with_simulation``, ``with_search``, ``with_audit``, ``with_lmi``).
+
+    Returns
+    -------
+    ReportResult
+        That of :func:`slidecert.reports.build_report`.
+    """
+    from slidecert.reports import build_report
+
+    return build_report(spec, outdir, progress=progress, **options)

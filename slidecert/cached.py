@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 from slidecert import cache
 from slidecert.vocabulary.laws import Law
+from slidecert.vocabulary.progress import ProgressCallback
 
 if TYPE_CHECKING:  # the components are imported when called (sympy, cvxpy, z3 are slow to load)
     from slidecert.analysis.chain.certificate import Certificate
@@ -65,8 +66,15 @@ def chain(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
                       options=_chain_options(method, nu_2_form, sigma_p))
 
 
+def _progress(progress: ProgressCallback | None) -> dict[str, Any]:
+    """The ``progress`` keyword for the computation only when there is a callback (it is
+    never part of a key: it changes what is shown, not what is computed)."""
+    return {} if progress is None else {"progress": progress}
+
+
 def lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int | None = None,
-        time_limit: float | None = None) -> LmiCertificate:
+        time_limit: float | None = None,
+        progress: ProgressCallback | None = None) -> LmiCertificate:
     """The sound certificate of one law (:func:`slidecert.analysis.lmi.certificate.certify_lmi`);
     ``None`` is the default budget.  A certificate stopped by its time limit is not stored."""
     from slidecert.analysis.lmi import certificate as lmi_module
@@ -75,7 +83,8 @@ def lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int | None
     limit = lmi_module.TIME_LIMIT if time_limit is None else time_limit
 
     def compute() -> LmiCertificate:
-        return lmi_module.certify_lmi(spec, controller=controller, max_boxes=boxes, time_limit=limit)
+        return lmi_module.certify_lmi(spec, controller=controller, max_boxes=boxes, time_limit=limit,
+                                      **_progress(progress))
 
     try:
         law = controller if isinstance(controller, Law) else Law(controller)
@@ -101,7 +110,8 @@ def _laws(controller: Law | str) -> tuple[str, ...] | None:
 def simulation(spec: Spec, *, plant: str | None = None, controller: Law | str = "both",
                monte_carlo: int = 0, seed: int = 0, eta_mode: Any = None, mu: float | None = None,
                crosscheck: bool = True, certificate: Certificate | None = None,
-               time_limit: float | None = None) -> SimulationResult:
+               time_limit: float | None = None,
+               progress: ProgressCallback | None = None) -> SimulationResult:
     """Every run of ``spec`` (:func:`slidecert.sim.simulate`, the spec's design).
 
     ``certificate`` is what the runs are cross-checked against; by default the spec's
@@ -130,7 +140,7 @@ def simulation(spec: Spec, *, plant: str | None = None, controller: Law | str = 
     def compute() -> SimulationResult:
         return simulate(spec, plant=plant, controller=controller, monte_carlo=monte_carlo,
                         seed=seed, eta_mode=eta_mode, mu=mu, crosscheck=crosscheck,
-                        certificate=certificate, time_limit=time_limit)
+                        certificate=certificate, time_limit=time_limit, **_progress(progress))
 
     if laws is None:  # a law the simulator refuses (it says why), or an uncacheable certificate
         return compute()
@@ -143,7 +153,8 @@ def simulation(spec: Spec, *, plant: str | None = None, controller: Law | str = 
 def search(spec: Spec, *, runs: Callable[[], Sequence[Run]], nu_2_form: str = "derived",
            forms: Sequence[str] = ("derived", "printed"),
            methods: tuple[str, ...] = ("lmi", "exponential"),
-           time_limit: float | None = None) -> SearchResult:
+           time_limit: float | None = None,
+           progress: ProgressCallback | None = None) -> SearchResult:
     """The design search (:func:`slidecert.analysis.search.chain_search.search`).
 
     ``runs()`` gives the coverage runs of the spec's true plants
@@ -155,7 +166,8 @@ def search(spec: Spec, *, runs: Callable[[], Sequence[Run]], nu_2_form: str = "d
 
     return cache.memo("search", lambda: search_module.search(spec, nu_2_form=nu_2_form, forms=forms,
                                                              methods=methods, runs=runs(),
-                                                             time_limit=time_limit),
+                                                             time_limit=time_limit,
+                                                             **_progress(progress)),
                       expect=search_module.SearchResult, code=CODE["search"], spec=spec,
                       options={"nu_2_form": nu_2_form, "forms": tuple(forms),
                                "methods": tuple(methods)})

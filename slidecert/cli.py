@@ -15,6 +15,8 @@ Exit status, the same for every command (the README's table):
 
 Each subcommand lives in ``slidecert/commands/<name>.py`` and provides
 ``add_arguments(parser)`` and ``run(args) -> int``; heavy imports happen inside ``run``.
+The long ones show progress on stderr when it is a terminal (:mod:`slidecert.progress`),
+never with ``--json`` or ``--quiet``.
 """
 
 from __future__ import annotations
@@ -47,6 +49,10 @@ CACHED = frozenset({"certify", "search", "simulate", "report", "design"})
 """Subcommands whose results are reused through :mod:`slidecert.cache` (``--no-cache``)."""
 
 
+QUIET_HELP = ("no progress display on stderr (it is shown only when stderr is a terminal, "
+              "and never with --json)")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         sys.stderr.write(f"slidecert: usage error: {message}\n")
@@ -61,6 +67,7 @@ def _build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
     parser.add_argument("--version", action="version", version=f"slidecert {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="on an internal error (exit 3), print the traceback")
+    parser.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=_Parser)
     modules: dict[str, object] = {}
     for name, help_text in COMMANDS.items():
@@ -77,6 +84,8 @@ def _build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
             p.add_argument("--no-cache", action="store_true",
                            help="compute every result afresh: read nothing from the result "
                                 "cache and write nothing to it")
+        p.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                       help=QUIET_HELP)
         mod.add_arguments(p)
         modules[name] = mod
     return parser, modules

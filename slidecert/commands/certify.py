@@ -76,10 +76,13 @@ def run(args: argparse.Namespace) -> int:
         if args.time_limit is not None:
             check_time_limit(args.time_limit, "--time-limit")
         from slidecert.executor import using
+        from slidecert.progress import progress_for
 
-        with using(args.scheduler):  # a cluster it starts is stopped when the block ends
+        # a cluster it starts is stopped when the block ends; the boxes shown on a terminal
+        with using(args.scheduler), progress_for(args) as progress:
             lmi = api.certify(spec, method="lmi", controller=args.controller or "robust",
-                              max_boxes=args.max_boxes, time_limit=args.time_limit)
+                              max_boxes=args.max_boxes, time_limit=args.time_limit,
+                              progress=progress)
         sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
         return 0 if lmi.verdict is Verdict.CERTIFIED else 1
     try:
