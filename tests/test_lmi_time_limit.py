@@ -206,7 +206,8 @@ def test_time_limit_applies_to_method_lmi_only() -> None:
 @pytest.mark.parametrize("max_boxes", [1, 3])
 def test_max_boxes_bounds_the_boxes_solved(max_boxes: int, monkeypatch: pytest.MonkeyPatch) -> None:
     """--max-boxes N solves at most N boxes of a family (the real boxes, counted): the
-    example's family under (24) fails its first boxes, so without the bound it would split on."""
+    example's family under (24) fails its first box, so without the bound it would split on
+    (and, certified after its first split, refine its bound with more boxes)."""
     monkeypatch.setenv("SLIDECERT_SCHEDULER", "serial")
     monkeypatch.setattr(lmi_certificate, "_process_box", _counting_box)
     _CALLS.clear()
@@ -214,7 +215,10 @@ def test_max_boxes_bounds_the_boxes_solved(max_boxes: int, monkeypatch: pytest.M
                        include_plants=False)
     (fam,) = cert.sets
     assert len(_CALLS) == max_boxes
-    assert fam.verdict is Verdict.INCONCLUSIVE
+    if max_boxes == 1:  # the whole box alone is not certified
+        assert fam.verdict is Verdict.INCONCLUSIVE
+    else:  # the root's two halves certify it; the budget stops the refinement
+        assert fam.certified + fam.inconclusive <= max_boxes
     assert not fam.time_limit_reached
 
 

@@ -33,14 +33,17 @@ GRID = tuple(float(t) for t in np.geomspace(0.6, 0.005, 9))
 _INVPHI = (math.sqrt(5) - 1) / 2
 
 
-def line_minimum(f: Callable[[float], float], *, max_evals: int = 7, rel_tol: float = 2e-3,
+def line_minimum(f: Callable[[float], float], *, max_evals: int = 9, rel_tol: float = 0.0,
                  u_tol: float = 0.03) -> list[tuple[float, float]]:
     """Minimize ``f(t)`` (``inf`` = infeasible) over :data:`T_RANGE` in u = log t.
 
     Returns every evaluation (t, f(t)), in order; at most ``max_evals`` of them unless
     the starting points are all infeasible (then the :data:`GRID` points are tried too,
     until one is feasible, and the search goes on from there).  Stops when the bracket is
-    narrower than ``u_tol`` or a step changes the best value by less than ``rel_tol``.
+    narrower than ``u_tol`` or a step changes the best value by less than ``rel_tol``
+    (default 0: a small change of value is no sign of the minimum on a flat profile;
+    hypothesis found profiles where stopping at 0.2 % left the search 5 % above the
+    minimum and above the old grid's best, tests/test_lmi_box.py).
     """
     lo, hi = math.log(T_RANGE[0]), math.log(T_RANGE[1])
     seen: dict[float, float] = {}

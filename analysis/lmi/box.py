@@ -50,7 +50,7 @@ from slidecert.analysis.exact.linalg import (
     sqrt_upper,
 )
 from slidecert.analysis.lmi import budget
-from slidecert.analysis.lmi.alpha_search import line_minimum
+from slidecert.analysis.lmi.alpha_search import GRID, line_minimum
 from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import LureLoop
 from slidecert.analysis.lmi.sdp import Sdp
@@ -481,24 +481,44 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
         return stopped
     if statuses:
         status = statuses[-1]
-    candidates.sort(key=lambda c: c[0])
-    for _, alpha_f, Qx, Yx, Sv in candidates[:_RECHECKS]:
-        if budget.expired(deadline):
-            return stopped
-        found = exact(alpha_f, Qx, Yx, Sv)
-        # rounding broke it: the same α with a stricter float LMI (the solver's tolerance is
-        # relative, Q's entries are not of one size)
-        for margin in _STRICTER:
-            if found is not None:
-                break
+
+    def recheck(pool: list) -> tuple[Fraction, Matrix] | None:  # type: ignore[type-arg]
+        """The best candidates of ``pool`` re-checked exactly, stricter margins on failure."""
+        nonlocal status
+        pool.sort(key=lambda c: c[0])
+        for _, alpha_f, Qx, Yx, Sv in pool[:_RECHECKS]:
             if budget.expired(deadline):
-                return stopped
-            st, Qx, Yx, Sv = _solve(built(margin), alpha_f, deadline)
-            if st in _CANDIDATE and Qx is not None:
-                found = exact(alpha_f, Qx, Yx, Sv)
-        if found is not None:
-            break
-        status = LmiStatus.RECHECK_FAILED
+                raise _Stopped
+            got = exact(alpha_f, Qx, Yx, Sv)
+            # rounding broke it: the same α with a stricter float LMI (the solver's tolerance
+            # is relative, Q's entries are not of one size)
+            for margin in _STRICTER:
+                if got is not None:
+                    break
+                if budget.expired(deadline):
+                    raise _Stopped
+                st, Qx, Yx, Sv = _solve(built(margin), alpha_f, deadline)
+                if st in _CANDIDATE and Qx is not None:
+                    got = exact(alpha_f, Qx, Yx, Sv)
+            if got is not None:
+                return got
+            status = LmiStatus.RECHECK_FAILED
+        return None
+
+    try:
+        found = recheck(candidates)
+        if found is None and alpha_search != "grid" and candidates:
+            # the line search's best α may sit where the re-check fails (α close to ρ²,
+            # the feasible set's edge): the old grid's α, further inside, as a fallback
+            tried = {c[1] for c in candidates}
+            candidates = []
+            for t in GRID:
+                alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
+                if alpha not in tried:
+                    q11(float(t))
+            found = recheck(candidates)
+    except _Stopped:
+        return stopped
     if found is None:
         if budget.expired(deadline):  # the solver stopped at the deadline ("user_limit")
             return stopped

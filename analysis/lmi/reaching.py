@@ -521,24 +521,34 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
                     statuses.append(st)
                 return math.inf
 
-            if alpha_search == "grid":
-                for t in np.geomspace(0.6, 0.003, _ALPHA_STEPS):
-                    objective(float(t))
-            else:
-                line_minimum(objective)
-            if statuses:
-                status = statuses[-1]
-            cands.sort(key=lambda c: c[0])
-            for _, a, Qf, bf in cands[:_RECHECKS]:
-                if budget.expired(deadline):
-                    return stopped
-                Qp = [[Fraction(float(x)) for x in row] for row in (Qf + Qf.T) / 2]
-                Q = mat_mul(mat_mul(Tq, Qp), [list(r) for r in zip(*Tq, strict=True)])
-                bet = [max(Fraction(float(b)), Fraction(0)) for b in bf]
-                if _exact_check(verts, V_bar, K, Fraction(a), Q, bet):
-                    found = (Q, Fraction(a), (bet[0], bet[1]))
+            # the line search first; if none of its candidates survives the exact re-check
+            # (its best α may sit at the feasible set's edge), the old grid's α
+            phases = ["grid"] if alpha_search == "grid" else ["search", "grid"]
+            for phase in phases:
+                if phase == "grid":
+                    tried = {c[1] for c in cands}
+                    cands.clear()
+                    for t in np.geomspace(0.6, 0.003, _ALPHA_STEPS):
+                        a = float(Fraction(1 - float(t) * (1 - rho ** 2)).limit_denominator(10 ** 6))
+                        if a not in tried:
+                            objective(float(t))
+                else:
+                    line_minimum(objective)
+                if statuses:
+                    status = statuses[-1]
+                cands.sort(key=lambda c: c[0])
+                for _, a, Qf, bf in cands[:_RECHECKS]:
+                    if budget.expired(deadline):
+                        return stopped
+                    Qp = [[Fraction(float(x)) for x in row] for row in (Qf + Qf.T) / 2]
+                    Q = mat_mul(mat_mul(Tq, Qp), [list(r) for r in zip(*Tq, strict=True)])
+                    bet = [max(Fraction(float(b)), Fraction(0)) for b in bf]
+                    if _exact_check(verts, V_bar, K, Fraction(a), Q, bet):
+                        found = (Q, Fraction(a), (bet[0], bet[1]))
+                        break
+                    status = LmiStatus.RECHECK_FAILED
+                if found is not None or not cands:
                     break
-                status = LmiStatus.RECHECK_FAILED
             if found is not None:
                 break
     except _Stopped:
