@@ -75,7 +75,7 @@ def main(points: int = 16) -> None:
                 sim_ok = not trace.diverged
                 e_sim = float(np.max(np.abs(trace.e))) if sim_ok else float("inf")
                 s_sim = float(np.max(np.abs(trace.s))) if sim_ok else float("inf")
-                by = ",".join(sorted(res.certified_by)) or "-"
+                by = ",".join(sorted(m.value for m in res.certified_by)) or "-"
                 rows.append((value, rho, sim_ok, res.verdict, res.tracking_error, e_sim, s_sim,
                              res.s_ultimate, by))
             elapsed = time.time() - t0
