@@ -64,6 +64,7 @@ Stabilization of Linear Systems with Saturating Actuators*, Springer 2011, Sec. 
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import warnings
@@ -78,12 +79,23 @@ from slidecert.analysis.exact.linalg import (
     is_positive_definite,
     is_positive_semidefinite,
     quad_form,
+    round_up_dyadic,
     sqrt_upper,
 )
 from slidecert.analysis.lmi import budget
-from slidecert.analysis.lmi.box import MARGIN, BoxLmi, state_scale
+from slidecert.analysis.lmi.alpha_search import line_minimum
+from slidecert.analysis.lmi.box import (
+    _V_BITS,
+    MARGIN,
+    AlphaSearch,
+    BoxLmi,
+    Engine,
+    _check_engine,
+    state_scale,
+)
 from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import LureLoop
+from slidecert.analysis.lmi.sdp import Sdp
 from slidecert.analysis.plant_sets.interval_zoh import ZohPolytope
 from slidecert.vocabulary.statuses import LmiStatus
 
@@ -107,6 +119,7 @@ __all__ = [
 Vec = list[Fraction]
 
 _ALPHA_STEPS = 9
+"""Steps of the previous α grid (``alpha_search="grid"``)."""
 _RECHECKS = 3
 _CANDIDATE = (LmiStatus.OPTIMAL, LmiStatus.OPTIMAL_INACCURATE)
 _STRICTER = (10 * MARGIN, 100 * MARGIN, 1000 * MARGIN, 10000 * MARGIN)
@@ -219,14 +232,143 @@ def _vec(v: Sequence[Fraction]) -> np.ndarray:
     return np.array([float(x) for x in v])
 
 
+@dataclass(frozen=True, slots=True)
+class _Data:
+    """The float data of one LFT in the balanced coordinates x = T z: per point A, b_v, b_ψ,
+    c_s, d_sv (V̄ folded into b_v and d_sv), and the channels B_z, C_z, e (shared)."""
+
+    A: list[np.ndarray]
+    bv: list[np.ndarray]
+    bp: list[np.ndarray]
+    cs: list[np.ndarray]
+    dsv: list[float]
+    Bz: np.ndarray  # nx × m
+    Cz: np.ndarray  # nx × m
+    e: np.ndarray  # 1 × m
+    T: np.ndarray
+    Phi2: float
+
+
+def _data(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels, V_bar: Fraction,
+          T: np.ndarray) -> _Data:
+    nx, m = loop.nx, len(ch.c)
+    Ti = np.linalg.inv(T)
+    Bz = np.column_stack([Ti @ _vec(b) for b in ch.b]) if m else np.zeros((nx, 0))
+    Cz = np.column_stack([T.T @ _vec(c) for c in ch.c]) if m else np.zeros((nx, 0))
+    out = _Data([], [], [], [], [], Bz, Cz, _vec(ch.e).reshape(1, m), T, float(loop.Phi) ** 2)
+    for theta in points:
+        A, B_v, B_psi, C_s, D_sv = loop.matrices(theta)
+        out.A.append(Ti @ _float(A) @ T)
+        out.bv.append((Ti @ _vec(B_v) * float(V_bar)).reshape(nx, 1))
+        out.bp.append((Ti @ _vec(B_psi)).reshape(nx, 1))
+        out.cs.append(_vec(C_s).reshape(1, nx) @ T)
+        out.dsv.append(float(D_sv * V_bar))
+    return out
+
+
+_ONE = np.ones((1, 1))
+
+
+@functools.lru_cache(maxsize=8)
+def _structure(nx: int, robust: bool, npoints: int, m: int) -> Sdp:
+    """The SDP of :func:`_build` for an LFT shape (order, law, points, channels) on
+    :class:`~slidecert.analysis.lmi.sdp.Sdp`, posed once: the numbers are parameters.
+    N(θ_v) ⪰ margin I with the blocks of the module's docstring, in the order ξ, v', [ψ̃],
+    [ω], x+, [z]; M = diag(μ) is one scalar variable per channel (μ_j times E_jj)."""
+    pr = Sdp()
+    Q = pr.symmetric("Q", nx)
+    mu = [pr.scalar(f"mu{j}") for j in range(m)]
+    alpha = pr.parameter("alpha")
+    margin = pr.parameter("margin")
+    pr.lmi([nx], ">>", margin).add(0, 0, Q)
+    for v in mu:
+        pr.nonneg([(v, 1.0)], const_times=[(-1.0, margin)])  # μ_j >= margin
+    if robust:
+        Y = pr.matrix("Y", 1, nx)
+        S = pr.scalar("S")
+        pr.nonneg([(S, 1.0)], const_times=[(-1.0, margin)])  # S >= margin
+        phi2 = pr.parameter("Phi2", (1, 1))
+    unit = [np.eye(m)[:, [j]] for j in range(m)]  # m × 1
+    Ejj = [u @ u.T for u in unit]
+    Bj = [pr.parameter(f"B{j}", (nx, m)) for j in range(m)]  # b_j e_j^T
+    ej = [pr.parameter(f"e{j}", (m, 1)) for j in range(m)]  # e_j unit_j
+    CzT = pr.parameter("CzT", (m, nx)) if m else None
+    sizes = [nx, 1] + ([1] if robust else []) + ([m] if m else []) + [nx] + ([m] if m else [])
+    i_p = 2
+    i_w = 2 + (1 if robust else 0)
+    i_x = i_w + (1 if m else 0)
+    i_z = i_x + 1
+    for k in range(npoints):
+        Az = pr.parameter(f"A{k}", (nx, nx))
+        bv = pr.parameter(f"bv{k}", (nx, 1))
+        N = pr.lmi(sizes, ">>", margin)
+        N.add(0, 0, Q, times=alpha)
+        N.const(1, 1, _ONE).const(1, 1, _ONE, scale=-1, times=alpha)
+        N.add(i_x, 0, Q, left=Az, scale=-1).const(i_x, 1, bv, scale=-1).add(i_x, i_x, Q)
+        if robust:
+            bp = pr.parameter(f"bp{k}", (nx, 1))
+            cs = pr.parameter(f"cs{k}", (1, nx))
+            dsv = pr.parameter(f"dsv{k}", (1, 1))
+            N.add(i_p, 0, Y, scale=-1).const(i_p, 1, dsv, scale=-1)
+            N.add(i_p, i_p, S, left=_ONE, scale=2).add(i_x, i_p, S, left=bp, scale=-1)
+            R = pr.lmi([nx, 1], ">>", margin)
+            R.add(0, 0, Q).add(1, 0, Q, left=cs).add(1, 0, Y, scale=-1).const(1, 1, phi2)
+        if m:
+            assert CzT is not None
+            N.add(i_z, 0, Q, left=CzT, scale=-1)
+            for j, v in enumerate(mu):
+                N.add(i_w, i_w, v, left=Ejj[j]).add(i_z, i_z, v, left=Ejj[j])
+                N.add(i_x, i_w, v, left=Bj[j], scale=-1)
+                if robust:
+                    N.add(i_w, i_p, v, left=ej[j], scale=-1)
+    pr.minimize([(Q, pr.parameter("t0", (nx,)))])
+    return pr
+
+
+@dataclass(frozen=True, slots=True)
+class _Built:
+    """An LFT's SDP: the engine, its data, the parameters' values (clarabel engine) or the
+    cvxpy problem (cvxpy engine)."""
+
+    engine: str
+    robust: bool
+    data: _Data
+    values: dict[str, np.ndarray]
+    margin: float
+    cvx: tuple | None = None  # type: ignore[type-arg]
+
+
 def _build(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels, V_bar: Fraction,
-           T: np.ndarray, margin: float):  # type: ignore[no-untyped-def]
-    """The float SDP in coordinates x = T x_z, α a parameter; min Q_11 (blocks as N above)."""
+           T: np.ndarray, margin: float, engine: Engine = "clarabel") -> _Built:
+    """The float SDP in coordinates x = T x_z, α a parameter; min Q_11 (blocks as N above).
+    ``engine``: the direct Clarabel layer (default) or cvxpy (the previous path)."""
+    data = _data(loop, points, ch, V_bar, T)
+    robust = loop.has_dead_zone
+    if engine == "cvxpy":
+        return _Built(engine, robust, data, {}, margin, _build_cvxpy(loop, data, margin))
+    m = data.Bz.shape[1]
+    values: dict[str, np.ndarray] = {"margin": np.array(margin), "t0": T[0, :],
+                                     "Phi2": np.array([[data.Phi2]]), "CzT": data.Cz.T}
+    for j in range(m):
+        Bj = np.zeros((loop.nx, m))
+        Bj[:, j] = data.Bz[:, j]
+        ej = np.zeros((m, 1))
+        ej[j, 0] = data.e[0, j]
+        values[f"B{j}"], values[f"e{j}"] = Bj, ej
+    for k in range(len(points)):
+        values[f"A{k}"], values[f"bv{k}"] = data.A[k], data.bv[k]
+        values[f"bp{k}"], values[f"cs{k}"] = data.bp[k], data.cs[k]
+        values[f"dsv{k}"] = np.array([[data.dsv[k]]])
+    return _Built(engine, robust, data, values, margin)
+
+
+def _build_cvxpy(loop: LureLoop, data: _Data, margin: float):  # type: ignore[no-untyped-def]
+    """The previous path: the same SDP in cvxpy (α a cvxpy Parameter)."""
     import cvxpy as cp
 
-    nx, m = loop.nx, len(ch.c)
+    nx, m = loop.nx, data.Bz.shape[1]
     robust = loop.has_dead_zone
-    Ti = np.linalg.inv(T)
+    T = data.T
     alpha = cp.Parameter(nonneg=True)
     Q = cp.Variable((nx, nx), symmetric=True)
     mu = cp.Variable(m) if m else None
@@ -235,16 +377,11 @@ def _build(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels, V
     cons = [Q >> margin * np.eye(nx)]
     if mu is not None:
         cons.append(mu >= margin)
-    Bz = np.column_stack([Ti @ _vec(b) for b in ch.b]) if m else np.zeros((nx, 0))
-    Cz = np.column_stack([T.T @ _vec(c) for c in ch.c]) if m else np.zeros((nx, 0))
-    e = _vec(ch.e).reshape(1, m)
+    Bz, Cz, e = data.Bz, data.Cz, data.e
     M = cp.diag(mu) if mu is not None else None
     Z = np.zeros
-    for theta in points:
-        A, B_v, B_psi, C_s, D_sv = loop.matrices(theta)
-        Az = Ti @ _float(A) @ T
-        bv = (Ti @ _vec(B_v) * float(V_bar)).reshape(nx, 1)
-        dsv = np.array([[float(D_sv * V_bar)]])
+    for Az, bv, bp, csz, dsv_f in zip(data.A, data.bv, data.bp, data.cs, data.dsv, strict=True):
+        dsv = np.array([[dsv_f]])
         AQ = Az @ Q
         one_minus = cp.reshape(1 - alpha, (1, 1), order="F")
         # block order: ξ, v', [ψ̃], [ω], x+, [z]
@@ -254,7 +391,6 @@ def _build(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels, V
         if robust:
             assert Y is not None
             assert S is not None
-            bp = (Ti @ _vec(B_psi)).reshape(nx, 1)
             r_xi.append(-Y.T)
             r_v.append(-dsv)
             r_p = [-Y, -dsv, cp.reshape(2 * S, (1, 1), order="F")]
@@ -294,8 +430,7 @@ def _build(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels, V
         cons.append((N + N.T) / 2 >> margin * np.eye(size))
         if robust:
             assert Y is not None
-            csz = _vec(C_s).reshape(1, nx) @ T
-            R = cp.bmat([[Q, (csz @ Q - Y).T], [csz @ Q - Y, np.array([[float(loop.Phi) ** 2]])]])
+            R = cp.bmat([[Q, (csz @ Q - Y).T], [csz @ Q - Y, np.array([[data.Phi2]])]])
             cons.append((R + R.T) / 2 >> margin * np.eye(nx + 1))
     if robust:
         assert S is not None
@@ -305,11 +440,31 @@ def _build(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels, V
     return prob, alpha, Q, Y, S, mu
 
 
-def _solve(built, T: np.ndarray, alpha_value: float,  # type: ignore[no-untyped-def]
+def _solve(built: _Built, T: np.ndarray, alpha_value: float,  # type: ignore[no-untyped-def]
            deadline: Deadline | None):
+    """Solve the built SDP at one α: (status, (Q, Y, S, μ) in x's coordinates, or None
+    unless the status is a candidate).  The solver gets the time left before ``deadline``."""
+    if built.engine == "cvxpy":
+        return _solve_cvxpy(built, T, alpha_value, deadline)
+    d = built.data
+    m = d.Bz.shape[1]
+    pr = _structure(len(T), built.robust, len(d.A), m)
+    sol = pr.solve({**built.values, "alpha": np.array(alpha_value)}, deadline=deadline)
+    if sol.status not in _CANDIDATE or sol.values is None:
+        return sol.status, None
+    Qx = T @ sol["Q"] @ T.T
+    Yx = (sol["Y"] @ T.T).ravel() if built.robust else None
+    Sv = float(sol["S"]) if built.robust else None
+    mv = np.array([float(sol[f"mu{j}"]) for j in range(m)])
+    return sol.status, (Qx, Yx, Sv, mv)
+
+
+def _solve_cvxpy(built: _Built, T: np.ndarray, alpha_value: float,  # type: ignore[no-untyped-def]
+                 deadline: Deadline | None):
     import cvxpy as cp
 
-    prob, alpha, Q, Y, S, mu = built
+    assert built.cvx is not None
+    prob, alpha, Q, Y, S, mu = built.cvx
     alpha.value = alpha_value
     try:
         with warnings.catch_warnings():  # "inaccurate" is a status, judged by the re-check
@@ -409,24 +564,36 @@ def _rho_max(loop: LureLoop, lft: Lft) -> float:
     return max(float(np.max(np.abs(np.linalg.eigvals(_float(loop.matrices(t)[0]))))) for t in probes)
 
 
+class _Stopped(Exception):
+    """The deadline passed during the α search."""
+
+
 def solve_multiplier(loop: LureLoop, lft: Lft, V_bar: Fraction, *,
-                     deadline: Deadline | None = None) -> BoxLmi:
+                     deadline: Deadline | None = None, engine: Engine = "clarabel",
+                     alpha_search: AlphaSearch = "golden") -> BoxLmi:
     """Search α in (ρ², 1), solve the multiplier SDP, rationalize and re-check exactly.
 
     The result reads as :func:`slidecert.analysis.lmi.box.solve_box`'s (``status``
-    ``UNSTABLE_VERTEX`` if A(θ) at a point or a probe has spectral radius >= 1).
+    ``UNSTABLE_VERTEX`` if A(θ) at a point or a probe has spectral radius >= 1), and so do
+    the keywords: ``engine`` poses the float SDP on the direct Clarabel layer (default) or
+    in cvxpy (the previous path); ``alpha_search`` is the line search of
+    :mod:`.alpha_search` (default) or the previous 9-step grid.  V̄ is rounded up to a
+    48-bit dyadic first, as in :func:`.box.solve_box`: the rounded value is the one checked
+    and reported.
     """
+    _check_engine(engine, alpha_search)
+    V_bar = round_up_dyadic(V_bar, _V_BITS)  # a larger V̄ is still a bound: the one checked
     ch = channels_of(loop, lft)
     rho = _rho_max(loop, lft)
     if rho >= 1:
         return BoxLmi(solved=False, rechecked=False, status=LmiStatus.UNSTABLE_VERTEX)
     T = np.diag([float(x) for x in state_scale(loop)])
     stopped = BoxLmi(solved=False, rechecked=False, status=budget.STATUS, V_bar=V_bar)
-    built_at: dict[float, object] = {}
+    built_at: dict[float, _Built] = {}
 
-    def built(margin: float):  # type: ignore[no-untyped-def]
+    def built(margin: float) -> _Built:
         if margin not in built_at:
-            built_at[margin] = _build(loop, lft.points, ch, V_bar, T, margin)
+            built_at[margin] = _build(loop, lft.points, ch, V_bar, T, margin, engine)
         return built_at[margin]
 
     def exact(alpha_f: float, sol) -> tuple[Fraction, Matrix] | None:  # type: ignore[no-untyped-def]
@@ -442,15 +609,30 @@ def solve_multiplier(loop: LureLoop, lft: Lft, V_bar: Fraction, *,
     status = LmiStatus.INFEASIBLE
     lo = rho ** 2
     candidates = []
-    for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
+    statuses: list[LmiStatus] = []
+
+    def q11(t: float) -> float:
         if budget.expired(deadline):
-            return stopped
+            raise _Stopped
         alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
         st, sol = _solve(built(MARGIN), T, alpha, deadline)
         if sol is not None:
             candidates.append((float(sol[0][0, 0]), alpha, sol))
-        elif not candidates:
-            status = st
+            return float(sol[0][0, 0])
+        if not candidates:
+            statuses.append(st)
+        return math.inf
+
+    try:
+        if alpha_search == "grid":
+            for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
+                q11(float(t))
+        else:
+            line_minimum(q11)
+    except _Stopped:
+        return stopped
+    if statuses:
+        status = statuses[-1]
     candidates.sort(key=lambda c: c[0])
     found = None
     for _, alpha_f, sol in candidates[:_RECHECKS]:
