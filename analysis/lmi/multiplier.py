@@ -73,11 +73,15 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
+from flint import fmpq
 
 from slidecert.analysis.exact.linalg import (
     Matrix,
+    fmpq_matrix,
     is_positive_definite,
+    is_positive_definite_fmpq,
     is_positive_semidefinite,
+    is_positive_semidefinite_fmpq,
     quad_form,
     round_up_dyadic,
     sqrt_upper,
@@ -108,6 +112,7 @@ __all__ = [
     "channels_of",
     "cover_vertex_count",
     "exact_check",
+    "exact_check_fraction",
     "lft_of",
     "lft_of_cover",
     "plan",
@@ -497,14 +502,92 @@ def _setter(N: Matrix):  # type: ignore[no-untyped-def]
     return put
 
 
+def _q(x: Fraction) -> fmpq:
+    return fmpq(x.numerator, x.denominator)
+
+
 def exact_check(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels,
                 V_bar: Fraction, alpha: Fraction, Q: Matrix, Y: Vec | None, S: Fraction | None,
                 mu: Vec) -> bool:
     """Steps 1 of the module's chain, exactly: Q ≻ 0, S > 0, μ_j > 0, N(θ_v) ⪰ 0 and the
-    region LMI at every point."""
+    region LMI at every point, built and decided in FLINT (``fmpq_mat``; LDL^T signs from
+    its fraction-free LU).  The same matrices as :func:`exact_check_fraction`, the oracle
+    of the tests."""
     nx, m = loop.nx, len(ch.c)
     robust = loop.has_dead_zone
-    if len(mu) != m or any(x <= 0 for x in mu) or not is_positive_definite(Q):
+    if len(mu) != m or any(x <= 0 for x in mu):
+        return False
+    if robust and (S is None or Y is None or S <= 0):
+        return False
+    Qm = fmpq_matrix(Q)
+    if not is_positive_definite_fmpq(Qm):
+        return False
+    q = [[Qm[i, j] for j in range(nx)] for i in range(nx)]
+    zero = fmpq(0)
+    a = _q(alpha)
+    V = _q(V_bar)
+    muq = [_q(x) for x in mu]
+    Sq = _q(S) if S is not None else zero
+    Yq = [_q(y) for y in Y] if Y is not None else []
+    eq = [_q(x) for x in ch.e]
+    bq = [[_q(x) for x in b] for b in ch.b]
+    CQm = fmpq_matrix(list(ch.c)) * Qm if m else None
+    CQ = [[CQm[j, i] for i in range(nx)] for j in range(m)] if CQm is not None else []
+    phi2 = _q(loop.Phi) ** 2
+    r = 1 if robust else 0
+    i_v, i_p, i_w = nx, nx + 1, nx + 1 + r
+    i_x = i_w + m
+    i_z = i_x + nx
+    size = i_z + m
+    for theta in points:
+        A, B_v, B_psi, C_s, D_sv = loop.matrices(theta)
+        AQm = fmpq_matrix(A) * Qm
+        N = [[zero] * size for _ in range(size)]
+        put = _setter(N)  # type: ignore[arg-type]
+        for i in range(nx):
+            Ni, Nx = N[i], N[i_x + i]
+            qi = q[i]
+            for j in range(nx):
+                Ni[j] = a * qi[j]
+                Nx[i_x + j] = qi[j]
+                x = -AQm[i, j]
+                Nx[j] = x
+                N[j][i_x + i] = x
+            put(i_x + i, i_v, -V * _q(B_v[i]))
+        N[i_v][i_v] = 1 - a
+        if robust:
+            N[i_p][i_p] = 2 * Sq
+            put(i_p, i_v, -V * _q(D_sv))
+            for i in range(nx):
+                put(i_p, i, -Yq[i])
+                put(i_x + i, i_p, -Sq * _q(B_psi[i]))
+            for j in range(m):
+                put(i_w + j, i_p, -eq[j] * muq[j])
+        for j in range(m):
+            N[i_w + j][i_w + j] = muq[j]
+            N[i_z + j][i_z + j] = muq[j]
+            for i in range(nx):
+                put(i_x + i, i_w + j, -bq[j][i] * muq[j])
+                put(i_z + j, i, -CQ[j][i])
+        if not is_positive_semidefinite_fmpq(fmpq_matrix(N)):
+            return False
+        if robust:
+            CsQ = fmpq_matrix([C_s]) * Qm
+            row = [CsQ[0, j] - Yq[j] for j in range(nx)]
+            R = [q[i] + [row[i]] for i in range(nx)] + [row + [phi2]]
+            if not is_positive_semidefinite_fmpq(fmpq_matrix(R)):
+                return False
+    return True
+
+
+def exact_check_fraction(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channels,
+                         V_bar: Fraction, alpha: Fraction, Q: Matrix, Y: Vec | None,
+                         S: Fraction | None, mu: Vec) -> bool:
+    """:func:`exact_check` in :class:`fractions.Fraction` (the previous re-check, kept as
+    its oracle in the tests)."""
+    nx, m = loop.nx, len(ch.c)
+    robust = loop.has_dead_zone
+    if len(mu) != m or any(x <= 0 for x in mu) or not is_positive_definite(Q, backend="fraction"):
         return False
     if robust and (S is None or Y is None or S <= 0):
         return False
@@ -544,13 +627,13 @@ def exact_check(loop: LureLoop, points: Sequence[Sequence[Fraction]], ch: Channe
             for i in range(nx):
                 put(i_x + i, i_w + j, -ch.b[j][i] * mu[j])
                 put(i_z + j, i, -CQ[j][i])
-        if not is_positive_semidefinite(N):
+        if not is_positive_semidefinite(N, backend="fraction"):
             return False
         if robust:
             assert Y is not None
             row = [sum((C_s[t] * Q[t][j] for t in range(nx)), zero) - Y[j] for j in range(nx)]
             R = [list(Q[i]) + [row[i]] for i in range(nx)] + [row + [loop.Phi ** 2]]
-            if not is_positive_semidefinite(R):
+            if not is_positive_semidefinite(R, backend="fraction"):
                 return False
     return True
 
