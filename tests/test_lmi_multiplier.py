@@ -312,3 +312,143 @@ def test_failed_multiplier_recheck_is_never_certified(spec: Spec, monkeypatch: p
     assert cert.verdict is Verdict.INCONCLUSIVE
     assert cert.exact_rechecked == 0
     assert cert.exact_failed == 1
+
+
+# -- the two engines, the line search and the FLINT re-check (the port of box.py's) ---------
+
+OPT_RTOL = 1e-4
+"""Two modelling layers of one Clarabel: optima agree to the solver's tolerance times the
+spread of Q's entries (as in tests/test_lmi_box.py)."""
+
+
+def _engine_solution(loop, lft: Lft, V: Fraction, engine: str, t: float = 0.5,  # type: ignore[no-untyped-def]
+                     margin: float = multiplier.MARGIN):
+    """(exact_check's arguments, Q_11) of one solve at α = 1 - t (1 - ρ²) with ``engine``."""
+    from slidecert.analysis.exact.linalg import round_up_dyadic
+    from slidecert.analysis.lmi.box import _V_BITS, state_scale
+    from slidecert.vocabulary import LmiStatus
+
+    V = round_up_dyadic(V, _V_BITS)
+    ch = channels_of(loop, lft)
+    T = np.diag([float(x) for x in state_scale(loop)])
+    built = multiplier._build(loop, lft.points, ch, V, T, margin, engine)  # type: ignore[arg-type]
+    rho = multiplier._rho_max(loop, lft)
+    alpha = float(F(1 - t * (1 - rho ** 2)).limit_denominator(10**6))
+    st_, sol = multiplier._solve(built, T, alpha, None)
+    assert st_ in (LmiStatus.OPTIMAL, LmiStatus.OPTIMAL_INACCURATE), st_
+    Qx, Yx, Sv, mv = sol
+    Q = [[F(float(x)) for x in row] for row in (Qx + Qx.T) / 2]
+    Y = [F(float(x)) for x in Yx] if Yx is not None else None
+    S = F(Sv) if Sv is not None else None
+    mu = [F(float(x)) for x in mv]
+    return (loop, lft.points, ch, V, F(alpha), Q, Y, S, mu), float(Qx[0, 0])
+
+
+@pytest.fixture(scope="module")
+def lfts(spec: Spec, small: ZohPolytope):  # type: ignore[no-untyped-def]
+    """(loop, Lft, V̄) per (law, points): the small box with one point (every direction a
+    channel) and with two (its first generator as vertices)."""
+    out = {}
+    for law in (Law.PTC, Law.ROBUST):
+        loop = lure_loop(spec.plant, spec.design, law, 2, 2)
+        for k in (0, 1):
+            lft = lft_of(small, integrator=True, vertex_generators=k)
+            out[law, k] = (loop, lft, _V(spec, lft, 2))
+    return out
+
+
+@pytest.mark.parametrize("law", [Law.PTC, Law.ROBUST])
+@pytest.mark.parametrize("k", [0, 1])
+def test_engines_reach_the_same_optimum_and_both_pass_the_exact_recheck(lfts, law: Law, k: int) -> None:  # type: ignore[no-untyped-def]
+    """cvxpy and the direct Clarabel layer, same Lft and α: same Q_11; each engine's solution
+    passes the exact re-check (FLINT and Fraction) at the first margin of solve_multiplier's
+    sequence (MARGIN, then the stricter ones) that it passes at all, and at most 1e-5.
+
+    The margin step is the solver path's own: Clarabel's feasibility tolerance is relative
+    and N's entries span 1e4, so an optimum at margin 1e-7 may be indefinite by ~1e-8
+    (seen on the robust one-point Lft at t = 0.5 with the direct layer)."""
+    loop, lft, V = lfts[law, k]
+    assert len(lft.points) == 2 ** k
+    _, q_new = _engine_solution(loop, lft, V, "clarabel")
+    _, q_old = _engine_solution(loop, lft, V, "cvxpy")
+    np.testing.assert_allclose(q_new, q_old, rtol=OPT_RTOL)
+    for engine in ("clarabel", "cvxpy"):
+        for margin in (multiplier.MARGIN, *multiplier._STRICTER[:2]):
+            args, _ = _engine_solution(loop, lft, V, engine, margin=margin)
+            ok = exact_check(*args)
+            assert ok == multiplier.exact_check_fraction(*args)
+            if ok:
+                break
+        else:
+            pytest.fail(f"{engine}: no solution up to margin 1e-5 passed the exact re-check")
+
+
+@pytest.mark.parametrize("law", [Law.PTC, Law.ROBUST])
+def test_flint_recheck_agrees_with_fraction_and_rejects_mutations(lfts, law: Law) -> None:  # type: ignore[no-untyped-def]
+    """FLINT and Fraction re-checks agree on a solution and on its broken variants (Q shrunk,
+    μ shrunk or zeroed, α / 4, 100 V̄, a direction ×100); every broken variant is rejected."""
+    args, _ = _engine_solution(*lfts[law, 1], "clarabel")
+    loop, points, ch, V, alpha, Q, Y, S, mu = args
+    assert exact_check(*args)
+    assert multiplier.exact_check_fraction(*args)
+    shrunk = [list(r) for r in Q]
+    shrunk[0][0] *= F(1, 2)
+    lft = lfts[law, 1][1]
+    big = Lft(points=lft.points, directions=tuple(tuple(100 * x for x in f) if i == 0 else f
+                                                  for i, f in enumerate(lft.directions)))
+    broken = [(loop, points, ch, V, alpha, shrunk, Y, S, mu),
+              (loop, points, ch, V, alpha, Q, Y, S, [m / 10**6 for m in mu]),
+              (loop, points, ch, V, alpha, Q, Y, S, [F(0)] + mu[1:]),
+              (loop, points, ch, V, alpha / 4, Q, Y, S, mu),
+              (loop, points, ch, 100 * V, alpha, Q, Y, S, mu),
+              (loop, points, channels_of(loop, big), V, alpha, Q, Y, S, mu)]
+    for b in broken:
+        assert not exact_check(*b)
+        assert not multiplier.exact_check_fraction(*b)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31), scale=st.sampled_from([1e-12, 1e-9, 1e-7, 1e-5, 1e-3]),
+       robust=st.booleans())
+def test_flint_recheck_equals_fraction_on_perturbed_solutions(lfts, seed: int, scale: float,  # type: ignore[no-untyped-def]
+                                                              robust: bool) -> None:
+    """Random symmetric perturbations of Q and of μ around the margin: both re-checks give
+    the same verdict (the boundary is exercised: some pass, some fail)."""
+    args, _ = _engine_solution(*lfts[Law.ROBUST if robust else Law.PTC, 1], "clarabel")
+    loop, points, ch, V, alpha, Q, Y, S, mu = args
+    rng = np.random.default_rng(seed)
+    n = len(Q)
+    E = rng.normal(size=(n, n))
+    E = (E + E.T) / 2 * scale * float(max(abs(x) for row in Q for x in row))
+    P = [[Q[i][j] + F(float(E[i, j])) for j in range(n)] for i in range(n)]
+    mu2 = [m * (1 + F(float(x * scale))) for m, x in zip(mu, rng.normal(size=len(mu)), strict=True)]
+    a = (loop, points, ch, V, alpha, P, Y, S, mu2)
+    assert exact_check(*a) == multiplier.exact_check_fraction(*a)
+
+
+@pytest.mark.parametrize("law", [Law.PTC, Law.ROBUST])
+def test_solve_multiplier_new_path_no_looser_than_the_old_one(lfts, law: Law) -> None:  # type: ignore[no-untyped-def]
+    """The default (Clarabel, line search) bound is within 0.5 % of (in practice below) the
+    old (cvxpy, 9-step grid) one on the same Lft; both re-checked; the same V̄ reported."""
+    loop, lft, V = lfts[law, 0]
+    new = solve_multiplier(loop, lft, V)
+    old = solve_multiplier(loop, lft, V, engine="cvxpy", alpha_search="grid")
+    assert new.rechecked, new.status
+    assert old.rechecked, old.status
+    assert new.V_bar == old.V_bar
+    assert new.V_bar is not None
+    assert new.V_bar >= V
+    assert new.tracking_error is not None
+    assert old.tracking_error is not None
+    assert float(new.tracking_error) <= float(old.tracking_error) * 1.005
+
+
+def test_unknown_engine_is_a_spec_error(lfts) -> None:  # type: ignore[no-untyped-def]
+    """A misspelt engine or search names the field (as solve_box)."""
+    from slidecert.errors import SpecError
+
+    loop, lft, V = lfts[Law.PTC, 0]
+    with pytest.raises(SpecError, match="engine"):
+        solve_multiplier(loop, lft, V, engine="mosek")  # type: ignore[arg-type]
+    with pytest.raises(SpecError, match="alpha_search"):
+        solve_multiplier(loop, lft, V, alpha_search="newton")  # type: ignore[arg-type]
