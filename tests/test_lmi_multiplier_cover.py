@@ -41,7 +41,7 @@ def _member(poly, rng: random.Random, corner: bool) -> list[float]:  # type: ign
     return th
 
 
-@pytest.mark.parametrize("path,vertex_generators", [
+@pytest.mark.parametrize(("path", "vertex_generators"), [
     ("examples/cho_noncircular.toml", True), ("examples/cho_noncircular.toml", False),
     ("examples/dc_motor.toml", True)])
 def test_cover_lft_holds_the_hull_and_halved_channels_do_not(path: str,
@@ -74,7 +74,8 @@ def test_plan_cover_chooses_vertices_for_few_and_an_lft_for_many() -> None:
     count = multiplier.cover_vertex_count(cover.polytopes, integrator=True)
     assert count > multiplier.VERTEX_LIMIT
     lft = multiplier.plan_cover(cover.polytopes, integrator=True)
-    assert lft is not None and len(lft.points) <= multiplier.VERTEX_LIMIT
+    assert lft is not None
+    assert len(lft.points) <= multiplier.VERTEX_LIMIT
     assert multiplier.plan_cover(cover.polytopes[:1], integrator=True) == \
         multiplier.plan(cover.polytopes[0], integrator=True)
 
