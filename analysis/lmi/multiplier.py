@@ -53,6 +53,12 @@ Why it is sound for every θ in the polytope (the chain the exact re-check rests
 5. So V(x^+) <= α + (1 - α) = 1 on E: E is invariant, x(0) = 0 is in it, and
    |y - y_m| <= sqrt(Q_11), |s| <= sqrt(c Q c^T) at every step, as for the vertex LMIs.
 
+As in :mod:`slidecert.analysis.lmi.box`, the float SDP is posed once per LFT shape on
+:mod:`slidecert.analysis.lmi.sdp` and α is searched by
+:func:`slidecert.analysis.lmi.alpha_search.line_minimum` (``engine="cvxpy"``,
+``alpha_search="grid"`` keep the previous path); step 1 is decided by :func:`exact_check`
+on FLINT ``fmpq_mat`` matrices (:func:`exact_check_fraction`, in Fraction, is its oracle).
+
 References
 ----------
 S. Boyd, L. El Ghaoui, E. Feron, V. Balakrishnan, *Linear Matrix Inequalities in System
