@@ -298,7 +298,10 @@ def test_failed_multiplier_recheck_is_never_certified(spec: Spec, monkeypatch: p
     text = (EXAMPLES / "cho_noncircular.toml").read_text().split("[[plants]]")[0]
     fam = loads(text + '[[plants]]\nname = "nominal"\n\n[[families]]\nname = "small"\nsamples = 4\n'
                 "continuous = { num = [[150.0, 150.5]], den = [[0.002, 0.00201], 1.0, 0.0] }\n")
-    ok = certify_lmi(fam, controller="ptc", include_plants=False, refine=0, max_boxes=1)
+    # serial: the patch below lives in this process, and certify_lmi's default executor runs
+    # the boxes in worker processes (since the executor merge), which the patch never reaches
+    ok = certify_lmi(fam, controller="ptc", include_plants=False, refine=0, max_boxes=1,
+                     executor="serial")
     assert ok.verdict is Verdict.CERTIFIED
     calls: list[int] = []
 
@@ -307,11 +310,14 @@ def test_failed_multiplier_recheck_is_never_certified(spec: Spec, monkeypatch: p
         return False
 
     monkeypatch.setattr(multiplier, "exact_check", reject)
-    cert = certify_lmi(fam, controller="ptc", include_plants=False, refine=0, max_boxes=1)
+    cert = certify_lmi(fam, controller="ptc", include_plants=False, refine=0, max_boxes=1,
+                       executor="serial")
     assert calls
     assert cert.verdict is Verdict.INCONCLUSIVE
     assert cert.exact_rechecked == 0
-    assert cert.exact_failed == 1
+    # the box, then the first half of the solver-failure retry (_retry_halves: a failed
+    # re-check splits the box once; the second half is not tried once the first fails)
+    assert cert.exact_failed == 2
 
 
 # -- the two engines, the line search and the FLINT re-check (the port of box.py's) ---------
