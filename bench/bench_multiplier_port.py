@@ -89,8 +89,8 @@ def main(quick: bool) -> None:
     enc = reference_enclosure(nominal, y_m, spec.design)
     floor = F(certificate.V_FLOOR) * F(float(max(abs(x) for x in y_m)))
     na = 2
-    print("| law | box K2 × T2 (ms) | points, channels | old: time, solves, exact, |e| (µm) "
-          "| new: time, solves, exact, |e| (µm) | new/old − 1 |")
+    print("| law | box K2 × T2 (ms) | points, channels | old: time, solves, exact, bound (µm) "
+          "| new: time, solves, exact, bound (µm) | new/old − 1 |")
     print("(solves: a+b, a at MARGIN in the α search, b at stricter margins after a re-check "
           "failed; exact: time in the exact re-check)")
     print("|---|---|---|---|---|---|")
