@@ -182,9 +182,9 @@ def test_round_up_dyadic_is_a_short_upper_bound(num: int, den: int, bits: int) -
        width=st.floats(1.0, 3.0), curv=st.floats(0.2, 5.0))
 def test_line_search_finds_the_minimum_of_a_unimodal_profile(u0: float, width: float, curv: float) -> None:
     """On f(t) = 1 + curv (log t - u0)^2, finite on |log t - u0| < width (t within a factor
-    e^width of the minimiser, as on the example's boxes): at most 9 solves (the old grid's count) when a start is
-    feasible, and the best value within 1 % of the minimum or better than every point of
-    the old grid."""
+    e^width of the minimiser, as on the example's boxes): at most 9 solves (the old grid's
+    count) when a start is feasible, and the best value within 1 % of the minimum or better
+    than every point of the old grid."""
     def f(t: float) -> float:
         u = math.log(t)
         return 1 + curv * (u - u0) ** 2 if abs(u - u0) < width else math.inf
