@@ -83,12 +83,13 @@ def _counting_box(*args, **kwargs):  # type: ignore[no-untyped-def]
 
 def test_time_limit_5_stops_a_family_that_needs_more(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                      capsys: pytest.CaptureFixture[str]) -> None:
-    """`--time-limit 5` on the example's family under (28) (about 100 s of work) answers
-    inconclusive with "time limit" in the JSON within 20 s (a loaded 2-core machine), its
-    box counts adding up, and no worker process left running."""
+    """`--time-limit 5` on the third-order servo's 4-coefficient family under (28) (about
+    20 s of work; the example's family now reaches its verdict within 5 s and only its
+    refinement is stopped) answers inconclusive with "time limit" in the JSON within 20 s
+    (a loaded 2-core machine), its box counts adding up, and no worker process left running."""
     monkeypatch.setenv("SLIDECERT_SCHEDULER", "processes:2")
     path = tmp_path / "family.toml"
-    path.write_text(FAMILY_ONLY)
+    path.write_text((EXAMPLE.parent / "servo_third_order.toml").read_text())
     t0 = time.monotonic()
     rc = main(["certify", str(path), "--method", "lmi", "--controller", "robust",
                "--time-limit", "5", "--json"])
