@@ -85,8 +85,12 @@ V_FLOOR = 1e-4
 """Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
 MAX_BOXES = 64
 """Default budget of boxes per family in the branch and bound."""
-REFINE = 8
-"""Default number of refinement splits of the loosest certified box (tightens the bound)."""
+REFINE = 2
+"""Default number of refinement splits of the loosest certified box (tightens the bound).
+Measured on the example's family (quiet 2-core machine, two workers): 0, 2 and 8 splits
+give |e| <= 0.902, 0.606, 0.599 um under (24) in 4.5, 8.8, 22.2 s, and 7.86, 3.355,
+3.335 um under (28) in 3.1, 7.4, 30.3 s: past two splits the bound moves by ~1 % for
+three times the time.  ``certify_lmi(refine=N)`` asks for more."""
 EXACT_RECHECK = ("rational LDL^T of every vertex LMI (Q, Y, S rationalized from the solver's "
                  "floats)")
 """How a certified box is re-checked (in the JSON's ``exact_recheck``)."""
