@@ -300,7 +300,8 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
     if res.rechecked:
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=res.status,
-                        tracking_error=res.tracking_error, s_bound=res.s_bound,
+                        tracking_error=res.tracking_error,
+                        s_bound=_s_bound(loop, res.s_bound, res.tracking_error),
                         method=SetMethod.ELLIPSOID), V
     if res.solved:
         counters[1] += 1
@@ -326,7 +327,8 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
     if reach.rechecked:
         counters[0] += 1
         return _Outcome(rechecked=True, solved=True, status=reach.status,
-                        tracking_error=reach.tracking_error, s_bound=reach.s_bound,
+                        tracking_error=reach.tracking_error,
+                        s_bound=_s_bound(loop, reach.s_bound, reach.tracking_error),
                         method=SetMethod.REACHING), V
     if reach.solved:
         counters[1] += 1
@@ -334,6 +336,18 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
         return _STOPPED, V
     return _Outcome(rechecked=False, solved=res.solved or reach.solved,
                     status=res.status, reaching=reach.status), V
+
+
+def _s_bound(loop: LureLoop, direct: Fraction | None, e_bound: Fraction | None) -> Fraction | None:
+    """The tighter of a certificate's own |s| bound and the one its |y - y_m| bound implies:
+    s(k) = D1(z^-1) e(k) (27) with |e(j)| <= E at every step j >= 0 and e(j) = 0 before the
+    run (from rest), so |s(k)| <= ||D1||_1 E (exact rationals; both bounds hold, keep the
+    smaller).  The ellipsoid's sqrt(c Q c^T) is the bound of the direction Q was not
+    optimised for, and on the families' boxes it came out 10-90x looser than this."""
+    if e_bound is None:
+        return direct
+    implied = sum((abs(d) for d in loop.D1), Fraction(0)) * e_bound
+    return implied if direct is None or implied < direct else direct
 
 
 def _theta_of(A: Sequence[Fraction], B: Sequence[Fraction], d: int, L: int) -> list[Fraction]:
