@@ -148,7 +148,9 @@ def test_worker_processes_are_stopped_at_the_deadline(monkeypatch: pytest.Monkey
     (fam,) = cert.sets
     assert elapsed < 8 + 1 + 5  # the deadline, the grace second, slack for a loaded machine
     assert fam.certified == 0
-    assert fam.inconclusive == 2  # the two halves, stopped
+    # the two halves, stopped; or, on a machine loaded enough that the deadline comes before
+    # the whole box's failure is back (CI's fresh clone once), the whole box itself
+    assert fam.inconclusive in (1, 2)
     assert fam.time_limit_reached
     assert multiprocessing.active_children() == []
 
