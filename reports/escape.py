@@ -42,6 +42,12 @@ _ACCENTS: dict[str, str] = {
     "\u030c": "v", "\u0327": "c", "\u0328": "k",
 }
 
+_MATH_ACCENTS: dict[str, str] = {
+    "\u0300": "grave", "\u0301": "acute", "\u0302": "hat", "\u0303": "tilde",
+    "\u0304": "bar", "\u0306": "breve", "\u0307": "dot", "\u0308": "ddot", "\u030c": "check",
+}
+"""Combining marks on a Greek letter (typeset in math): θ̄ -> $\\bar{\\theta}$."""
+
 _GREEK = ["alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota",
           "kappa", "lambda", "mu", "nu", "xi", "omicron", "pi", "rho", "final sigma", "sigma",
           "tau", "upsilon", "phi", "chi", "psi", "omega"]
@@ -102,17 +108,23 @@ def latex_escape(text: object) -> Latex:
         return text
     out: list[str] = []
     accentable = False  # out[-1] is a letter a following combining mark may go on
+    greek = False  # out[-1] is a Greek letter in math ($\\theta$): a mark becomes a math accent
     for ch in unicodedata.normalize("NFC", str(text)):
         if accentable and ch in _ACCENTS:  # a mark with no precomposed form: V̄ -> \\={V}
             out[-1] = f"\\{_ACCENTS[ch]}{{{out[-1]}}}"
             continue
+        if greek and ch in _MATH_ACCENTS:  # θ̄ (the paper's θ̄_2) -> $\\bar{\\theta}$
+            out[-1] = f"$\\{_MATH_ACCENTS[ch]}{{{out[-1][1:-1]}}}$"
+            continue
         accentable = ch.isascii() and ch.isalpha()
+        greek = False
         if ch in _ASCII:
             out.append(_ASCII[ch])
         elif ch.isascii():
             out.append(ch if ch.isprintable() else f"\\slcuni{{{ord(ch):04X}}}")
         else:
             out.append(_non_ascii(ch))
+            greek = _greek(ch) is not None and out[-1].startswith("$\\") and out[-1].endswith("$")
     return Latex("".join(out))
 
 

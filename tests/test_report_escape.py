@@ -113,3 +113,23 @@ def test_non_ascii_is_typeset_not_passed(tmp_path: Path) -> None:
 def test_greek_letters_become_math() -> None:
     """Greek letters (Unicode spells lambda LAMDA) become their TeX math symbols."""
     assert latex_escape("\u03bb\u039b\u03bc\u03a3") == r"$\lambda$$\Lambda$$\mu$$\Sigma$"
+
+
+def test_combining_marks_on_greek_letters_become_math_accents() -> None:
+    """The audit's θ̄_2 (θ + U+0304) is typeset as $\\bar{\\theta}$, not θ followed by
+    [U+0304]; a mark after a symbol that is not a letter stays shown as its code point."""
+    assert latex_escape("\u03b8\u0304") == r"$\bar{\theta}$"
+    assert latex_escape("\u03bc\u0302\u03c3\u0303") == r"$\hat{\mu}$$\tilde{\sigma}$"
+    assert latex_escape("\u221e\u0304") == r"$\infty$\slcuni{0304}"
+    assert latex_escape("V\u0304") == r"\={V}"
+
+
+@needs_tex
+def test_greek_math_accents_compile(tmp_path: Path) -> None:
+    """θ̄ and μ̂ compile, and no [U+0304] is left in the PDF's text."""
+    body = latex_escape("x \u03b8\u0304 y \u03bc\u0302")
+    tex = ("\\documentclass{article}\\newcommand{\\slcchar}[1]{{\\ttfamily\\char#1\\relax}}"
+           "\\newcommand{\\slcuni}[1]{{\\ttfamily[U+#1]}}\\usepackage{amsmath}"
+           f"\\begin{{document}}\n{body}\n\\end{{document}}\n")
+    done = compile_report(tex, None, tmp_path, timeout=60)
+    assert "U+0304" not in _pdftext(done.pdf)
