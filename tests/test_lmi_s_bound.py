@@ -36,3 +36,22 @@ def test_family_s_bound_is_implied_by_its_e_bound() -> None:
         assert fam.s_ultimate is not None
         assert fam.s_ultimate <= sum((abs(d) for d in spec.design.D1), Fraction(0)) * \
             fam.tracking_error
+
+
+def test_second_ellipsoid_tightens_the_family_s_bound(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The multiplier boxes' |s| bound comes from a second certified ellipsoid (min c Q c^T
+    at the certified α): without it the example's first family box under (28) reports a
+    larger |s| bound, with the same |e| bound."""
+    from slidecert.analysis.lmi import multiplier
+
+    spec = load("examples/cho_noncircular.toml")
+    monkeypatch.setenv("SLIDECERT_SCHEDULER", "serial")
+    with_second = certify_lmi(spec, controller="robust", include_plants=False, max_boxes=1,
+                              refine=0).sets[0]
+    monkeypatch.setattr(multiplier, "_s_direction", lambda *a, **k: None)
+    without = certify_lmi(spec, controller="robust", include_plants=False, max_boxes=1,
+                          refine=0).sets[0]
+    assert with_second.tracking_error == without.tracking_error
+    assert with_second.s_ultimate is not None
+    assert without.s_ultimate is not None
+    assert with_second.s_ultimate < without.s_ultimate

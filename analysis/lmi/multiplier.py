@@ -745,9 +745,35 @@ def solve_multiplier(loop: LureLoop, lft: Lft, V_bar: Fraction, *,
         return BoxLmi(solved=status is LmiStatus.RECHECK_FAILED, rechecked=False, status=status,
                       V_bar=V_bar)
     alpha_r, Q = found
+    s_bound = sqrt_upper(quad_form(Q, loop.c_s_past()))
+    if engine == "clarabel":  # a second certified ellipsoid, for the |s| direction
+        s_bound = min(s_bound, _s_direction(built, exact, loop, T, float(alpha_r), deadline)
+                      or s_bound)
     return BoxLmi(solved=True, rechecked=True, status=LmiStatus.OPTIMAL, alpha=alpha_r, V_bar=V_bar,
                   tracking_error=sqrt_upper(quad_form(Q, loop.c_error())),
-                  s_bound=sqrt_upper(quad_form(Q, loop.c_s_past())), Q=Q)
+                  s_bound=s_bound, Q=Q)
+
+
+def _s_direction(built, exact, loop: LureLoop, T: np.ndarray,  # type: ignore[no-untyped-def]
+                 alpha_f: float, deadline: Deadline | None) -> Fraction | None:
+    """The |s| bound of a second invariant ellipsoid at the certified α: the same LMIs with
+    min c Q c^T (c the row of s(k-1)) instead of min Q_11, re-checked exactly like the
+    first (any certified ellipsoid bounds every step of the run; the box reports the
+    tighter |s| bound of the two, and the |e| bound of the first).  None when no solution
+    passes the re-check (or the deadline has passed)."""
+    c = np.array([float(x) for x in loop.c_s_past()])
+    for margin in (MARGIN,) + _STRICTER[:2]:
+        if budget.expired(deadline):
+            return None
+        b = built(margin)
+        b2 = _Built(b.engine, b.robust, b.data, {**b.values, "t0": T.T @ c}, b.margin, b.cvx)
+        _, sol = _solve(b2, T, alpha_f, deadline)
+        if sol is None:
+            continue
+        got = exact(alpha_f, sol)
+        if got is not None:
+            return sqrt_upper(quad_form(got[1], loop.c_s_past()))
+    return None
 
 
 VERTEX_LIMIT = 16
