@@ -17,11 +17,22 @@ feasible.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from fractions import Fraction
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
-__all__ = ["GRID", "T_RANGE", "line_minimum"]
+from slidecert.analysis.lmi import budget
+from slidecert.vocabulary.statuses import LmiStatus
+
+if TYPE_CHECKING:
+    from slidecert.analysis.lmi.budget import Deadline
+
+__all__ = ["GRID", "T_RANGE", "Stopped", "alpha_of", "certified_alpha", "line_minimum"]
+
+S = TypeVar("S")
+R = TypeVar("R")
 
 T_RANGE = (0.002, 0.999)
 """Range of t = (1 - α) / (1 - ρ²): α from just above ρ² to just below 1."""
@@ -107,3 +118,86 @@ def line_minimum(f: Callable[[float], float], *, max_evals: int = 9, rel_tol: fl
         if math.isfinite(after) and after <= before and before - after < rel_tol * before:
             break
     return out
+
+
+class Stopped(Exception):
+    """The deadline passed during :func:`certified_alpha`."""
+
+
+def alpha_of(t: float, rho2: float) -> float:
+    """α = 1 - t (1 - ρ²), as a float with a short rational value (denominator <= 10^6):
+    the exact re-check works with Fraction(α) of this float."""
+    return float(Fraction(1 - t * (1 - rho2)).limit_denominator(10**6))
+
+
+def certified_alpha(solve: Callable[[float, float], tuple[LmiStatus, S | None]],
+                    objective: Callable[[S], float],
+                    exact: Callable[[float, S], R | None], *, rho2: float, margin: float,
+                    stricter: Sequence[float], rechecks: int, method: str,
+                    deadline: Deadline | None) -> tuple[R | None, LmiStatus]:
+    """The α search and exact re-check shared by the vertex LMIs (:mod:`.box`) and the
+    multiplier LMIs (:mod:`.multiplier`).
+
+    ``solve(α, margin)`` is (status, solution or None: None unless a candidate);
+    ``objective(solution)`` the bound it minimises; ``exact(α, solution)`` the exact
+    re-check (its result, or None).  α is searched by :func:`line_minimum` (``method`` not
+    ``"grid"``) or on :data:`GRID`; the ``rechecks`` best candidates are re-checked, each
+    re-solved at the ``stricter`` margins in turn if rounding broke it (the solver's
+    tolerance is relative, Q's entries are not of one size); when none of the line search's
+    candidates survives, the grid's α (further from ρ², the feasible set's edge) are tried
+    too.  Returns (re-checked result or None, status: the last solver status before a
+    candidate, or RECHECK_FAILED).  Raises :class:`Stopped` past ``deadline``.
+    """
+    candidates: list[tuple[float, float, S]] = []
+    statuses: list[LmiStatus] = []
+    status = LmiStatus.INFEASIBLE
+
+    def f(t: float) -> float:
+        if budget.expired(deadline):
+            raise Stopped
+        alpha = alpha_of(t, rho2)
+        st, sol = solve(alpha, margin)
+        if sol is not None:
+            value = objective(sol)
+            candidates.append((value, alpha, sol))
+            return value
+        if not candidates:
+            statuses.append(st)
+        return math.inf
+
+    def recheck() -> R | None:
+        nonlocal status
+        candidates.sort(key=lambda c: c[0])
+        for _, alpha, sol in candidates[:rechecks]:
+            if budget.expired(deadline):
+                raise Stopped
+            got = exact(alpha, sol)
+            for m in stricter:
+                if got is not None:
+                    break
+                if budget.expired(deadline):
+                    raise Stopped
+                _, again = solve(alpha, m)
+                if again is not None:
+                    got = exact(alpha, again)
+            if got is not None:
+                return got
+            status = LmiStatus.RECHECK_FAILED
+        return None
+
+    if method == "grid":
+        for t in GRID:
+            f(t)
+    else:
+        line_minimum(f)
+    if statuses:
+        status = statuses[-1]
+    found = recheck()
+    if found is None and method != "grid" and candidates:
+        tried = {c[1] for c in candidates}
+        candidates.clear()
+        for t in GRID:
+            if alpha_of(t, rho2) not in tried:
+                f(t)
+        found = recheck()
+    return found, status

@@ -50,7 +50,7 @@ from slidecert.analysis.exact.linalg import (
     sqrt_upper,
 )
 from slidecert.analysis.lmi import budget
-from slidecert.analysis.lmi.alpha_search import GRID, line_minimum
+from slidecert.analysis.lmi.alpha_search import Stopped, certified_alpha
 from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import LureLoop
 from slidecert.analysis.lmi.sdp import Sdp
@@ -412,10 +412,6 @@ def _exact_check_fraction(loop: LureLoop, thetas: list[list[Fraction]], V_bar: F
     return True
 
 
-class _Stopped(Exception):
-    """The deadline passed during the α search."""
-
-
 def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: Fraction,
               rho_max: float, *, thetas: list[list[Fraction]] | None = None,
               deadline: Deadline | None = None, engine: Engine = "clarabel",
@@ -439,8 +435,6 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
         return BoxLmi(solved=False, rechecked=False, status=LmiStatus.UNSTABLE_VERTEX)
     scale = np.array([float(x) for x in state_scale(loop)])
     lo = rho_max ** 2
-    status = LmiStatus.INFEASIBLE
-    found = None
     built_at: dict[float, object] = {}
 
     def built(margin: float):  # type: ignore[no-untyped-def]
@@ -456,68 +450,17 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
         return (alpha_r, Q) if _exact_check(loop, exact_vertices, V_bar, alpha_r, Q, Y, S) else None
 
     stopped = BoxLmi(solved=False, rechecked=False, status=budget.STATUS, V_bar=V_bar)
-    candidates = []
-    statuses: list[LmiStatus] = []
 
-    def q11(t: float) -> float:
-        if budget.expired(deadline):
-            raise _Stopped
-        alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
-        st, Qx, Yx, Sv = _solve(built(MARGIN), alpha, deadline)
-        if st in _CANDIDATE and Qx is not None:
-            candidates.append((float(Qx[0, 0]), alpha, Qx, Yx, Sv))
-            return float(Qx[0, 0])
-        if not candidates:
-            statuses.append(st)
-        return math.inf
+    def solve_at(alpha: float, margin: float):  # type: ignore[no-untyped-def]
+        st, Qx, Yx, Sv = _solve(built(margin), alpha, deadline)
+        return st, ((Qx, Yx, Sv) if st in _CANDIDATE and Qx is not None else None)
 
     try:
-        if alpha_search == "grid":
-            for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
-                q11(float(t))
-        else:
-            line_minimum(q11)
-    except _Stopped:
-        return stopped
-    if statuses:
-        status = statuses[-1]
-
-    def recheck(pool: list) -> tuple[Fraction, Matrix] | None:  # type: ignore[type-arg]
-        """The best candidates of ``pool`` re-checked exactly, stricter margins on failure."""
-        nonlocal status
-        pool.sort(key=lambda c: c[0])
-        for _, alpha_f, Qx, Yx, Sv in pool[:_RECHECKS]:
-            if budget.expired(deadline):
-                raise _Stopped
-            got = exact(alpha_f, Qx, Yx, Sv)
-            # rounding broke it: the same α with a stricter float LMI (the solver's tolerance
-            # is relative, Q's entries are not of one size)
-            for margin in _STRICTER:
-                if got is not None:
-                    break
-                if budget.expired(deadline):
-                    raise _Stopped
-                st, Qx, Yx, Sv = _solve(built(margin), alpha_f, deadline)
-                if st in _CANDIDATE and Qx is not None:
-                    got = exact(alpha_f, Qx, Yx, Sv)
-            if got is not None:
-                return got
-            status = LmiStatus.RECHECK_FAILED
-        return None
-
-    try:
-        found = recheck(candidates)
-        if found is None and alpha_search != "grid" and candidates:
-            # the line search's best α may sit where the re-check fails (α close to ρ²,
-            # the feasible set's edge): the old grid's α, further inside, as a fallback
-            tried = {c[1] for c in candidates}
-            candidates = []
-            for t in GRID:
-                alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
-                if alpha not in tried:
-                    q11(float(t))
-            found = recheck(candidates)
-    except _Stopped:
+        found, status = certified_alpha(
+            solve_at, lambda sol: float(sol[0][0, 0]),
+            lambda alpha, sol: exact(alpha, *sol), rho2=lo, margin=MARGIN,
+            stricter=_STRICTER, rechecks=_RECHECKS, method=alpha_search, deadline=deadline)
+    except Stopped:
         return stopped
     if found is None:
         if budget.expired(deadline):  # the solver stopped at the deadline ("user_limit")

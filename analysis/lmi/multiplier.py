@@ -93,7 +93,7 @@ from slidecert.analysis.exact.linalg import (
     sqrt_upper,
 )
 from slidecert.analysis.lmi import budget
-from slidecert.analysis.lmi.alpha_search import line_minimum
+from slidecert.analysis.lmi.alpha_search import Stopped, certified_alpha
 from slidecert.analysis.lmi.box import (
     _V_BITS,
     MARGIN,
@@ -653,10 +653,6 @@ def _rho_max(loop: LureLoop, lft: Lft) -> float:
     return max(float(np.max(np.abs(np.linalg.eigvals(_float(loop.matrices(t)[0]))))) for t in probes)
 
 
-class _Stopped(Exception):
-    """The deadline passed during the α search."""
-
-
 def solve_multiplier(loop: LureLoop, lft: Lft, V_bar: Fraction, *,
                      deadline: Deadline | None = None, engine: Engine = "clarabel",
                      alpha_search: AlphaSearch = "golden") -> BoxLmi:
@@ -695,50 +691,13 @@ def solve_multiplier(loop: LureLoop, lft: Lft, V_bar: Fraction, *,
         ok = exact_check(loop, lft.points, ch, V_bar, alpha_r, Q, Y, S, mu)
         return (alpha_r, Q) if ok else None
 
-    status = LmiStatus.INFEASIBLE
-    lo = rho ** 2
-    candidates = []
-    statuses: list[LmiStatus] = []
-
-    def q11(t: float) -> float:
-        if budget.expired(deadline):
-            raise _Stopped
-        alpha = float(Fraction(1 - t * (1 - lo)).limit_denominator(10**6))
-        st, sol = _solve(built(MARGIN), T, alpha, deadline)
-        if sol is not None:
-            candidates.append((float(sol[0][0, 0]), alpha, sol))
-            return float(sol[0][0, 0])
-        if not candidates:
-            statuses.append(st)
-        return math.inf
-
     try:
-        if alpha_search == "grid":
-            for t in np.geomspace(0.6, 0.005, _ALPHA_STEPS):
-                q11(float(t))
-        else:
-            line_minimum(q11)
-    except _Stopped:
+        found, status = certified_alpha(
+            lambda alpha, margin: _solve(built(margin), T, alpha, deadline),
+            lambda sol: float(sol[0][0, 0]), exact, rho2=rho ** 2, margin=MARGIN,
+            stricter=_STRICTER, rechecks=_RECHECKS, method=alpha_search, deadline=deadline)
+    except Stopped:
         return stopped
-    if statuses:
-        status = statuses[-1]
-    candidates.sort(key=lambda c: c[0])
-    found = None
-    for _, alpha_f, sol in candidates[:_RECHECKS]:
-        if budget.expired(deadline):
-            return stopped
-        found = exact(alpha_f, sol)
-        for margin in _STRICTER:
-            if found is not None:
-                break
-            if budget.expired(deadline):
-                return stopped
-            _, sol2 = _solve(built(margin), T, alpha_f, deadline)
-            if sol2 is not None:
-                found = exact(alpha_f, sol2)
-        if found is not None:
-            break
-        status = LmiStatus.RECHECK_FAILED
     if found is None:
         if budget.expired(deadline):
             return stopped

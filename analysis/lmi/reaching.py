@@ -74,14 +74,13 @@ from slidecert.analysis.exact.linalg import (
     sqrt_upper,
 )
 from slidecert.analysis.lmi import budget
-from slidecert.analysis.lmi.alpha_search import line_minimum
+from slidecert.analysis.lmi.alpha_search import Stopped, alpha_of, line_minimum
 from slidecert.analysis.lmi.box import (
     _V_BITS,
     MARGIN,
     AlphaSearch,
     Engine,
     _check_engine,
-    _Stopped,
     state_scale,
     vertices,
 )
@@ -510,8 +509,8 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
 
             def objective(t: float, solve=solve, cands=cands, statuses=statuses) -> float:  # type: ignore[no-untyped-def]
                 if budget.expired(deadline):
-                    raise _Stopped
-                a = float(Fraction(1 - t * (1 - rho ** 2)).limit_denominator(10 ** 6))
+                    raise Stopped
+                a = alpha_of(t, rho ** 2)
                 st, val, Qf, bf = solve(a, deadline)
                 if st in (LmiStatus.OPTIMAL, LmiStatus.OPTIMAL_INACCURATE) and Qf is not None \
                         and val is not None:
@@ -529,7 +528,7 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
                     tried = {c[1] for c in cands}
                     cands.clear()
                     for t in np.geomspace(0.6, 0.003, _ALPHA_STEPS):
-                        a = float(Fraction(1 - float(t) * (1 - rho ** 2)).limit_denominator(10 ** 6))
+                        a = alpha_of(float(t), rho ** 2)
                         if a not in tried:
                             objective(float(t))
                 else:
@@ -551,7 +550,7 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
                     break
             if found is not None:
                 break
-    except _Stopped:
+    except Stopped:
         return stopped
     if found is None:
         if budget.expired(deadline):  # the solver stopped at the deadline ("user_limit")
