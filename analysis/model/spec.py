@@ -9,7 +9,7 @@ re-exports these types (``slidecert.spec.Spec`` is this class).
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import Any
 
@@ -17,7 +17,8 @@ from slidecert.analysis.model.design import Design, Uncertainty
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import Reference
 
-__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "register_builders"]
+__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "family_assumption",
+           "register_builders"]
 
 _BUILDERS: dict[str, Callable[..., Any]] = {}
 """The reader's validated constructors, registered by :mod:`slidecert.spec` when it is
@@ -55,10 +56,45 @@ class Family:
     den: tuple[tuple[Fraction, Fraction], ...]
     expect_diverge: bool = False  # diverged Monte-Carlo members do not make simulate exit 1
 
+    def centre(self) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...]]:
+        """The point the family's uncertainty is scaled about (:meth:`scaled`): here the
+        box's centre; a family written with named parameters uses their nominals."""
+        return (tuple((lo + hi) / 2 for lo, hi in self.num),
+                tuple((lo + hi) / 2 for lo, hi in self.den))
+
+    def scaled(self, r: Fraction) -> Family:
+        """The family with its uncertainty scaled by ``r >= 0`` about :meth:`centre`: each
+        interval [lo, hi] with centre c becomes [c - r (c - lo), c + r (hi - c)] (r = 1: the
+        family itself, r = 0: the centre alone).  The result is not validated: a caller
+        (the margin's bisection) checks that its members keep the family's assumptions
+        (:func:`family_assumption`)."""
+        r = Fraction(r)
+        if r < 0:
+            raise ValueError(f"scaling r={r} must be >= 0")
+        cn, cd = self.centre()
+
+        def scale(box: tuple[tuple[Fraction, Fraction], ...], c: tuple[Fraction, ...]
+                  ) -> tuple[tuple[Fraction, Fraction], ...]:
+            return tuple((ci - r * (ci - lo), ci + r * (hi - ci)) for (lo, hi), ci in zip(box, c, strict=True))
+
+        return replace(self, num=scale(self.num, cn), den=scale(self.den, cd))
+
     def __repr__(self) -> str:
         from slidecert.display import short_repr
 
         return short_repr(self, "name", "samples", "num", "den", "expect_diverge")
+
+
+def family_assumption(family: Family) -> str | None:
+    """Why ``family``'s box breaks an assumption the certificate needs, or None: den[0]'s
+    interval must not contain 0 (the degree is kept) and some numerator coefficient's
+    interval must exclude 0 (an input path)."""
+    lo, hi = family.den[0]
+    if lo <= 0 <= hi:
+        return f"den[0] interval [{float(lo):g}, {float(hi):g}] contains 0 (the degree drops)"
+    if all(lo <= 0 <= hi for lo, hi in family.num):
+        return "every numerator interval contains 0 (a member with no input path)"
+    return None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
