@@ -36,7 +36,7 @@ from slidecert.vocabulary.laws import Law
 from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 from slidecert.vocabulary.verdicts import Verdict
 
-__all__ = ["R_MAX", "REL_TOL", "Margin", "MarginStep", "family_margin", "scaled_spec"]
+__all__ = ["REL_TOL", "R_MAX", "Margin", "MarginStep", "family_margin", "scaled_spec"]
 
 R_MAX = Fraction(8)
 """Largest scaling tried by default (8 times the modelled uncertainty)."""

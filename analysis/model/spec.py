@@ -75,7 +75,8 @@ class Family:
 
         def scale(box: tuple[tuple[Fraction, Fraction], ...], c: tuple[Fraction, ...]
                   ) -> tuple[tuple[Fraction, Fraction], ...]:
-            return tuple((ci - r * (ci - lo), ci + r * (hi - ci)) for (lo, hi), ci in zip(box, c, strict=True))
+            return tuple((ci - r * (ci - lo), ci + r * (hi - ci))
+                         for (lo, hi), ci in zip(box, c, strict=True))
 
         return replace(self, num=scale(self.num, cn), den=scale(self.den, cd))
 
