@@ -161,6 +161,7 @@ def _former_to_data(cert: LmiCertificate) -> dict[str, Any]:
                   "tracking_error": to_data(s.tracking_error),
                   "V_bar": to_data(s.V_bar),
                   "certified_by": {m.value: n for m, n in s.certified_by.items()},
+                  "u_bound": to_data(s.u_bound),
                   "counterexample": None if s.counterexample is None
                   else _ce_data(s.counterexample),
                   "notes": list(s.notes),

@@ -136,6 +136,7 @@ class SetResult:
     notes: tuple[str, ...] = ()
     certified_by: Mapping[SetMethod, int] = field(default_factory=dict)  # boxes per certificate
     time_limit_reached: bool = False  # the wall-time budget stopped this set's boxes
+    u_bound: Fraction | None = None  # certified sup |u(k)| (plant input unit); None: not certified
 
     def __post_init__(self) -> None:
         # frozen all the way down: a caller's dict is copied into a read-only view
@@ -148,6 +149,7 @@ class SetResult:
                           "inconclusive": self.inconclusive},
                 "s_ultimate": self.s_ultimate, "tracking_error": self.tracking_error,
                 "V_bar": self.V_bar, "certified_by": self.certified_by,
+                "u_bound": self.u_bound,
                 "counterexample": self.counterexample, "notes": self.notes,
                 "time_limit_reached": self.time_limit_reached}
 
