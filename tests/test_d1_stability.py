@@ -210,3 +210,37 @@ def test_time_limit_gives_undecided_never_a_proof(example_spec: Spec) -> None:
     assert res.stabilizable is None
     assert res.D1 is None
     assert "undecided" in res.proof
+
+
+def _z3_exists_stabilising_D1(nominal: Plant, plant: Plant) -> str:
+    """z3 (nonlinear real arithmetic) on "some κ in (-1, 1)^2 with every Jury condition of
+    the loop > 0": an independent decision of the same question (polynomial conditions)."""
+    import z3
+
+    q = affine_loop(nominal, plant, 2)
+    k1, k2 = z3.Reals("k1 k2")
+
+    def r(x: Fraction) -> z3.ArithRef:
+        return z3.RealVal(f"{x.numerator}/{x.denominator}")
+
+    d1, d2 = k1 * (1 + k2), k2  # step_up((k1, k2))
+    c = [r(q[0][i]) + d1 * r(q[1][i]) + d2 * r(q[2][i]) for i in range(len(q[0]))]
+    conds = []
+    while len(c) > 1:
+        conds.append(c[0] * c[0] - c[-1] * c[-1] > 0)
+        n = len(c) - 1
+        c = [c[0] * c[i] - c[-1] * c[n - i] for i in range(n)]
+    s = z3.Solver()
+    s.set("timeout", 60_000)
+    s.add(k1 > -1, k1 < 1, k2 > -1, k2 < 1, *conds)
+    return str(s.check())
+
+
+@pytest.mark.parametrize(("variant", "expect"), [("flip", "unsat"), ("2.05", "unsat"),
+                                                 ("1.5", "sat")])
+def test_z3_agrees_with_the_cover(example_spec: Spec, variant: str, expect: str) -> None:
+    nominal = example_spec.plant
+    plant = _flipped(example_spec) if variant == "flip" else _delta(example_spec, variant)
+    assert _z3_exists_stabilising_D1(nominal, plant) == expect
+    res = d1_stabilizability(nominal, plant, variant, time_limit=60)
+    assert res.stabilizable is (expect == "sat")

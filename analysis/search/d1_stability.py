@@ -430,6 +430,10 @@ def _fmt_poly(D1: Poly) -> str:
                          for i, c in enumerate(D1) if i and c)
 
 
+def _fmt_root(r: complex) -> str:
+    return f"{r.real:.4g}" if abs(r.imag) < 1e-12 else f"{r.real:.4g}{r.imag:+.4g}j"
+
+
 def d1_stabilizability(nominal: Plant, plant: Plant, name: str, *, degree: int | None = None,
                        time_limit: float = 60.0) -> D1Stabilizability:
     """Whether some D1 (monic, degree <= ``degree``, default n + d - 1 as (6) allows, roots
@@ -471,10 +475,11 @@ def d1_stabilizability(nominal: Plant, plant: Plant, name: str, *, degree: int |
         p = trim(tuple(_eval_affine(q, witness)))
         assert (len(witness) == 1 or schur_stable(witness))
         assert schur_stable(p)
-        roots = ", ".join(f"{complex(r):.4g}" for r in roots_z(witness)) or "none"
+        roots = ", ".join(_fmt_root(r) for r in roots_z(witness)) or "none"
         return D1Stabilizability(
             plant=name, stabilizable=True, D1=witness, min_spectral_radius=rho_min,
-            proof=(f"D1 = {_fmt_poly(witness)} (roots {roots}) has its roots strictly inside "
+            proof=(f"D1 = {_fmt_poly(witness)} (exactly "
+                   f"({', '.join(str(c) for c in witness)}), roots {roots}) has its roots strictly inside "
                    f"the unit circle and the loop of (24) on {name!r} is Schur stable "
                    f"(spectral radius {spectral_radius(p):.6g}): both decided exactly by the "
                    f"Jury test in rationals. {allows}; smallest spectral radius found "
