@@ -61,19 +61,19 @@ def run_loop(plant: Plant, D1: Poly, *, K: Fraction, Phi: Fraction, robust: bool
     e2: dict[int, Fraction] = {}
     zero = Fraction(0)
     for k in range(steps):
-        x[k] = (-sum(A[i] * x.get(k - i, zero) for i in range(1, len(A)))
-                + sum(B[j] * u.get(k - d - j, zero) for j in range(len(B))))  # (1)
+        x[k] = (-sum((A[i] * x.get(k - i, zero) for i in range(1, len(A))), zero)
+                + sum((B[j] * u.get(k - d - j, zero) for j in range(len(B))), zero))  # (1)
         m[k] = sigma * m[k - 1] + abs(u.get(k - 1, zero)) + abs(y.get(k - 1, zero))  # (2)
         et[k] = eta(k, m[k])
         y[k] = x[k] + et[k]
-        s[k] = sum(D1[i] * (y.get(k - i, zero) - (y_m(k - i) if k - i >= 0 else zero))
-                   for i in range(len(D1)))  # (27)
+        s[k] = sum((D1[i] * (y.get(k - i, zero) - (y_m(k - i) if k - i >= 0 else zero))
+                    for i in range(len(D1))), zero)  # (27)
         ystar = sum(D1[i] * y_m(k + d - i) for i in range(len(D1)))
         bar = (sum(theta_u[j] * u.get(k - j, zero) for j in range(1, len(theta_u)))
                + sum(dio.R1[i] * y.get(k - i, zero) for i in range(len(dio.R1))))
         g = (s[k] - K * sat(s[k] / Phi)) if robust else zero
         u[k] = (g + ystar - bar) / B[0]  # (24) / (28), first line
-        e2[k] = sum(AS1[i] * et.get(k - i, zero) for i in range(len(AS1)))  # (A.5)
+        e2[k] = sum((AS1[i] * et.get(k - i, zero) for i in range(len(AS1))), zero)  # (A.5)
     del H
     rng = range(steps)
     return LoopRun(y=tuple(y[k] for k in rng), u=tuple(u[k] for k in rng),
