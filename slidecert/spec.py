@@ -40,7 +40,14 @@ from slidecert.analysis.model.plant import (
     plant_from_discrete,
 )
 from slidecert.analysis.model.reference import UNITS, Reference
-from slidecert.analysis.model.spec import Family, SimulationSettings, Spec, TruePlant
+from slidecert.analysis.model.spec import (
+    DiscreteFamily,
+    Family,
+    PlantFamily,
+    SimulationSettings,
+    Spec,
+    TruePlant,
+)
 from slidecert.errors import SpecError
 from slidecert.limits import (
     MAX_CONTINUOUS_ORDER,
@@ -54,7 +61,7 @@ from slidecert.limits import (
     check_nesting,
 )
 
-__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference", "load", "loads",
+__all__ = ["DiscreteFamily", "Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference", "load", "loads",
            "number_from_text", "parse", "read_plant"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
@@ -74,7 +81,7 @@ _SCHEMA: dict[str, set[str]] = {
     "uncertainty": {"sigma", "norm", "mu", "rho1", "rho2", "sigma_p"},
     "reference": {"kind", "semi_axes", "points_per_rev", "revolutions", "ramp_revs", "unit"},
     "plants": {"name", "continuous", "A", "B", "d", "expect_diverge"},
-    "families": {"name", "samples", "continuous", "expect_diverge"},
+    "families": {"name", "samples", "continuous", "A", "B", "d", "expect_diverge"},
     "simulation": {"divergence_bound", "steady_revs"},
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
@@ -393,16 +400,22 @@ def _interval(value: Any, path: str) -> tuple[Fraction, Fraction]:
     return v, v
 
 
-def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
+def _read_families(items: Any, nominal: Plant) -> tuple[PlantFamily, ...]:
     if not isinstance(items, list):
         raise SpecError("families", "expected an array of tables [[families]]")
-    out = []
+    out: list[PlantFamily] = []
     for i, raw in enumerate(items):
         path = f"families[{i}]"
         t = _table(raw, path)
         _check_keys(t, "families", path)
+        if any(k in t for k in ("A", "B", "d")):
+            if "continuous" in t:
+                raise SpecError(path, "give either 'continuous' or discrete 'A', 'B', 'd', not both")
+            out.append(_read_discrete_family(t, path, i))
+            continue
         if "continuous" not in t:
-            raise SpecError(f"{path}.continuous", "missing required key 'continuous'")
+            raise SpecError(f"{path}.continuous", "missing required key 'continuous' (or the "
+                            "discrete 'A', 'B', 'd' of model (1))")
         if nominal.Ts is None:
             raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
         c = _table(t["continuous"], f"{path}.continuous")
@@ -437,6 +450,54 @@ def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
                           expect_diverge=_bool(t.get("expect_diverge", False),
                                                f"{path}.expect_diverge")))
     return tuple(out)
+
+
+def _intervals(value: Any, path: str, *, min_len: int) -> tuple[tuple[Fraction, Fraction], ...]:
+    """A list whose entries are numbers (fixed) or [lo, hi] intervals."""
+    if not isinstance(value, list) or len(value) < min_len:
+        raise SpecError(path, f"expected a list of at least {min_len} number(s) or [lo, hi] "
+                        f"interval(s), got {_shown(value)}"
+                        + (f" of {len(value)}" if isinstance(value, list) else ""))
+    if len(value) > MAX_ORDER + 1:
+        raise SpecError(path, f"{len(value)} coefficients: orders above {MAX_ORDER} are refused "
+                        "(slidecert.limits.MAX_ORDER)")
+    return tuple(_interval(v, f"{path}[{j}]") for j, v in enumerate(value))
+
+
+def _read_discrete_family(t: Mapping[str, Any], path: str, i: int) -> DiscreteFamily:
+    """A ``[[families]]`` table with the discrete model (1) of ``[[plants]]``: ``A``, ``B``
+    (ascending powers of z^-1, each entry a number or [lo, hi]) and the delay ``d``."""
+    for key in ("A", "B", "d"):
+        if key not in t:
+            raise SpecError(f"{path}.{key}", f"missing required key {key!r} (a discrete family "
+                            "gives A, B and d of model (1))")
+    A = _intervals(t["A"], f"{path}.A", min_len=2)
+    B = _intervals(t["B"], f"{path}.B", min_len=1)
+    if A[0] != (1, 1):
+        lo, hi = A[0]
+        shown = fmt_g(lo) if lo == hi else f"[{fmt_g(lo)}, {fmt_g(hi)}]"
+        raise SpecError(f"{path}.A[0]", f"A[0]={shown} must be exactly 1: a family's A is monic "
+                        "(model (1)); divide A and B by a0 first (an uncertain a0 would make "
+                        "the normalised coefficients a set that is not a box)")
+    lo, hi = B[0]
+    if lo <= 0 <= hi:
+        raise SpecError(f"{path}.B[0]", f"b0's interval [{fmt_g(lo)}, {fmt_g(hi)}] contains 0: "
+                        "the paper assumes b0 != 0 for every plant (model (1)); fold a zero b0 "
+                        "into the delay d")
+    d = t["d"]
+    if isinstance(d, bool) or not isinstance(d, int):
+        raise SpecError(f"{path}.d", f"d must be an integer delay (model (1): d >= 1), got "
+                        f"{_shown(d)}")
+    if d < 1:
+        raise SpecError(f"{path}.d", f"d={d} < 1: the model (1) has a delay of at least one step")
+    if d > MAX_DELAY:
+        raise SpecError(f"{path}.d", f"d={d}: at most {MAX_DELAY} steps are accepted "
+                        "(slidecert.limits.MAX_DELAY)")
+    return DiscreteFamily(name=_string(t.get("name", f"family {i}"), f"{path}.name"),
+                          samples=_int(t.get("samples", 100), f"{path}.samples", lo=1, hi=10**7),
+                          A=A, B=B, d=d,
+                          expect_diverge=_bool(t.get("expect_diverge", False),
+                                               f"{path}.expect_diverge"))
 
 
 def _read_simulation(t: Mapping[str, Any]) -> SimulationSettings:

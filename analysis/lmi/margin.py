@@ -29,7 +29,7 @@ from fractions import Fraction
 
 from slidecert.analysis.lmi.budget import Deadline, check_time_limit
 from slidecert.analysis.lmi.certificate import LmiCertificate, certify_lmi
-from slidecert.analysis.model.spec import Family, Spec, family_assumption
+from slidecert.analysis.model.spec import PlantFamily, Spec, family_assumption
 from slidecert.errors import SpecError
 from slidecert.executor import Executor, executor_for
 from slidecert.vocabulary.laws import Law
@@ -80,7 +80,7 @@ class Margin:
 
 def scaled_spec(spec: Spec, index: int, r: Fraction) -> Spec:
     """``spec`` with only family ``index``, its uncertainty scaled by ``r``, and no plants."""
-    fam: Family = spec.families[index].scaled(r)
+    fam: PlantFamily = spec.families[index].scaled(r)
     return dataclasses.replace(spec, families=(fam,))
 
 

@@ -17,8 +17,8 @@ from slidecert.analysis.model.design import Design, Uncertainty
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import Reference
 
-__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "family_assumption",
-           "register_builders"]
+__all__ = ["DiscreteFamily", "Family", "PlantFamily", "SimulationSettings", "Spec", "TruePlant",
+           "family_assumption", "register_builders"]
 
 _BUILDERS: dict[str, Callable[..., Any]] = {}
 """The reader's validated constructors, registered by :mod:`slidecert.spec` when it is
@@ -86,10 +86,78 @@ class Family:
         return short_repr(self, "name", "samples", "num", "den", "expect_diverge")
 
 
-def family_assumption(family: Family) -> str | None:
-    """Why ``family``'s box breaks an assumption the certificate needs, or None: den[0]'s
-    interval must not contain 0 (the degree is kept) and some numerator coefficient's
-    interval must exclude 0 (an input path)."""
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DiscreteFamily:
+    """Discrete plants z^-d B(z^-1)/A(z^-1) of (1) whose coefficients lie in intervals
+    (lo, hi) (lo == hi: fixed), ascending powers of z^-1 as in ``[[plants]]``' ``A``, ``B``,
+    ``d``; A is monic (``A[0] == (1, 1)``), every member has the delay ``d``.
+
+    A sibling of :class:`Family` with the same ``name``, ``samples``, ``expect_diverge``,
+    :meth:`centre` and :meth:`scaled`: the members are the box itself, no ZOH (the
+    certificate's θ box is :func:`slidecert.analysis.plant_sets.theta_box.theta_box`).
+    """
+
+    name: str
+    samples: int
+    A: tuple[tuple[Fraction, Fraction], ...]
+    B: tuple[tuple[Fraction, Fraction], ...]
+    d: int
+    expect_diverge: bool = False  # diverged Monte-Carlo members do not make simulate exit 1
+
+    @property
+    def n(self) -> int:
+        return len(self.A) - 1
+
+    @property
+    def m(self) -> int:
+        return len(self.B) - 1
+
+    def centre(self) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...]]:
+        """The point the family's uncertainty is scaled about (:meth:`scaled`): the box's
+        centre, (A, B) (A[0] = 1 is fixed, so the centre is monic)."""
+        return (tuple((lo + hi) / 2 for lo, hi in self.A),
+                tuple((lo + hi) / 2 for lo, hi in self.B))
+
+    def scaled(self, r: Fraction) -> DiscreteFamily:
+        """The family with its uncertainty scaled by ``r >= 0`` about :meth:`centre`, as
+        :meth:`Family.scaled` (fixed coefficients, A[0] = 1 among them, stay fixed).  Not
+        validated: the margin's bisection checks :func:`family_assumption`."""
+        r = Fraction(r)
+        if r < 0:
+            raise ValueError(f"scaling r={r} must be >= 0")
+        cA, cB = self.centre()
+        return replace(self, A=_scaled_intervals(self.A, cA, r), B=_scaled_intervals(self.B, cB, r))
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "name", "samples", "A", "B", "d", "expect_diverge")
+
+
+def _scaled_intervals(box: tuple[tuple[Fraction, Fraction], ...], c: tuple[Fraction, ...],
+                      r: Fraction) -> tuple[tuple[Fraction, Fraction], ...]:
+    return tuple((ci - r * (ci - lo), ci + r * (hi - ci))
+                 for (lo, hi), ci in zip(box, c, strict=True))
+
+
+PlantFamily = Family | DiscreteFamily
+"""An entry of ``Spec.families``: a box of continuous coefficients (ZOH members) or of the
+discrete coefficients of (1)."""
+
+
+def family_assumption(family: PlantFamily) -> str | None:
+    """Why ``family``'s box breaks an assumption the certificate needs, or None.  Continuous:
+    den[0]'s interval must not contain 0 (the degree is kept) and some numerator
+    coefficient's interval must exclude 0 (an input path).  Discrete: b0's interval must
+    exclude 0 (b0 != 0, model (1)) and A stays monic."""
+    if isinstance(family, DiscreteFamily):
+        lo, hi = family.B[0]
+        if lo <= 0 <= hi:
+            return (f"B[0] interval [{float(lo):g}, {float(hi):g}] contains 0 (b0 != 0, "
+                    "model (1))")
+        if family.A[0] != (1, 1):
+            return "A[0] is not 1 (A monic, model (1))"
+        return None
     lo, hi = family.den[0]
     if lo <= 0 <= hi:
         return f"den[0] interval [{float(lo):g}, {float(hi):g}] contains 0 (the degree drops)"
@@ -136,7 +204,7 @@ class Spec:
     uncertainty: Uncertainty
     reference: Reference
     plants: tuple[TruePlant, ...]
-    families: tuple[Family, ...] = ()
+    families: tuple[PlantFamily, ...] = ()
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     eta0: Fraction | None = None
     notes: str = ""
