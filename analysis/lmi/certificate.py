@@ -38,7 +38,7 @@ from __future__ import annotations
 import contextlib
 import math
 from collections import deque
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from types import MappingProxyType
@@ -67,7 +67,7 @@ from slidecert.analysis.lmi.reference_lft import v_sup_lft
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
-from slidecert.analysis.model.spec import Spec
+from slidecert.analysis.model.spec import DiscreteFamily, Spec
 from slidecert.analysis.model.zoh import ZohRefused, zoh
 from slidecert.analysis.plant_sets.cover import ZohCover, zoh_cover
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
@@ -500,6 +500,7 @@ box is split and its halves tried (:func:`_process_box`) before it counts as fai
 def _retry_halves(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
                   bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, Fraction]],
                   deadline: Deadline | None, counters: list[int],
+                  once: _Process | None = None,
                   ) -> tuple[Counterexample | None, Any, Fraction, list[int]] | None:
     """The box as its two halves (:func:`_split`), each processed once (no further retry).
 
@@ -508,11 +509,12 @@ def _retry_halves(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
     and each half's bounds hold for its members at every step); the method is the one of
     the half with the larger bound.  Otherwise None: the box stays failed, and the branch
     and bound decides what to do with it.  ``counters`` gets the halves' re-checks.
+    ``once``: how a half is processed (default :func:`_box_once`, a continuous box).
     """
     halves = []
     for hnum, hden in _split(bnum, bden):
-        ce, res, V, cnt = _box_once(ctx, name, loop, integrator, hnum, hden, deadline,
-                                    retry=False)
+        ce, res, V, cnt = (once or _box_once)(ctx, name, loop, integrator, hnum, hden, deadline,
+                                              retry=False)
         counters[0] += cnt[0]
         counters[1] += cnt[1]
         if ce is not None:
@@ -554,6 +556,32 @@ def _enclose(bnum: list[tuple[Fraction, Fraction]], bden: list[tuple[Fraction, F
 
 _Cbox = tuple[list[tuple[Fraction, Fraction]], list[tuple[Fraction, Fraction]]]
 
+_Process = Callable[..., tuple["Counterexample | None", Any, Fraction, list[int]]]
+"""How one box of a family is processed on a worker: (ctx, name, loop, integrator, num,
+den, deadline) -> (counterexample, outcome, V̄, [re-checks passed, failed])."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _BoxKind:
+    """How :func:`_family` reads its boxes: the loop's orders, the integrator flag, the
+    module-level function a worker runs on one box, and the note a counterexample gets."""
+
+    na: int
+    L: int
+    integrator: bool
+    process: _Process
+    counterexample_note: str
+
+
+def _continuous_kind(den: list[tuple[Fraction, Fraction]]) -> _BoxKind:
+    """A box of continuous coefficients: members enclosed through their ZOH."""
+    n = len(den) - 1
+    return _BoxKind(na=n, L=n,
+                    integrator=den[-1] == (0, 0),  # every member has a pole at s = 0: A_t(1) = 0
+                    process=_process_box,
+                    counterexample_note="the counterexample's coefficients are its 60-digit ZOH "
+                    "values (relative error <= 1e-45, far below its margin rho - 1)")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class _BoxItem:
@@ -565,19 +593,21 @@ class _BoxItem:
     deadline: PortableDeadline | None = None
 
 
-def _run_box(shared: tuple[_Context, str, LureLoop, bool], item: _BoxItem,
+def _run_box(shared: tuple[_Context, str, LureLoop, bool, _Process], item: _BoxItem,
              ) -> tuple[Counterexample | None, Any, Fraction, list[int]]:
-    """A worker's call: :func:`_process_box` of one box, the deadline on the worker's clock."""
-    ctx, name, loop, integrator = shared
+    """A worker's call: the box kind's processing (:func:`_process_box` for a continuous
+    box, :func:`_process_theta_box` for a θ box) of one box, the deadline on the worker's
+    clock."""
+    ctx, name, loop, integrator, process = shared
     deadline = None if item.deadline is None else item.deadline.local()
-    return _process_box(ctx, name, loop, integrator, item.num, item.den, deadline)
+    return process(ctx, name, loop, integrator, item.num, item.den, deadline)
 
 
 def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             den: list[tuple[Fraction, Fraction]], kind: SetKind, max_boxes: int,
             counters: list[int], refine: int = 0, executor: Executor | None = None,
             deadline: Deadline | None = None, progress: ProgressCallback | None = None,
-            unit: str = "") -> SetResult:
+            unit: str = "", box_kind: _BoxKind | None = None) -> SetResult:
     """Branch and bound over the continuous box as a work queue; then refine the loosest
     certified boxes.  At most ``max_boxes`` boxes are solved (at least the whole box);
     past ``deadline`` no box is started or split, the boxes decided are kept and the rest
@@ -591,10 +621,14 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     still running would get if it fails (:class:`~slidecert.executor.WorkQueue`): a box's
     result depends on the box alone, so the result is the serial run's, byte for byte,
     on any executor.  ``progress`` is called after each box with the worst certified
-    |y - y_m| bound so far (in ``unit``)."""
-    n = len(den) - 1
-    na, L = n, n
-    integrator = den[-1] == (0, 0)  # every member has a pole at s = 0, so A_t(1) = 0
+    |y - y_m| bound so far (in ``unit``).
+
+    ``box_kind``: how the boxes are read (:class:`_BoxKind`); default a continuous box,
+    ``num`` and ``den`` its intervals.  For a θ box (:func:`_discrete_family`) ``num`` and
+    ``den`` are the intervals of (a_1..a_na) and (c_1..c_L); the splitting, the budget,
+    the refinement and the work queue are the same."""
+    bk = box_kind or _continuous_kind(den)
+    na, L, integrator = bk.na, bk.L, bk.integrator
     stopped = False  # the deadline stopped a box or the search
     notes: list[str] = []
     loop = lure_loop(ctx.nominal, ctx.design, ctx.law, na, L)  # once for every box
@@ -670,7 +704,8 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
                                best=None if e is None else f"|y - y_m| <= {float(e):.4g} {unit}",
                                finished=finished))
 
-    session = (executor or SerialExecutor()).session(_run_box, (ctx, name, loop, integrator))
+    session = (executor or SerialExecutor()).session(_run_box, (ctx, name, loop, integrator,
+                                                               bk.process))
     try:
         work = WorkQueue(session)
         while queue:
@@ -684,8 +719,7 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             ce, res, V = take(bid)
             report()
             if ce is not None:
-                notes.append("the counterexample's coefficients are its 60-digit ZOH values "
-                             "(relative error <= 1e-45, far below its margin rho - 1)")
+                notes.append(bk.counterexample_note)
                 return SetResult(name=name, kind=kind, verdict=Verdict.REFUTED,
                                  certified=len(leaves), refuted=1,
                                  inconclusive=len(undecided) + len(queue),
@@ -822,8 +856,9 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
                         "(boxes solved per family)")
     law = Law.parse(controller)
     nominal: Plant = spec.plant
-    if nominal.Ts is None and include_families and spec.families:
-        raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
+    if (nominal.Ts is None and include_families
+            and any(not isinstance(f, DiscreteFamily) for f in spec.families)):
+        raise SpecError("plant.Ts", "continuous families (ZOH) need the nominal plant's Ts")
     families = include_families and bool(spec.families)
     # (Ctrl-C included) each family's session stops its workers, and an executor opened
     # here (a LocalCluster) is stopped when the block ends; opened before the reference
@@ -850,6 +885,12 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
                     sets.append(_discrete_plant(ctx, tp.name, pl, counters, deadline))
         if families:
             for i, fam in enumerate(spec.families):
+                if isinstance(fam, DiscreteFamily):  # a box of θ already: no ZOH
+                    from slidecert.analysis.lmi.theta_family import discrete_family
+
+                    sets.append(discrete_family(ctx, fam, max_boxes, counters, refine, ex,
+                                                deadline, progress, spec.reference.unit))
+                    continue
                 try:
                     sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den),
                                         SetKind.FAMILY, max_boxes, counters, refine, ex,
