@@ -55,15 +55,17 @@ def _poly(p: Sequence[Fraction]) -> Latex:
     return poly_latex(p)
 
 
-def _interval_poly(coeffs: Sequence[tuple[Fraction, Fraction]], var: str = "s") -> Latex:
+def _interval_poly(coeffs: Sequence[tuple[Fraction, Fraction]], var: str = "s", *,
+                   ascending: bool = False) -> Latex:
     """A polynomial with interval coefficients (descending powers of ``var``), e.g.
-    [0.002, 0.005] s^2 + s; a fixed coefficient (lo == hi) is printed as a number."""
+    [0.002, 0.005] s^2 + s; a fixed coefficient (lo == hi) is printed as a number.
+    ``ascending``: coefficients of var^0, var^-1, ... (a discrete family's A, B in z^-1)."""
     n = len(coeffs) - 1
     out = ""
     for i, (lo, hi) in enumerate(coeffs):
         if lo == hi == 0:
             continue
-        power = n - i
+        power = -i if ascending else n - i
         x = "" if power == 0 else (var if power == 1 else f"{var}^{{{power}}}")
         negative = lo == hi and lo < 0
         if lo != hi:
@@ -73,6 +75,15 @@ def _interval_poly(coeffs: Sequence[tuple[Fraction, Fraction]], var: str = "s") 
         out += (("-" if negative else "") if not out
                 else (" - " if negative else " + ")) + body
     return Latex(out or "0")
+
+
+def _family_model(f: Any) -> Latex:
+    """num/den of a continuous family in s; z^-d B/A of a discrete one in z^-1 (model (1))."""
+    if hasattr(f, "num"):
+        return Latex(f"$\\frac{{{_interval_poly(f.num)}}}{{{_interval_poly(f.den)}}}$")
+    delay = "z^{-1}" if f.d == 1 else f"z^{{-{f.d}}}"
+    return Latex(f"${delay}\\frac{{{_interval_poly(f.B, 'z', ascending=True)}}}"
+                 f"{{{_interval_poly(f.A, 'z', ascending=True)}}}$ (discrete)")
 
 
 def spec_context(spec: Any) -> dict[str, Any]:
@@ -113,9 +124,7 @@ def spec_context(spec: Any) -> dict[str, Any]:
         "reference": {"a": ref.semi_axes[0], "b": ref.semi_axes[1], "N": ref.points_per_rev,
                       "revs": ref.revolutions, "ramp": ref.ramp_revs, "unit": ref.unit},
         "plants": plants,
-        "families": [{"name": f.name, "samples": f.samples,
-                      "model": Latex(f"$\\frac{{{_interval_poly(f.num)}}}"
-                                     f"{{{_interval_poly(f.den)}}}$")}
+        "families": [{"name": f.name, "samples": f.samples, "model": _family_model(f)}
                      for f in getattr(spec, "families", ())],
     }
 

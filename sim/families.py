@@ -1,10 +1,12 @@
-"""Monte-Carlo members drawn from the spec's ``[[families]]`` (continuous, interval coefficients).
+"""Monte-Carlo members drawn from the spec's ``[[families]]`` (interval coefficients).
 
-Each coefficient is drawn uniformly and independently from its interval; the member is
-discretised by zero-order hold at the nominal Ts, vectorised over the whole draw
+Each coefficient is drawn uniformly and independently from its interval.  A continuous
+member is discretised by zero-order hold at the nominal Ts, vectorised over the whole draw
 (one matrix exponential per member of the augmented matrix [[A_c, B_c], [0, 0]] Ts,
-then the discrete transfer function from eigenvalues).  Floating point: these are
-simulation inputs, not certified data.
+then the discrete transfer function from eigenvalues).  A discrete member (a
+:class:`~slidecert.analysis.model.spec.DiscreteFamily`) is its drawn A, B and d itself:
+its θ is drawn uniformly in the family's θ box (:func:`uniform_theta`) and simulated as
+the ARX model directly.  Floating point: these are simulation inputs, not certified data.
 """
 
 from __future__ import annotations
@@ -15,10 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from slidecert.analysis.model.spec import Family
+from slidecert.analysis.model.spec import DiscreteFamily, Family, PlantFamily
+from slidecert.analysis.plant_sets.theta_box import theta_box
 from slidecert.errors import SpecError
 
-__all__ = ["Draw", "allocate", "draw_members", "expm_batch", "uniform_coefficients", "zoh_batch"]
+__all__ = ["Draw", "allocate", "arx_widths", "draw_members", "expm_batch", "uniform_coefficients",
+           "uniform_theta", "zoh_batch"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -29,10 +33,30 @@ class Draw:
     c: np.ndarray  # (N, L): coefficient of u(k-j), j = 1..L
     family: np.ndarray  # (N,) index into the families
     num: np.ndarray  # (N, deg num + 1) drawn continuous numerator (descending powers of s)
-    den: np.ndarray  # (N, deg den + 1) drawn continuous denominator
+    den: np.ndarray  # (N, deg den + 1) drawn continuous denominator (zero rows: discrete members)
 
 
-def allocate(families: Sequence[Family], total: int) -> list[int]:
+def arx_widths(family: PlantFamily) -> tuple[int, int]:
+    """(na, L): the widths of a member's ARX coefficients a_1..a_na and c_1..c_L."""
+    if isinstance(family, DiscreteFamily):
+        tb = theta_box(family)
+        return tb.na, tb.L
+    n = len(family.den) - 1
+    return n, n
+
+
+def uniform_theta(family: DiscreteFamily, count: int, rng: np.random.Generator,
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` members' ARX (a, c), each θ coordinate uniform on its interval of the
+    family's θ box (a then c, from ``rng``; fixed coordinates exact)."""
+    tb = theta_box(family)
+    lo = np.array([float(lo) for lo, _ in tb.box])
+    hi = np.array([float(hi) for _, hi in tb.box])
+    theta = lo + (hi - lo) * rng.random((count, len(tb.box)))
+    return theta[:, :tb.na], theta[:, tb.na:]
+
+
+def allocate(families: Sequence[PlantFamily], total: int) -> list[int]:
     """Split ``total`` members across families in proportion to their ``samples``."""
     weights = np.array([f.samples for f in families], dtype=float)
     raw = total * weights / weights.sum()
@@ -147,9 +171,10 @@ ZOH_CHUNK = 65536
 """Members discretised per zoh_batch call (the deadline is checked between calls)."""
 
 
-def draw_members(families: Sequence[Family], total: int, Ts: float, seed: int,
+def draw_members(families: Sequence[PlantFamily], total: int, Ts: float, seed: int,
                  deadline: Any = None) -> Draw:
-    """Draw ``total`` members from the families (uniform, independent coefficients).
+    """Draw ``total`` members from the families (uniform, independent coefficients; a
+    discrete family's θ by :func:`uniform_theta`, its num/den rows zero).
 
     ``deadline`` (a :class:`slidecert.limits.Deadline`) is checked between batches of
     ``ZOH_CHUNK`` members; the draw itself does not depend on the batching."""
@@ -161,17 +186,25 @@ def draw_members(families: Sequence[Family], total: int, Ts: float, seed: int,
         raise SpecError("monte_carlo", f"monte_carlo={total} must be >= 1")
     rng = np.random.default_rng(seed)
     counts = allocate(families, total)
-    na = max(len(f.den) - 1 for f in families)
+    na = max(arx_widths(f)[0] for f in families)
     a_all = np.zeros((total, na))
-    c_all = np.zeros((total, na))
+    c_all = np.zeros((total, max(arx_widths(f)[1] for f in families)))
     fam = np.zeros(total, dtype=np.int64)
-    nmax = max(len(f.num) for f in families)
-    dmax = max(len(f.den) for f in families)
+    nmax = max((len(f.num) for f in families if isinstance(f, Family)), default=0)
+    dmax = max((len(f.den) for f in families if isinstance(f, Family)), default=0)
     num_all = np.zeros((total, nmax))
     den_all = np.zeros((total, dmax))
     start = 0
     for i, (f, cnt) in enumerate(zip(families, counts, strict=True)):
         if cnt == 0:
+            continue
+        if isinstance(f, DiscreteFamily):
+            a, c = uniform_theta(f, cnt, rng)
+            sl = slice(start, start + cnt)
+            a_all[sl, :a.shape[1]] = a
+            c_all[sl, :c.shape[1]] = c
+            fam[sl] = i
+            start += cnt
             continue
         num, den = uniform_coefficients(f, cnt, rng)
         scaling = zoh_scaling(den, Ts, ZOH_CHUNK)

@@ -6,8 +6,8 @@ most ``chunk`` members, in a fixed order (family, then batch).  Batch i draws it
 members and its random η from its own stream, child i of
 ``numpy.random.SeedSequence(seed).spawn(batches)``, so the members, and the whole
 result, do not depend on the executor, on the number of workers, or on which worker
-ran which batch.  A batch is drawn, discretised (ZOH) and run under every law on its
-worker; only its statistics and drawn coefficients come back, and the spec's context
+ran which batch.  A batch is drawn, discretised (ZOH; a discrete family's members are
+drawn in its θ box and run as they are) and run under every law on its worker; only its statistics and drawn coefficients come back, and the spec's context
 (the controller, the reference) reaches each worker once.
 """
 
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slidecert.analysis.model.spec import Family
+from slidecert.analysis.model.spec import DiscreteFamily, Family, PlantFamily
 from slidecert.errors import SpecError
 from slidecert.executor import NOT_BACK, Executor, WorkQueue, executor_for
 from slidecert.limits import Deadline
@@ -30,7 +30,7 @@ from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 from .batch import run_batch
 from .controller import ControllerCoefficients
 from .eta import Eta
-from .families import allocate, uniform_coefficients, zoh_batch
+from .families import allocate, uniform_coefficients, uniform_theta, zoh_batch
 
 __all__ = ["Context", "MemberBatch", "Part", "Runs", "batches", "monte_carlo_runs", "run_batch_item"]
 
@@ -46,8 +46,8 @@ class Context:
     y_bound: float
     steady_start: int
     eta: Eta
-    Ts: float
-    families: tuple[Family, ...]
+    Ts: float  # 0.0 when every family is discrete (no ZOH)
+    families: tuple[PlantFamily, ...]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -66,8 +66,10 @@ class Part:
 
     stats: np.ndarray  # (laws, P, NSTATS)
     diverged_at: np.ndarray  # (laws, P)
-    num: np.ndarray  # (P, deg num + 1)
+    num: np.ndarray  # (P, deg num + 1); (P, 0) for a discrete family
     den: np.ndarray  # (P, deg den + 1)
+    A: np.ndarray | None = None  # (P, n + 1) drawn A of a discrete family (ascending in z^-1)
+    B: np.ndarray | None = None  # (P, m + 1)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -79,9 +81,11 @@ class Runs:
     den: np.ndarray
     stats: np.ndarray  # (laws, N, NSTATS)
     diverged_at: np.ndarray  # (laws, N)
+    A: np.ndarray | None = None  # (N, max n + 1) of the discrete members, zero-padded on the
+    B: np.ndarray | None = None  # right (ascending powers); zero rows elsewhere; None: none
 
 
-def batches(families: Sequence[Family], total: int, chunk: int, seed: int) -> list[MemberBatch]:
+def batches(families: Sequence[PlantFamily], total: int, chunk: int, seed: int) -> list[MemberBatch]:
     """The sweep's work items: each family's share in batches of at most ``chunk``."""
     shape = [(i, min(chunk, cnt - lo)) for i, cnt in enumerate(allocate(families, total))
              for lo in range(0, cnt, chunk)]
@@ -93,9 +97,16 @@ def batches(families: Sequence[Family], total: int, chunk: int, seed: int) -> li
 def run_batch_item(ctx: Context, item: MemberBatch) -> Part:
     """A worker's call: draw the batch's members, discretise them, run every law."""
     draw_seed, eta_seed = item.seed.spawn(2)
-    num, den = uniform_coefficients(ctx.families[item.family], item.count,
-                                    np.random.default_rng(draw_seed))
-    a, c = zoh_batch(num, den, ctx.Ts)
+    fam = ctx.families[item.family]
+    A = B = None
+    if isinstance(fam, DiscreteFamily):  # the drawn θ is the member (no ZOH)
+        a, c = uniform_theta(fam, item.count, np.random.default_rng(draw_seed))
+        num = den = np.zeros((item.count, 0))
+        A = np.hstack((np.ones((item.count, 1)), a[:, :fam.n]))
+        B = c[:, fam.d - 1:fam.d + fam.m]
+    else:
+        num, den = uniform_coefficients(fam, item.count, np.random.default_rng(draw_seed))
+        a, c = zoh_batch(num, den, ctx.Ts)
     eta = dataclasses.replace(ctx.eta, seed=int(eta_seed.generate_state(1, np.uint64)[0]))
     stats, diverged_at = [], []
     for law in ctx.laws:
@@ -103,12 +114,21 @@ def run_batch_item(ctx: Context, item: MemberBatch) -> Part:
                       y_bound=ctx.y_bound, steady_start=ctx.steady_start, eta=eta)
         stats.append(b.stats)
         diverged_at.append(b.diverged_at)
-    return Part(stats=np.stack(stats), diverged_at=np.stack(diverged_at), num=num, den=den)
+    return Part(stats=np.stack(stats), diverged_at=np.stack(diverged_at), num=num, den=den,
+                A=A, B=B)
 
 
 def _pad(x: np.ndarray, width: int) -> np.ndarray:
     out = np.zeros((x.shape[0], width))
     out[:, width - x.shape[1]:] = x
+    return out
+
+
+def _pad_right(x: np.ndarray | None, width: int, rows: int) -> np.ndarray:
+    """Ascending coefficients zero-padded on the right to ``width`` (zero rows for None)."""
+    out = np.zeros((rows, width))
+    if x is not None:
+        out[:, :x.shape[1]] = x
     return out
 
 
@@ -154,13 +174,20 @@ def monte_carlo_runs(ctx: Context, total: int, seed: int, chunk: int, *,
                                        best=(f"worst peak |e| {worst:.4g} {unit}"
                                              if math.isfinite(worst) else None),
                                        finished=done == total))
-    nmax = max(len(f.num) for f in ctx.families)
-    dmax = max(len(f.den) for f in ctx.families)
+    nmax = max((len(f.num) for f in ctx.families if isinstance(f, Family)), default=0)
+    dmax = max((len(f.den) for f in ctx.families if isinstance(f, Family)), default=0)
+    discrete = [f for f in ctx.families if isinstance(f, DiscreteFamily)]
+    A = B = None
+    if discrete:
+        widths = (max(f.n + 1 for f in discrete), max(f.m + 1 for f in discrete))
+        A, B = (np.concatenate([_pad_right(getattr(p, key), w, p.num.shape[0]) for p in parts])
+                for key, w in zip(("A", "B"), widths, strict=True))
     runs = Runs(family=np.concatenate([np.full(it.count, it.family, dtype=np.int64) for it in items]),
                 num=np.concatenate([_pad(p.num, nmax) for p in parts]),
                 den=np.concatenate([_pad(p.den, dmax) for p in parts]),
                 stats=np.concatenate([p.stats for p in parts], axis=1),
-                diverged_at=np.concatenate([p.diverged_at for p in parts], axis=1))
-    for arr in (runs.family, runs.num, runs.den, runs.stats, runs.diverged_at):
-        arr.setflags(write=False)
+                diverged_at=np.concatenate([p.diverged_at for p in parts], axis=1), A=A, B=B)
+    for arr in (runs.family, runs.num, runs.den, runs.stats, runs.diverged_at, runs.A, runs.B):
+        if arr is not None:
+            arr.setflags(write=False)
     return runs

@@ -27,7 +27,7 @@ import numpy as np
 
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.reference import reference_signal
-from slidecert.analysis.model.spec import Spec
+from slidecert.analysis.model.spec import Family, Spec
 from slidecert.errors import SpecError
 from slidecert.limits import (
     MONTE_CARLO_BYTES_PER_MEMBER_VALUE,
@@ -43,6 +43,7 @@ from .controller import controller_coefficients
 from .crosscheck import BoundCheck, CheckStatus
 from .crosscheck import crosscheck as check_bounds
 from .eta import Eta, EtaMode
+from .families import arx_widths
 from .monte_carlo import Context as McContext
 from .monte_carlo import Runs, monte_carlo_runs
 from .run import Trace, run
@@ -111,9 +112,11 @@ class MonteCarloSummary:
     worst_peak_u: float
     worst_max_abs_s_steady: float
     worst_member: int | None  # index of the largest RMS error among non-diverged members
-    worst_member_num: tuple[float, ...] | None
+    worst_member_num: tuple[float, ...] | None  # continuous worst member (else None)
     worst_member_den: tuple[float, ...] | None
     diverged_unexpectedly: int = 0  # diverged members of families without expect_diverge
+    worst_member_A: tuple[float, ...] | None = None  # discrete worst member: A, B (ascending
+    worst_member_B: tuple[float, ...] | None = None  # powers of z^-1, its family's d)
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr
@@ -320,8 +323,9 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                  "with their traces", "shorten the reference or run fewer with plant / "
                  "controller (--plant, --controller)")
     if monte_carlo and spec.families:
-        na = max(len(f.den) for f in spec.families)
-        values = 3 * na + max(len(f.num) for f in spec.families) + na * na + 1 + 10 * len(ctrls)
+        na = max(max(arx_widths(f)) for f in spec.families)
+        values = (3 * na + max(len(f.num) if isinstance(f, Family) else len(f.A) + len(f.B)
+                               for f in spec.families) + na * na + 1 + 10 * len(ctrls))
         check_memory("monte_carlo", monte_carlo * values * MONTE_CARLO_BYTES_PER_MEMBER_VALUE,
                      f"{monte_carlo} Monte-Carlo members (the draw, its ZOH and the statistics)",
                      "draw fewer members")
@@ -341,9 +345,9 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     steady = min(T, spec.simulation.steady_revs * spec.reference.points_per_rev)
     mc = None
     if monte_carlo:
-        if spec.plant.Ts is None:
-            raise SpecError("plant.Ts", "Monte-Carlo families are continuous: the nominal "
-                            "plant needs Ts")
+        if spec.plant.Ts is None and any(isinstance(f, Family) for f in spec.families):
+            raise SpecError("plant.Ts", "continuous Monte-Carlo families (ZOH) need the "
+                            "nominal plant's Ts")
         deadline = Deadline.after(None if time_limit is None else check_time_limit(time_limit))
         deadline.check(f"Monte-Carlo: 0 of {monte_carlo} members run, nothing is concluded "
                        "from a partial sweep")
@@ -373,7 +377,6 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
 
 def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> McContext:
     """What every Monte-Carlo batch shares: the controller, the reference, the families."""
-    assert spec.plant.Ts is not None
     coeffs = controller_coefficients(spec.plant, design)
     T = spec.reference.steps
     y_m = reference_signal(spec.reference, T + coeffs.d)
@@ -383,7 +386,8 @@ def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> 
                      y_bound=float(spec.simulation.divergence_bound),
                      steady_start=max(0, T - spec.simulation.steady_revs
                                       * spec.reference.points_per_rev),
-                     eta=eta, Ts=float(spec.plant.Ts), families=tuple(spec.families))
+                     eta=eta, Ts=0.0 if spec.plant.Ts is None else float(spec.plant.Ts),
+                     families=tuple(spec.families))
 
 
 def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
@@ -405,12 +409,20 @@ def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
     def _max(x: np.ndarray) -> float:
         return float(np.max(x[ok])) if ok.any() else math.nan
 
+    def row(x: np.ndarray | None, discrete: bool) -> tuple[float, ...] | None:
+        if worst is None or x is None or discrete != worst_discrete:
+            return None
+        return tuple(float(v) for v in x[worst])
+
+    worst_discrete = (worst is not None
+                      and not isinstance(spec.families[int(members.family[worst])], Family))
+
     return MonteCarloSummary(
         controller=controller, members=total, diverged=int(diverged.sum()),
         inside_boundary_layer=int(inside.sum()), worst_rms_error=_max(rms),
         median_rms_error=float(np.median(rms[ok])) if ok.any() else math.nan,
         worst_peak_error=_max(peak_e), worst_peak_u=_max(peak_u),
         worst_max_abs_s_steady=_max(peak_s), worst_member=worst,
-        worst_member_num=None if worst is None else tuple(float(x) for x in members.num[worst]),
-        worst_member_den=None if worst is None else tuple(float(x) for x in members.den[worst]),
-        diverged_unexpectedly=unexpected)
+        worst_member_num=row(members.num, False), worst_member_den=row(members.den, False),
+        diverged_unexpectedly=unexpected, worst_member_A=row(members.A, True),
+        worst_member_B=row(members.B, True))

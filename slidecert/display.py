@@ -275,10 +275,13 @@ def spec_html(spec: Any) -> str:
                               f"{r.revolutions} revolutions ({r.ramp_revs} ramp), unit {r.unit}"))
     plants = [(tp.name, plant_text(tp.plant), tp.expect_diverge) for tp in spec.plants]
     fams = [(f.name, f.samples, _intervals(f.num), _intervals(f.den), f.expect_diverge)
-            for f in spec.families]
+            if hasattr(f, "num") else  # a discrete family: z^-d B / A in its two columns
+            (f.name, f.samples, f"z^-{f.d} B = {_intervals(f.B)}", f"A = {_intervals(f.A)}",
+             f.expect_diverge) for f in spec.families]
     return html_card(f"Spec: {spec.title}", rows, tables=(
         ("true plants", ("name", "model", "expect_diverge"), plants),
-        ("families (intervals, descending powers of s)",
+        ("families (intervals; continuous: descending powers of s, discrete: ascending "
+         "powers of z^-1)",
          ("name", "samples", "num", "den", "expect_diverge"), fams)))
 
 
