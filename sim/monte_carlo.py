@@ -7,8 +7,9 @@ members and its random η from its own stream, child i of
 ``numpy.random.SeedSequence(seed).spawn(batches)``, so the members, and the whole
 result, do not depend on the executor, on the number of workers, or on which worker
 ran which batch.  A batch is drawn, discretised (ZOH; a discrete family's members are
-drawn in its θ box and run as they are) and run under every law on its worker; only its statistics and drawn coefficients come back, and the spec's context
-(the controller, the reference) reaches each worker once.
+drawn in its θ box and run as they are) and run under every law on its worker; only its
+statistics and drawn coefficients come back, and the spec's context (the controller, the
+reference) reaches each worker once.
 """
 
 from __future__ import annotations

@@ -61,8 +61,8 @@ from slidecert.limits import (
     check_nesting,
 )
 
-__all__ = ["DiscreteFamily", "Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference", "load", "loads",
-           "number_from_text", "parse", "read_plant"]
+__all__ = ["DiscreteFamily", "Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference",
+           "load", "loads", "number_from_text", "parse", "read_plant"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""

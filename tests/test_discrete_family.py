@@ -43,7 +43,9 @@ HEAD = EXAMPLE.read_text(encoding="utf-8").split("[[plants]]")[0]
 # the paper's nominal plant (60) and its ZOH at Ts = 0.4 ms (the example's [plant])
 _TF = zoh([Fraction(160)], [Fraction(2, 1000), Fraction(1), Fraction(0)], Fraction(4, 10000))
 A_ZOH, B_ZOH = _TF.A, _TF.B
-assert _TF.d == 1 and len(A_ZOH) == 3 and len(B_ZOH) == 2
+assert _TF.d == 1
+assert len(A_ZOH) == 3
+assert len(B_ZOH) == 2
 
 
 def _outward(x: Fraction, share: Fraction, digits: int = 4) -> str:
@@ -108,8 +110,10 @@ def _simulate_members(spec: Spec, law: Law, count: int, seed: int
 def test_the_families_are_read_as_discrete_boxes(good: Spec) -> None:
     """Both families are discrete; the first forces A(1) = 0 (integrator), the second does not."""
     f1, f2 = good.families
-    assert isinstance(f1, DiscreteFamily) and isinstance(f2, DiscreteFamily)
-    assert theta_box(f1).integrator and not theta_box(f2).integrator
+    assert isinstance(f1, DiscreteFamily)
+    assert isinstance(f2, DiscreteFamily)
+    assert theta_box(f1).integrator
+    assert not theta_box(f2).integrator
     # the ZOH's coefficients lie in the intervals (f1's A is the ZOH's rounded, within 1e-10)
     assert all(lo <= x <= hi for (lo, hi), x in zip(f2.A + f2.B, A_ZOH + B_ZOH, strict=True))
     assert all(lo <= x <= hi for (lo, hi), x in zip(f1.B, B_ZOH, strict=True))
@@ -123,10 +127,14 @@ def test_certified_under_both_laws(certs: dict[Law, LmiCertificate], law: Law) -
     assert cert.verdict is Verdict.CERTIFIED, [s.notes for s in cert.sets]
     for name in (B2, ALL02):
         s = _set(cert, name)
-        assert s.kind is SetKind.FAMILY and s.verdict is Verdict.CERTIFIED
-        assert s.tracking_error is not None and s.s_ultimate is not None and s.V_bar is not None
+        assert s.kind is SetKind.FAMILY
+        assert s.verdict is Verdict.CERTIFIED
+        assert s.tracking_error is not None
+        assert s.s_ultimate is not None
+        assert s.V_bar is not None
         assert s.counterexample is None
-    assert cert.exact_rechecked >= cert.boxes["certified"] and cert.exact_failed == 0
+    assert cert.exact_rechecked >= cert.boxes["certified"]
+    assert cert.exact_failed == 0
 
 
 @pytest.mark.parametrize("law", list(Law))
@@ -163,11 +171,15 @@ def test_simulate_lists_the_discrete_family(good: Spec) -> None:
                    executor="serial")
     mc = res.monte_carlo
     assert mc is not None
-    assert mc.families == (B2, ALL02) and sum(mc.members_per_family) == 40
+    assert mc.families == (B2, ALL02)
+    assert sum(mc.members_per_family) == 40
     (summary,) = mc.by_controller
-    assert summary.diverged == 0 and summary.diverged_unexpectedly == 0
-    assert summary.worst_member_A is not None and summary.worst_member_B is not None
-    assert summary.worst_member_num is None and summary.worst_member_A[0] == 1.0
+    assert summary.diverged == 0
+    assert summary.diverged_unexpectedly == 0
+    assert summary.worst_member_A is not None
+    assert summary.worst_member_B is not None
+    assert summary.worst_member_num is None
+    assert summary.worst_member_A[0] == 1.0
     fams = [f for f in good.families if isinstance(f, DiscreteFamily)]
     assert any(all(float(lo) <= x <= float(hi) for (lo, hi), x in
                    zip(f.A + f.B, summary.worst_member_A + summary.worst_member_B, strict=True))
@@ -182,7 +194,8 @@ def test_uniform_theta_stays_in_the_box_and_fills_it(good: Spec) -> None:
     a, c = uniform_theta(fam, 2000, np.random.default_rng(0))
     theta = np.hstack((a, c))
     for j, (lo, hi) in enumerate(tb.box):
-        assert float(lo) <= theta[:, j].min() and theta[:, j].max() <= float(hi)
+        assert float(lo) <= theta[:, j].min()
+        assert theta[:, j].max() <= float(hi)
         if lo != hi:
             width = float(hi - lo)
             assert theta[:, j].min() < float(lo) + 0.01 * width
@@ -206,7 +219,9 @@ def test_a_family_with_an_unstable_member_is_refuted(
     assert cert.verdict is Verdict.REFUTED
     (res,) = cert.sets
     ce = res.counterexample
-    assert res.kind is SetKind.FAMILY and ce is not None and ce.num is None
+    assert res.kind is SetKind.FAMILY
+    assert ce is not None
+    assert ce.num is None
     fam = spec.families[0]
     assert isinstance(fam, DiscreteFamily)
     tb = theta_box(fam)
@@ -260,7 +275,8 @@ def test_a_point_box_family_is_the_discrete_plant(law: Law) -> None:
     for plant, family in (("integrator plant", "integrator point"),
                           ("type-0 plant", "type-0 point")):
         p, f = _set(cert, plant), _set(cert, family)
-        assert p.kind is SetKind.PLANT and f.kind is SetKind.FAMILY
+        assert p.kind is SetKind.PLANT
+        assert f.kind is SetKind.FAMILY
         assert p.verdict is Verdict.CERTIFIED, p.notes
         assert (f.verdict, f.tracking_error, f.s_ultimate, f.V_bar, dict(f.certified_by)) == \
             (p.verdict, p.tracking_error, p.s_ultimate, p.V_bar, dict(p.certified_by))
@@ -271,8 +287,10 @@ def test_margin_runs_on_a_discrete_family(good: Spec) -> None:
     certified when re-certified on its own, and its failed end (if any) is not."""
     m = family_margin(good, 1, controller="ptc", r_max=Fraction(4), rel_tol=Fraction(1, 4),
                       max_boxes=2, time_limit=300, executor="serial")
-    assert m.family == ALL02 and m.r_certified >= 1
-    assert m.steps[0].r == 1 and m.steps[0].verdict is Verdict.CERTIFIED
+    assert m.family == ALL02
+    assert m.r_certified >= 1
+    assert m.steps[0].r == 1
+    assert m.steps[0].verdict is Verdict.CERTIFIED
     if m.r_failed is not None:
         assert m.r_failed > m.r_certified
         assert next(st for st in m.steps if st.r == m.r_failed).verdict is not Verdict.CERTIFIED
@@ -295,7 +313,8 @@ def test_certify_cli_json_names_the_discrete_family(tmp_path: Path,
 
     doc = json.loads(out)
     fam = next(s for s in doc["sets"] if s["name"] == B2)
-    assert fam["kind"] == "family" and fam["verdict"] == "certified"
+    assert fam["kind"] == "family"
+    assert fam["verdict"] == "certified"
     assert fam["tracking_error"] is not None
 
 

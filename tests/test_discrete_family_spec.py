@@ -42,7 +42,9 @@ def test_a_discrete_family_is_read_as_its_intervals() -> None:
     assert fam.A[0] == (1, 1)
     assert fam.A[1] == (Fraction("-1.823"), Fraction("-1.815"))
     assert fam.B[1] == (Fraction("0.005596"), Fraction("0.005619"))
-    assert fam.d == 1 and fam.n == 2 and fam.m == 1
+    assert fam.d == 1
+    assert fam.n == 2
+    assert fam.m == 1
     assert family_assumption(fam) is None
 
 
@@ -105,7 +107,9 @@ def test_each_bad_key_exits_2_on_the_cli(case: str, tmp_path: Path,
     out, err = capsys.readouterr()
     assert status == 2, err
     assert out == ""
-    assert err.count("\n") == 1 and field in err and "Traceback" not in err, err
+    assert err.count("\n") == 1, err
+    assert field in err, err
+    assert "Traceback" not in err
 
 
 def test_a_discrete_family_needs_no_sampling_period() -> None:
@@ -115,7 +119,8 @@ def test_a_discrete_family_needs_no_sampling_period() -> None:
                                                 + HEAD.split("[design]")[1])
     family = '[[families]]\nname = "disc"\n' + "".join(f"{k} = {v}\n" for k, v in GOOD.items())
     spec = loads(discrete_head + family)
-    assert spec.plant.Ts is None and isinstance(spec.families[0], DiscreteFamily)
+    assert spec.plant.Ts is None
+    assert isinstance(spec.families[0], DiscreteFamily)
     with pytest.raises(SpecError) as exc:
         loads(discrete_head + '[[families]]\ncontinuous = { num = [1.0], den = [1.0, 1.0, 0.0] }\n')
     assert exc.value.field == "plant.Ts"
@@ -141,10 +146,9 @@ def test_integrator_only_when_the_box_forces_it(a: list[Fraction], widen: bool) 
     A = ((Fraction(1), Fraction(1)), *((x, x) for x in a[:-1]), (a_last, a_last))
     fam = DiscreteFamily(name="f", samples=1, A=A, B=((Fraction(1), Fraction(1)),), d=1)
     assert theta_box(fam).integrator
-    if widen:  # one a_i free: members on both sides of A(1) = 0
-        A = (*A[:-1], (a_last, a_last + Fraction(1, 100)))
-    else:  # fixed, A(1) != 0
-        A = (*A[:-1], (a_last + 1, a_last + 1))
+    # widen: one a_i free, members on both sides of A(1) = 0; else fixed with A(1) != 0
+    last = (a_last, a_last + Fraction(1, 100)) if widen else (a_last + 1, a_last + 1)
+    A = (*A[:-1], last)
     assert not theta_box(DiscreteFamily(name="f", samples=1, A=A, B=fam.B, d=1)).integrator
 
 
@@ -157,7 +161,8 @@ def test_scaled_families_are_nested_about_the_centre(r1: Fraction, r2: Fraction)
     assert fam.scaled(Fraction(1)) == fam
     lo_r, hi_r = sorted((r1, r2))
     small, big = fam.scaled(lo_r), fam.scaled(hi_r)
-    assert small.A[0] == (1, 1) and small.centre() == fam.centre()
+    assert small.A[0] == (1, 1)
+    assert small.centre() == fam.centre()
     for s_iv, b_iv in zip(small.A + small.B, big.A + big.B, strict=True):
         assert b_iv[0] <= s_iv[0] <= s_iv[1] <= b_iv[1]
 
@@ -170,4 +175,5 @@ def test_scaled_family_breaking_b0_is_named() -> None:
     c = (lo + hi) / 2
     r = c / (c - lo) + 1  # the lower end passes 0
     why = family_assumption(fam.scaled(r))
-    assert why is not None and "B[0]" in why
+    assert why is not None
+    assert "B[0]" in why

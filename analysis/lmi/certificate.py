@@ -6,7 +6,9 @@ continuous coefficients) of a spec, and one law ((24) ``ptc`` or (28) ``robust``
 1. the continuous box is mapped to polytopes of discrete ARX coefficients whose convex
    hull contains every member's ZOH (:func:`slidecert.analysis.plant_sets.cover.zoh_cover`:
    first-order polytopes with the numerator at its corners and w = 1/den[0]; a_n = -1 - Σ a_i
-   eliminated when every member has an integrator);
+   eliminated when every member has an integrator); a family of discrete coefficients
+   (``A``, ``B`` intervals with ``d``) is a box of θ already and is taken as it is
+   (:mod:`slidecert.analysis.lmi.theta_family`, the same branch and bound);
 2. the reference enters the deviation loop (:mod:`slidecert.analysis.lmi.lure`) through
    v = A_t y_m - C_t u°, whose sup over the run and the box is V̄, proved by
    :mod:`slidecert.analysis.lmi.reference_bound` (u° in interval arithmetic);
