@@ -20,9 +20,12 @@ import numpy as np
 import pytest
 
 from slidecert import cli
+from slidecert.analysis.lmi.box import vertices
 from slidecert.analysis.lmi.certificate import LmiCertificate, certify_lmi
 from slidecert.analysis.lmi.lure import characteristic_polynomial, lure_loop, rho_lower_bound
 from slidecert.analysis.lmi.margin import family_margin, scaled_spec
+from slidecert.analysis.lmi.multiplier import VERTEX_LIMIT
+from slidecert.analysis.lmi.theta_family import CORNER_CHECKS, theta_cover, theta_points
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.spec import DiscreteFamily, Spec
@@ -345,3 +348,52 @@ def test_worker_processes_give_the_serial_result_on_a_theta_box(
                            executor="processes:2")
     assert serial.exact_rechecked >= 3
     assert dumps(parallel) == dumps(serial)
+
+
+def test_a_box_above_the_vertex_limit_takes_the_multiplier_lmis() -> None:
+    """Five free θ coordinates (32 corners > VERTEX_LIMIT): the box is handed to the
+    multiplier LMIs as one polytope, certified under (24), and 200 simulated members stay
+    within its bounds."""
+    five = _family("five", Fraction(2, 1000), Fraction(2, 1000)).replace(
+        "]\nd = 1", ", [-0.000001, 0.000001]]\nd = 1")  # b_2 in [-1e-6, 1e-6]
+    spec = loads(HEAD + NOMINAL + five)
+    fam = spec.families[0]
+    assert isinstance(fam, DiscreteFamily)
+    tb = theta_box(fam)
+    assert tb.free == 5
+    assert 2 ** tb.free > VERTEX_LIMIT
+    cover = theta_cover(tb.box, tb.na, tb.integrator)
+    assert cover is not None
+    (poly,) = cover.polytopes
+    assert sorted(map(tuple, cover.vertices())) == sorted(map(tuple, vertices(tb.box)))
+    assert not poly.generators
+    cert = certify_lmi(spec, controller="ptc", include_plants=False, max_boxes=2, refine=0,
+                       executor="serial", time_limit=300)
+    (res,) = cert.sets
+    assert res.verdict is Verdict.CERTIFIED, res.notes
+    e, s, _, diverged_at = _simulate_members(spec, Law.PTC, 200, seed=6)
+    assert np.all(diverged_at < 0)
+    assert float(np.max(e)) <= float(res.tracking_error)
+    assert float(np.max(s)) <= float(res.s_ultimate)
+
+
+def test_small_boxes_keep_the_vertex_lmis_of_one_plant() -> None:
+    """At most VERTEX_LIMIT corners (a point box included): no polytope, the vertex LMIs of
+    the box itself, the path of one exact discrete plant."""
+    point = ((Fraction(1), Fraction(1)), (Fraction(2), Fraction(2)))
+    assert theta_cover(point, 1, False) is None
+    four = tuple((Fraction(i), Fraction(i + 1)) for i in range(4))
+    assert theta_cover(four, 2, False) is None
+
+
+@pytest.mark.parametrize("free", [0, 1, 3, 8, 9, 12])
+def test_refutation_points_are_members(free: int) -> None:
+    """The points checked for an unstable member lie in the box and include its centre:
+    every corner up to CORNER_CHECKS, else the ends of the axes through the centre."""
+    box = tuple((Fraction(i), Fraction(i) + (1 if i < free else 0)) for i in range(free + 2))
+    pts = theta_points(box)
+    assert all(lo <= x <= hi for p in pts for (lo, hi), x in zip(box, p, strict=True))
+    assert pts[-1] == [(lo + hi) / 2 for lo, hi in box]
+    expected = 2 ** free if 2 ** free <= CORNER_CHECKS else 2 * free
+    assert len(pts) == expected + 1
+    assert len({tuple(p) for p in pts[:-1]}) == expected  # distinct

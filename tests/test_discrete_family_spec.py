@@ -177,3 +177,22 @@ def test_scaled_family_breaking_b0_is_named() -> None:
     why = family_assumption(fam.scaled(r))
     assert why is not None
     assert "B[0]" in why
+
+
+def test_the_spec_card_and_the_report_show_the_discrete_family() -> None:
+    """The spec's HTML card and the report's spec section name the family with its A, B
+    intervals (z^-1, ascending) and its delay; repr is one short line."""
+    from slidecert.display import spec_html
+    from slidecert.reports.context import spec_context
+
+    spec = loads(_text(d="2"))
+    html = spec_html(spec)
+    assert "disc" in html
+    assert "z^-2 B = [[0.005981, 0.006006], [0.005596, 0.005619]]" in html
+    assert "A = [1, [-1.823, -1.815], [0.817, 0.8204]]" in html
+    (fam,) = spec_context(spec)["families"]
+    assert fam["name"] == "disc"
+    model = str(fam["model"])
+    assert model.startswith("$z^{-2}\\frac{[0.005981, 0.006006] + [0.005596, 0.005619]\\,z^{-1}}")
+    assert "{1 + [-1.823, -1.815]\\,z^{-1} + [0.817, 0.8204]\\,z^{-2}}" in model
+    assert "\n" not in repr(spec.families[0])
