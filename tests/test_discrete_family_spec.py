@@ -11,7 +11,7 @@ from fractions import Fraction
 from pathlib import Path
 
 import pytest
-from hypothesis import given
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 from slidecert import cli
@@ -196,3 +196,46 @@ def test_the_spec_card_and_the_report_show_the_discrete_family() -> None:
     assert model.startswith("$z^{-2}\\frac{[0.005981, 0.006006] + [0.005596, 0.005619]\\,z^{-1}}")
     assert "{1 + [-1.823, -1.815]\\,z^{-1} + [0.817, 0.8204]\\,z^{-2}}" in model
     assert "\n" not in repr(spec.families[0])
+
+
+_valid = st.one_of(
+    st.floats(0.001, 3).map(repr),
+    st.tuples(st.floats(-3, 3), st.floats(-3, 3)).map(sorted).map(lambda t: f"[{t[0]!r}, {t[1]!r}]"))
+_entry = st.one_of(
+    _valid, _valid, _valid,
+    st.floats(allow_nan=True, allow_infinity=True, width=64).map(repr),
+    st.integers(min_value=-3, max_value=3).map(str),
+    st.tuples(st.floats(-3, 3), st.floats(-3, 3)).map(lambda t: f"[{t[0]!r}, {t[1]!r}]"),
+    st.sampled_from(['"1.0"', "true", "[]", "[1.0]", "[1.0, 2.0, 3.0]", "{ a = 1 }"]))
+_coeffs = st.lists(_entry, min_size=0, max_size=4).map(lambda xs: "[" + ", ".join(xs) + "]")
+_delay = st.one_of(st.integers(min_value=1, max_value=4).map(str),
+                   st.integers(min_value=-2, max_value=MAX_DELAY + 2).map(str),
+                   st.sampled_from(["1.0", "true", '"1"', "[1]"]))
+
+
+@given(A=st.one_of(_coeffs, _coeffs.map(lambda s: "[1.0, " + s[1:] if s != "[]" else "[1.0]"),
+                   _coeffs.map(lambda s: "[1.0, " + s[1:] if s != "[]" else "[1.0]")),
+       B=_coeffs, d=_delay)
+def test_the_reader_accepts_only_valid_discrete_families(A: str, B: str, d: str) -> None:
+    """Random A, B, d: either a SpecError naming a key of families[0], or a family whose
+    intervals are ordered, A monic, b0's interval free of 0 and 1 <= d <= MAX_DELAY."""
+    try:
+        spec = loads(_text(A=A, B=B, d=d))
+    except SpecError as exc:
+        field = exc.field
+    else:
+        field = None
+    if field is not None:
+        assert field.startswith("families[0]"), field
+        event(f"refused at {field.split('[')[1][3:] or 'families[0]'}")
+        return
+    event("accepted")
+    (fam,) = spec.families
+    assert isinstance(fam, DiscreteFamily)
+    assert fam.A[0] == (1, 1)
+    assert all(lo <= hi for lo, hi in fam.A + fam.B)
+    lo, hi = fam.B[0]
+    assert not lo <= 0 <= hi
+    assert 1 <= fam.d <= MAX_DELAY
+    assert theta_box(fam).box == fam.A[1:] + ((0, 0),) * (fam.d - 1) + fam.B + \
+        ((0, 0),) * (theta_box(fam).L - fam.d - fam.m)
