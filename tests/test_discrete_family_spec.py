@@ -56,7 +56,7 @@ def test_the_families_unknown_key_of_issue_15_is_now_the_discrete_form() -> None
     assert exc.value.field == "families[0].b"
 
 
-BAD = {
+BAD: dict[str, tuple[dict[str, str | None], str, str]] = {
     "A[0] = 2": ({"A": "[2.0, -1.8, 0.8]"}, "families[0].A[0]", "monic"),
     "A[0] an interval": ({"A": "[[0.9, 1.1], -1.8, 0.8]"}, "families[0].A[0]", "monic"),
     "A of degree 0": ({"A": "[1.0]"}, "families[0].A", "at least 2"),
@@ -219,6 +219,7 @@ _delay = st.one_of(st.integers(min_value=1, max_value=4).map(str),
 def test_the_reader_accepts_only_valid_discrete_families(A: str, B: str, d: str) -> None:
     """Random A, B, d: either a SpecError naming a key of families[0], or a family whose
     intervals are ordered, A monic, b0's interval free of 0 and 1 <= d <= MAX_DELAY."""
+    field: str | None
     try:
         spec = loads(_text(A=A, B=B, d=d))
     except SpecError as exc:
