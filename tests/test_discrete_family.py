@@ -397,3 +397,30 @@ def test_refutation_points_are_members(free: int) -> None:
     expected = 2 ** free if 2 ** free <= CORNER_CHECKS else 2 * free
     assert len(pts) == expected + 1
     assert len({tuple(p) for p in pts[:-1]}) == expected  # distinct
+
+
+def test_a_longer_delay_than_the_nominal_is_placed_after_it() -> None:
+    """A family with d = 2 around a d = 1 nominal: certified under (28) (refuted under (24),
+    whose loop the extra delay destabilises); members drawn in the spec's own A, B
+    intervals and run as plants z^-2 B/A by the simulator (its own placement of B after
+    the delay, not the θ box's) stay within the bounds."""
+    body = _family("d = 2", Fraction(2, 1000), Fraction(2, 1000)).replace("d = 1\n", "d = 2\n")
+    spec = loads(HEAD + NOMINAL + body)
+    fam = spec.families[0]
+    assert isinstance(fam, DiscreteFamily)
+    assert fam.d == 2
+    assert theta_box(fam).c[0] == (0, 0)
+    cert = certify_lmi(spec, controller="robust", include_plants=False, max_boxes=2, refine=0,
+                       executor="serial", time_limit=300)
+    (res,) = cert.sets
+    assert res.verdict is Verdict.CERTIFIED, res.notes
+    assert certify_lmi(spec, controller="ptc", include_plants=False, max_boxes=2, refine=0,
+                       executor="serial").verdict is Verdict.REFUTED
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        A = tuple(lo + (hi - lo) * Fraction(float(rng.random())) for lo, hi in fam.A)
+        B = tuple(lo + (hi - lo) * Fraction(float(rng.random())) for lo, hi in fam.B)
+        trace = run(spec, Plant(A=A, B=B, d=2), "robust")
+        assert not trace.diverged
+        assert float(np.max(np.abs(trace.e))) <= float(res.tracking_error)
+        assert float(np.max(np.abs(trace.s))) <= float(res.s_ultimate)
