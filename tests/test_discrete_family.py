@@ -424,3 +424,20 @@ def test_a_longer_delay_than_the_nominal_is_placed_after_it() -> None:
         assert not trace.diverged
         assert float(np.max(np.abs(trace.e))) <= float(res.tracking_error)
         assert float(np.max(np.abs(trace.s))) <= float(res.s_ultimate)
+
+
+def test_a_discrete_nominal_without_ts_takes_a_discrete_family() -> None:
+    """No Ts anywhere: the certificate and the Monte-Carlo sweep of a discrete family need
+    no ZOH (the nominal given as A, B, d; the family certified, its members simulated)."""
+    head = HEAD.split("[plant]")[0] + ("[plant]\nA = [1.0, -1.818730753, 0.818730753]\n"
+                                       "B = [0.005994, 0.005607]\nd = 1\n\n[design]"
+                                       + HEAD.split("[design]")[1])
+    spec = loads(head + NOMINAL + _family(B2, None, Fraction(2, 100)))
+    assert spec.plant.Ts is None
+    cert = certify_lmi(spec, controller="ptc", include_plants=False, max_boxes=1,
+                       executor="serial")
+    assert cert.verdict is Verdict.CERTIFIED
+    mc = simulate(spec, monte_carlo=10, seed=2, controller="ptc", crosscheck=False,
+                  executor="serial").monte_carlo
+    assert mc is not None
+    assert mc.by_controller[0].diverged == 0
