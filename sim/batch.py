@@ -14,6 +14,7 @@ import numpy as np
 from slidecert.vocabulary.laws import Law
 
 from .controller import ControllerCoefficients, TruePlantARX
+from .disturbance import Exogenous
 from .eta import Eta, EtaMode
 from .kernel import ETA_ADVERSARIAL, ETA_NONE, ETA_RANDOM, NSTATS, closed_loop
 
@@ -59,10 +60,11 @@ def _robust(law: Law) -> bool:
 def run_batch(ctrl: ControllerCoefficients, a: np.ndarray, c: np.ndarray,
               controller: Law, y_m: np.ndarray, *, sigma: float, y_bound: float,
               steady_start: int, eta: Eta | None = None, m0: float = 0.0,
-              record: bool = False) -> Batch:
+              record: bool = False, exogenous: Exogenous | None = None) -> Batch:
     """Run the closed loop for every row of (a, c) against the reference y_m.
 
-    ``y_m`` must have T + d samples (the law previews y_m(k+d)).
+    ``y_m`` must have T + d samples (the law previews y_m(k+d)).  ``exogenous``: the input
+    disturbance and output noise of every member (:mod:`.disturbance`; default none).
     """
     d = ctrl.d
     T = len(y_m) - d
@@ -85,11 +87,12 @@ def run_batch(ctrl: ControllerCoefficients, a: np.ndarray, c: np.ndarray,
     rec = np.full((6, P, T), np.nan) if record else np.zeros((0, 0, 0))
     stats = np.zeros((P, NSTATS))
     diverged_at = np.full(P, -1, dtype=np.int64)
+    dist = (exogenous or Exogenous()).kernel_args(P, T)
     closed_loop(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(c, dtype=float),
                 np.asarray(ctrl.D1, dtype=float), np.asarray(ctrl.theta_u, dtype=float),
                 np.asarray(ctrl.R1, dtype=float), int(d), float(ctrl.K), float(ctrl.Phi),
                 _robust(controller), float(sigma), float(m0), float(eta.mu),
-                _MODE_CODE[eta.mode], W, ym_hist, ystar_lead, float(y_bound),
+                _MODE_CODE[eta.mode], W, *dist, ym_hist, ystar_lead, float(y_bound),
                 int(steady_start), rec, stats, diverged_at)
     for arr in (stats, diverged_at, rec):
         arr.setflags(write=False)  # a frozen result's arrays are read-only (after the kernel)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,6 +29,7 @@ from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 
 from .batch import run_batch
 from .controller import ControllerCoefficients
+from .disturbance import Exogenous
 from .eta import Eta
 from .families import allocate, uniform_coefficients, zoh_batch
 
@@ -48,6 +49,7 @@ class Context:
     eta: Eta
     Ts: float
     families: tuple[Family, ...]
+    exogenous: Exogenous = field(default_factory=Exogenous)  # w, n (own seed per batch)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -92,15 +94,17 @@ def batches(families: Sequence[Family], total: int, chunk: int, seed: int) -> li
 
 def run_batch_item(ctx: Context, item: MemberBatch) -> Part:
     """A worker's call: draw the batch's members, discretise them, run every law."""
-    draw_seed, eta_seed = item.seed.spawn(2)
+    draw_seed, eta_seed, dist_seed = item.seed.spawn(3)  # the first two as before
     num, den = uniform_coefficients(ctx.families[item.family], item.count,
                                     np.random.default_rng(draw_seed))
     a, c = zoh_batch(num, den, ctx.Ts)
     eta = dataclasses.replace(ctx.eta, seed=int(eta_seed.generate_state(1, np.uint64)[0]))
+    exo = dataclasses.replace(ctx.exogenous, seed=int(dist_seed.generate_state(1, np.uint64)[0]))
     stats, diverged_at = [], []
     for law in ctx.laws:
         b = run_batch(ctx.coefficients, a, c, law, ctx.y_m, sigma=ctx.sigma,
-                      y_bound=ctx.y_bound, steady_start=ctx.steady_start, eta=eta)
+                      y_bound=ctx.y_bound, steady_start=ctx.steady_start, eta=eta,
+                      exogenous=exo)
         stats.append(b.stats)
         diverged_at.append(b.diverged_at)
     return Part(stats=np.stack(stats), diverged_at=np.stack(diverged_at), num=num, den=den)

@@ -21,9 +21,10 @@ from .controller import (
     spectral_radius,
     true_plant_arx,
 )
+from .disturbance import DisturbanceMode, Exogenous
 from .eta import Eta, EtaMode
 
-__all__ = ["Trace", "modelling_error", "run"]
+__all__ = ["Trace", "modelling_error", "run", "worst_signals"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -31,7 +32,10 @@ class Trace:
     """Signals of one run, k = 0..T-1, in the reference unit (NaN after a divergence).
 
     ``eta`` is the additive η(k) injected (A2 testing; zero otherwise); ``eta_2`` the
-    equation error (7) of the nominal model along the run.
+    equation error (7) of the nominal model along the run.  ``y`` and ``e`` are the true
+    output and error; ``s`` is the controller's, from the output it measures (y + n when
+    the run has output noise, ``disturbance`` not ``none``); ``u`` the controller's output
+    (the plant receives u + w).
     """
 
     plant: str
@@ -53,6 +57,7 @@ class Trace:
     Phi: float
     K: float
     d: int
+    disturbance: DisturbanceMode = DisturbanceMode.NONE
 
     COLUMNS = ("k", "y_m", "y", "u", "s", "e", "m", "eta_2")
 
@@ -112,7 +117,8 @@ def _resolve_plant(spec: Spec, true_plant: TruePlant | Plant | str | None) -> tu
 def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
         controller: Law | str = Law.ROBUST, *, eta: Eta | None = None,
         design: Design | None = None, steps: int | None = None, m0: float = 0.0,
-        coefficients: ControllerCoefficients | None = None) -> Trace:
+        coefficients: ControllerCoefficients | None = None,
+        exogenous: Exogenous | None = None) -> Trace:
     """Simulate the nominal controller of ``spec`` on one true plant.
 
     Parameters
@@ -133,6 +139,9 @@ def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
         m(0) of (2).
     coefficients : ControllerCoefficients, optional
         Precomputed controller coefficients (skips the Diophantine solve).
+    exogenous : Exogenous, optional
+        Input disturbance w(k) and output noise n(k) (:mod:`slidecert.sim.disturbance`;
+        default none, whatever the spec's ``[disturbance]``).
 
     Returns
     -------
@@ -150,9 +159,13 @@ def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
     steady_start = max(0, T - spec.simulation.steady_revs * spec.reference.points_per_rev)
     arx = true_plant_arx(plant)
     a, c = pad_plants([arx])
+    if (exogenous is not None and exogenous.mode is DisturbanceMode.WORST and exogenous.active
+            and exogenous.w is None):
+        exogenous = worst_signals(ctrl, a, c, ctrl_kind, y_m, exogenous)
     batch = run_batch(ctrl, a, c, ctrl_kind, y_m, sigma=float(spec.uncertainty.sigma),
                       y_bound=float(spec.simulation.divergence_bound),
-                      steady_start=steady_start, eta=eta, m0=m0, record=True)
+                      steady_start=steady_start, eta=eta, m0=m0, record=True,
+                      exogenous=exogenous)
     y, u, s, m, eta_2, eta_arr = (batch.rec[i, 0] for i in range(6))
     ym = y_m[:T]
     div = int(batch.diverged_at[0])
@@ -162,7 +175,35 @@ def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
                  diverged=div >= 0, diverged_at=div if div >= 0 else None,
                  steady_start=steady_start,
                  spectral_radius=spectral_radius(ctrl, arx, ctrl_kind),
-                 Phi=ctrl.Phi, K=ctrl.K, d=ctrl.d)
+                 Phi=ctrl.Phi, K=ctrl.K, d=ctrl.d,
+                 disturbance=(exogenous or Exogenous()).mode)
+
+
+def worst_signals(ctrl: ControllerCoefficients, a: np.ndarray, c: np.ndarray, law: Law,
+                  y_m: np.ndarray, exogenous: Exogenous) -> Exogenous:
+    """``exogenous`` with the ``worst`` signals of the plant (a, c) (one row each) under
+    ``law`` (:mod:`.disturbance`): w(j) = ±W sgn h_w(T-1-j), n(j) = ±N sgn h_n(T-1-j), the
+    impulse responses h to e measured on the loop at rest with y_m = 0 (an impulse of 1e-9,
+    inside the boundary layer of (28)), the sign ± that of the reference's own e(T-1)."""
+    T = len(y_m) - ctrl.d
+    zero = np.zeros_like(y_m)
+    eps = 1e-9
+    kw: dict[str, Any] = {"sigma": 0.0, "y_bound": 1e300, "steady_start": 0, "record": True}
+    impulse = np.zeros((1, T))
+    impulse[0, 0] = eps
+    none = np.zeros((1, T))
+    h = []
+    for w, n in ((impulse, none), (none, impulse)):
+        b = run_batch(ctrl, a, c, law, zero, exogenous=Exogenous(
+            mode=DisturbanceMode.WORST, W=1.0, N=1.0, w=w, n=n), **kw)
+        h.append(np.nan_to_num(b.rec[0, 0]) / eps)  # e = y with y_m = 0
+    ref = run_batch(ctrl, a, c, law, y_m, **kw)
+    e_end = float(np.nan_to_num(ref.rec[0, 0, -1] - y_m[T - 1]))
+    sign = -1.0 if e_end < 0 else 1.0
+    w_sig = sign * exogenous.W * np.sign(h[0][::-1])
+    n_sig = sign * exogenous.N * np.sign(h[1][::-1])
+    return Exogenous(mode=DisturbanceMode.WORST, W=exogenous.W, N=exogenous.N,
+                     seed=exogenous.seed, w=w_sig[None, :], n=n_sig[None, :])
 
 
 def modelling_error(trace: Trace, nominal: Plant) -> np.ndarray:

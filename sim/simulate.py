@@ -9,7 +9,12 @@ document is its JSON).  Statistics, in the reference unit:
 - ``max_abs_s_steady``: max |s(k)| over the steady window, and whether it stays below Φ
   (``inside_boundary_layer``; the claim (58));
 - ``spectral_radius``: of the loop where it is linear (the robust law: inside the
-  boundary layer, (50)).
+  boundary layer, (50));
+- with the spec's ``[disturbance]`` every run gets an input disturbance and output noise
+  (:mod:`.disturbance`; ``disturbance="random"`` by default then, ``"none"`` runs without);
+  the errors are the true ones (y, not the measured y + n), ``max_abs_s_steady`` is the
+  controller's s, and the Monte-Carlo summaries also give the whole run's worst |e| and
+  true |s| (``worst_peak_error_run``, ``worst_abs_s_run``), what the LMI bounds compare with.
 
 ``diverged_unexpectedly`` lists the runs (and the Monte-Carlo members, per family and
 law) that diverged although the spec does not mark their plant or family
@@ -42,6 +47,7 @@ from slidecert.vocabulary.progress import ProgressCallback
 from .controller import controller_coefficients
 from .crosscheck import BoundCheck, CheckStatus
 from .crosscheck import crosscheck as check_bounds
+from .disturbance import DisturbanceMode, Exogenous
 from .eta import Eta, EtaMode
 from .monte_carlo import Context as McContext
 from .monte_carlo import Runs, monte_carlo_runs
@@ -114,6 +120,8 @@ class MonteCarloSummary:
     worst_member_num: tuple[float, ...] | None
     worst_member_den: tuple[float, ...] | None
     diverged_unexpectedly: int = 0  # diverged members of families without expect_diverge
+    worst_peak_error_run: float = math.nan  # max |y - y_m| over the whole run (every member)
+    worst_abs_s_run: float = math.nan  # max |D1 (y - y_m)| over the whole run (the true s)
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr
@@ -156,6 +164,9 @@ class SimulationResult:
     certificate_verdict: str | None = None  # None: no cross-check was asked for
     checks: tuple[BoundCheck, ...] = ()
     diverged_unexpectedly: tuple[str, ...] = ()  # "plant (law) at k=...", see the docstring
+    disturbance: DisturbanceMode = DisturbanceMode.NONE  # w, n of every run (.disturbance)
+    W: float = 0.0
+    N: float = 0.0
 
     @property
     def violated_claims(self) -> tuple[BoundCheck, ...]:
@@ -257,7 +268,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
              mu: float | None = None, design: Design | None = None,
              crosscheck: bool = True, certificate: Certificate | None = None,
              time_limit: float | None = None, executor: Executor | str | None = None,
-             progress: ProgressCallback | None = None) -> SimulationResult:
+             progress: ProgressCallback | None = None,
+             disturbance: DisturbanceMode | str | None = None) -> SimulationResult:
     """Run every (true plant, controller) pair of ``spec``; optionally a Monte-Carlo sweep.
 
     The memory the runs need (their traces, the Monte-Carlo draw) is estimated first
@@ -297,6 +309,10 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     progress : callable, optional
         Called after each Monte-Carlo batch with a
         :class:`~slidecert.vocabulary.progress.ProgressEvent` (members run of N).
+    disturbance : "none", "random", "worst", "constant", "alternating", optional
+        The input disturbance and output noise of every run and member within the spec's
+        ``[disturbance]`` bounds (:mod:`.disturbance`); default ``"random"`` (seeded by
+        ``seed``) when the spec has W or N > 0, else none.
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise SpecError("seed", f"seed={seed!r} must be an integer >= 0")
@@ -307,6 +323,7 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     ctrls = _controllers(controller)
     des = design or spec.design
     eta = _resolve_eta(spec, eta_mode, mu, seed)
+    exo = _resolve_exogenous(spec, disturbance, seed)
     coeffs = controller_coefficients(spec.plant, des)
     plants = spec.plants
     if plant is not None:
@@ -326,7 +343,7 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                      f"{monte_carlo} Monte-Carlo members (the draw, its ZOH and the statistics)",
                      "draw fewer members")
     runs = tuple(dataclasses.replace(
-        run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs)),
+        run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs, exogenous=exo)),
         expect_diverge=tp.expect_diverge) for tp in plants for c in ctrls)
     checks: tuple[BoundCheck, ...] = ()
     verdict = None
@@ -347,7 +364,9 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
         deadline = Deadline.after(None if time_limit is None else check_time_limit(time_limit))
         deadline.check(f"Monte-Carlo: 0 of {monte_carlo} members run, nothing is concluded "
                        "from a partial sweep")
-        members = monte_carlo_runs(_mc_context(spec, des, ctrls, eta), monte_carlo, seed,
+        mc_exo = (dataclasses.replace(exo, mode=DisturbanceMode.FEEDBACK)
+                  if exo.mode is DisturbanceMode.WORST else exo)  # (.disturbance)
+        members = monte_carlo_runs(_mc_context(spec, des, ctrls, eta, mc_exo), monte_carlo, seed,
                                    max(1, min(MC_CHUNK, MC_CHUNK_STEPS // max(T, 1))),
                                    deadline=deadline, executor=executor, progress=progress,
                                    unit=spec.reference.unit)
@@ -368,10 +387,29 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                             steady_steps=steady, Phi=float(des.Phi), K=float(des.K),
                             eta_mode=eta.mode, mu=eta.mu, runs=runs, monte_carlo=mc,
                             certificate_verdict=verdict, checks=checks,
-                            diverged_unexpectedly=tuple(unexpected))
+                            diverged_unexpectedly=tuple(unexpected), disturbance=exo.mode,
+                            W=exo.W if exo.active else 0.0, N=exo.N if exo.active else 0.0)
 
 
-def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> McContext:
+def _resolve_exogenous(spec: Spec, mode: DisturbanceMode | str | None, seed: int) -> Exogenous:
+    """The runs' w and n: ``mode`` (default random when the spec bounds any) within the
+    spec's ``[disturbance]``; none when the spec has none."""
+    if isinstance(mode, str):
+        try:
+            mode = DisturbanceMode(mode)
+        except ValueError:
+            raise SpecError("disturbance", f"disturbance={mode!r}: expected one of "
+                            f"{', '.join(m.value for m in DisturbanceMode)}") from None
+    dist = spec.disturbance
+    if mode is None:
+        mode = DisturbanceMode.RANDOM if dist.active else DisturbanceMode.NONE
+    if not dist.active:
+        mode = DisturbanceMode.NONE
+    return Exogenous(mode=mode, W=float(dist.W), N=float(dist.N), seed=seed)
+
+
+def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta,
+                exogenous: Exogenous | None = None) -> McContext:
     """What every Monte-Carlo batch shares: the controller, the reference, the families."""
     assert spec.plant.Ts is not None
     coeffs = controller_coefficients(spec.plant, design)
@@ -383,7 +421,8 @@ def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> 
                      y_bound=float(spec.simulation.divergence_bound),
                      steady_start=max(0, T - spec.simulation.steady_revs
                                       * spec.reference.points_per_rev),
-                     eta=eta, Ts=float(spec.plant.Ts), families=tuple(spec.families))
+                     eta=eta, Ts=float(spec.plant.Ts), families=tuple(spec.families),
+                     exogenous=exogenous or Exogenous())
 
 
 def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
@@ -413,4 +452,6 @@ def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
         worst_max_abs_s_steady=_max(peak_s), worst_member=worst,
         worst_member_num=None if worst is None else tuple(float(x) for x in members.num[worst]),
         worst_member_den=None if worst is None else tuple(float(x) for x in members.den[worst]),
-        diverged_unexpectedly=unexpected)
+        diverged_unexpectedly=unexpected,
+        worst_peak_error_run=_max(np.where(diverged, np.nan, stats[:, 4])),
+        worst_abs_s_run=_max(np.where(diverged, np.nan, stats[:, 5])))

@@ -40,7 +40,7 @@ from slidecert.analysis.model.plant import (
     plant_from_discrete,
 )
 from slidecert.analysis.model.reference import UNITS, Reference
-from slidecert.analysis.model.spec import Family, SimulationSettings, Spec, TruePlant
+from slidecert.analysis.model.spec import Disturbance, Family, SimulationSettings, Spec, TruePlant
 from slidecert.errors import SpecError
 from slidecert.limits import (
     MAX_CONTINUOUS_ORDER,
@@ -54,8 +54,8 @@ from slidecert.limits import (
     check_nesting,
 )
 
-__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference", "load", "loads",
-           "number_from_text", "parse", "read_plant"]
+__all__ = ["Disturbance", "Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference",
+           "load", "loads", "number_from_text", "parse", "read_plant"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""
@@ -67,7 +67,7 @@ SEMI_AXES_RANGE = (Fraction(1, 10**9), Fraction(10**9))
 
 _SCHEMA: dict[str, set[str]] = {
     "": {"title", "plant", "design", "uncertainty", "reference", "plants", "families",
-         "simulation", "notes"},
+         "simulation", "disturbance", "notes"},
     "plant": {"continuous", "Ts", "A", "B", "d"},
     "continuous": {"num", "den"},
     "design": {"D1", "D1_roots", "Phi", "K", "lambda", "eta0"},
@@ -76,6 +76,7 @@ _SCHEMA: dict[str, set[str]] = {
     "plants": {"name", "continuous", "A", "B", "d", "expect_diverge"},
     "families": {"name", "samples", "continuous", "expect_diverge"},
     "simulation": {"divergence_bound", "steady_revs"},
+    "disturbance": {"W", "N"},
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
              "design": ["Phi", "K"], "uncertainty": ["sigma"]}
@@ -449,6 +450,19 @@ def _read_simulation(t: Mapping[str, Any]) -> SimulationSettings:
     return SimulationSettings(divergence_bound=bound, steady_revs=revs)
 
 
+def _read_disturbance(t: Mapping[str, Any]) -> Disturbance:
+    """``[disturbance]``: W (input disturbance) and N (output noise), each >= 0, default 0."""
+    _check_keys(t, "disturbance", "disturbance")
+    out = {}
+    for key, what in (("W", "|w(k)| <= W, added to the plant input"),
+                      ("N", "|n(k)| <= N, added to the measured output")):
+        x = _number(t.get(key, 0), f"disturbance.{key}")
+        if x < 0:
+            raise SpecError(f"disturbance.{key}", f"{key}={fmt_g(x)} must be >= 0 (a bound: {what})")
+        out[key] = x
+    return Disturbance(W=out["W"], N=out["N"])
+
+
 def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
     """Validate a spec already read from TOML (with Decimal floats)."""
     _check_keys(data, "", "")
@@ -460,11 +474,13 @@ def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
     plants = _read_plants(data.get("plants", [{"name": "nominal"}]), plant)
     families = _read_families(data.get("families", []), plant)
     simulation = _read_simulation(_table(data.get("simulation", {}), "simulation"))
+    disturbance = _read_disturbance(_table(data.get("disturbance", {}), "disturbance"))
     if reference.steps <= simulation.steady_revs * reference.points_per_rev:
         raise SpecError("simulation.steady_revs", "the run must be longer than the steady window")
     return Spec(title=title, plant=plant, design=design, uncertainty=uncertainty,
                 reference=reference, plants=plants, families=families, simulation=simulation,
-                eta0=eta0, notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
+                eta0=eta0, disturbance=disturbance,
+                notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
                 raw=data)
 
 

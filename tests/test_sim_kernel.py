@@ -179,13 +179,14 @@ def test_compiled_kernel_equals_its_python_source(spec: Spec) -> None:
     c = np.repeat(c, P // 3 + 1, axis=0)[:P]
     for f in (closed_loop, kernel._serial, closed_loop_source):
         rec = np.full((6, P, T), np.nan)
-        stats = np.zeros((P, 4))
+        stats = np.zeros((P, kernel.NSTATS))
         div = np.full(P, -1, dtype=np.int64)
         ym_hist = np.concatenate((np.zeros(6), y_m[:T]))
         lead = np.convolve(y_m, ctrl.D1)[1:T + 1]
         W = np.random.default_rng(0).uniform(-1, 1, (P, T))
         f(a, c, np.asarray(ctrl.D1), np.asarray(ctrl.theta_u), np.asarray(ctrl.R1), 1,
-          0.5, 5.0, True, 0.9, 0.0, 1e-3, 1, W, ym_hist, lead, 1e9, 100, rec, stats, div)
+          0.5, 5.0, True, 0.9, 0.0, 1e-3, 1, W, kernel.DIST_NONE, 0.0, 0.0, np.zeros((0, 0)),
+          np.zeros((0, 0)), ym_hist, lead, 1e9, 100, rec, stats, div)
         outs.append((rec, stats, div))
     for other in outs[1:]:
         np.testing.assert_allclose(outs[0][0], other[0], rtol=1e-12, atol=1e-12)

@@ -50,6 +50,14 @@ from slidecert.analysis.exact.poly import roots_z
 from slidecert.analysis.lmi import budget, multiplier
 from slidecert.analysis.lmi.box import solve_box, vertices
 from slidecert.analysis.lmi.budget import TIME_LIMIT, Deadline
+from slidecert.analysis.lmi.exogenous import (
+    cumsum_widening,
+    u0_sup,
+    u_bound,
+    v_extra_box,
+    v_extra_lft,
+    v_extra_points,
+)
 from slidecert.analysis.lmi.lure import (
     LureLoop,
     characteristic_polynomial,
@@ -67,7 +75,7 @@ from slidecert.analysis.lmi.reference_lft import v_sup_lft
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
-from slidecert.analysis.model.spec import Spec
+from slidecert.analysis.model.spec import Disturbance, Spec
 from slidecert.analysis.model.zoh import ZohRefused, zoh
 from slidecert.analysis.plant_sets.cover import ZohCover, zoh_cover
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
@@ -183,12 +191,15 @@ class LmiCertificate:
 
     @property
     def bounds(self) -> dict[str, Fraction | None]:
-        """Bounds over every set, when every set is certified (else None)."""
+        """Bounds over every set, when every set is certified (else None); ``u`` (sup |u|,
+        the plant input's unit) is None also when some set has no |u| bound."""
         if self.verdict is not Verdict.CERTIFIED or not self.sets:
-            return {"s_ultimate": None, "tracking_error": None}
+            return {"s_ultimate": None, "tracking_error": None, "u": None}
+        us = [s.u_bound for s in self.sets]
         return {"s_ultimate": max(s.s_ultimate for s in self.sets if s.s_ultimate is not None),
                 "tracking_error": max(s.tracking_error for s in self.sets
-                                      if s.tracking_error is not None)}
+                                      if s.tracking_error is not None),
+                "u": None if any(u is None for u in us) else max(u for u in us if u is not None)}
 
     @property
     def counterexample(self) -> Counterexample | None:
@@ -236,6 +247,8 @@ class _Context:
     y_m: np.ndarray
     enc: ReferenceEnclosure
     y_max: float
+    dist: Disturbance = field(default_factory=Disturbance)  # the spec's [disturbance]
+    u0: Fraction = Fraction(0)  # proved sup |u°| (exogenous.u0_sup)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -249,6 +262,7 @@ class _Outcome:
     tracking_error: Fraction | None = None
     s_bound: Fraction | None = None
     method: SetMethod | None = None  # which certificate proved the box (None: none did)
+    u_bound: Fraction | None = None  # sup |u| (None: no bound on ũ from this certificate)
 
     @property
     def detail(self) -> str:
@@ -286,25 +300,31 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
         if lft is None:
             thetas = cover.vertices(integrator=integrator)
     given = thetas is not None or lft is not None
+    # V bounds |v_eff| = |v - C_t w - A_t n| (:mod:`.exogenous`; the extra terms are 0
+    # without a [disturbance])
+    dist = ctx.dist
+    V_box = _v_bar(ctx, box, na) + v_extra_box(box, na, dist)
     if lft is not None:  # the zonotope's own bound on v, no vertex enumerated
         V = min(max(v_sup_lft(ctx.enc, lft.points, lft.directions, na),
-                    Fraction(V_FLOOR) * Fraction(ctx.y_max)), _v_bar(ctx, box, na))
+                    Fraction(V_FLOOR) * Fraction(ctx.y_max))
+                + v_extra_lft(lft.points, lft.directions, na, dist), V_box)
         res = multiplier.solve_multiplier(loop, lft, V, deadline=deadline)
     elif thetas is None:
         thetas = integrator_vertices(box, na) if integrator else vertices(box)
-        V = _v_bar(ctx, box, na)
+        V = V_box
     else:  # the members lie in the polytope and in the box: either bound holds, keep the better
-        V = min(max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas),
-                _v_bar(ctx, box, na))
+        V = min(max(_v_bar(ctx, tuple((t, t) for t in th), na) for th in thetas)
+                + v_extra_points(thetas, na, dist), V_box)
     if lft is None:
         assert thetas is not None
         res = solve_box(loop, box, V, _rho_max(loop, thetas), thetas=thetas, deadline=deadline)
     if res.rechecked:
         counters[0] += 1
-        return _Outcome(rechecked=True, solved=True, status=res.status,
-                        tracking_error=res.tracking_error,
-                        s_bound=_s_bound(loop, res.s_bound, res.tracking_error),
-                        method=SetMethod.ELLIPSOID), V
+        assert res.Q is not None
+        assert res.tracking_error is not None
+        unit_p = [Fraction(int(i == loop.p)) for i in range(loop.nx)]  # ũ(k-1) = x_p
+        return _measured(ctx, loop, res.status, res.tracking_error, res.s_bound,
+                         u_bound(res.Q, unit_p, ctx.u0), SetMethod.ELLIPSOID), V
     if res.solved:
         counters[1] += 1
     if res.status == budget.STATUS or budget.expired(deadline):
@@ -317,27 +337,45 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
                 > multiplier.REACHING_VERTEX_LIMIT):
             return _Outcome(rechecked=False, solved=res.solved, status=res.status), V
         thetas = cover.vertices(integrator=integrator)
+    widen = cumsum_widening(box, na, dist) if integrator else Fraction(0)
+    if widen is None:  # Σ C_t w is not bounded by the box's data (:mod:`.exogenous`)
+        return _Outcome(rechecked=False, solved=res.solved, status=res.status,
+                        reaching=LmiStatus.DISTURBANCE_SUM), V
     if given:  # the running sum of v is needed only here (the reaching certificate)
         ends = [_cumsum(ctx, tuple((t, t) for t in th), na) for th in thetas]
         box_lo, box_hi = _cumsum(ctx, box, na)
         cumsum = (max(min(e[0] for e in ends), box_lo), min(max(e[1] for e in ends), box_hi))
     else:
         cumsum = _cumsum(ctx, box, na)
+    cumsum = (cumsum[0] - widen, cumsum[1] + widen)  # Σ A_t n telescopes (integrator)
     width = max((float(hi - lo) for lo, hi in box), default=0.0)
     reach = solve_reaching(loop, thetas, V, cumsum, integrator=integrator,
                            tiny=width <= 1e-20, deadline=deadline)
     if reach.rechecked:
         counters[0] += 1
-        return _Outcome(rechecked=True, solved=True, status=reach.status,
-                        tracking_error=reach.tracking_error,
-                        s_bound=_s_bound(loop, reach.s_bound, reach.tracking_error),
-                        method=SetMethod.REACHING), V
+        assert reach.tracking_error is not None
+        return _measured(ctx, loop, reach.status, reach.tracking_error, reach.s_bound,
+                         None if reach.u_tilde is None else ctx.u0 + reach.u_tilde,
+                         SetMethod.REACHING), V
     if reach.solved:
         counters[1] += 1
     if reach.status == budget.STATUS:
         return _STOPPED, V
     return _Outcome(rechecked=False, solved=res.solved or reach.solved,
                     status=res.status, reaching=reach.status), V
+
+
+def _measured(ctx: _Context, loop: LureLoop, status: LmiStatus, e_hat: Fraction,
+              s_direct: Fraction | None, u_sup: Fraction | None, method: SetMethod) -> _Outcome:
+    """A certified box's outcome from the bounds of the measured loop (:mod:`.exogenous`):
+    |ŷ| <= ``e_hat`` gives |y - y_m| <= e_hat + N and |s| <= min(s_direct, ||D1||_1 e_hat)
+    + ||D1||_1 N (the same as without the table when N = 0)."""
+    N = ctx.dist.N
+    s_hat = _s_bound(loop, s_direct, e_hat)
+    d1 = sum((abs(d) for d in loop.D1), Fraction(0))
+    return _Outcome(rechecked=True, solved=True, status=status, tracking_error=e_hat + N,
+                    s_bound=None if s_hat is None else s_hat + d1 * N, method=method,
+                    u_bound=u_sup)
 
 
 def _s_bound(loop: LureLoop, direct: Fraction | None, e_bound: Fraction | None) -> Fraction | None:
@@ -521,9 +559,11 @@ def _retry_halves(ctx: _Context, name: str, loop: LureLoop, integrator: bool,
             return None
         halves.append((res, V))
     worst = max(halves, key=lambda h: h[0].tracking_error)[0]
+    us = [h[0].u_bound for h in halves]
     out = _Outcome(rechecked=True, solved=True, status=LmiStatus.OPTIMAL,
                    tracking_error=worst.tracking_error,
-                   s_bound=max(h[0].s_bound for h in halves), method=worst.method)
+                   s_bound=max(h[0].s_bound for h in halves), method=worst.method,
+                   u_bound=None if any(u is None for u in us) else max(u for u in us if u is not None))
     return None, out, max(h[1] for h in halves), counters
 
 
@@ -751,6 +791,11 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
     s_max = max((leaf[1].s_bound for leaf in leaves), default=None)
     v_max = max((leaf[2] for leaf in leaves), default=None)
     ok = verdict is Verdict.CERTIFIED
+    u_leaves = [leaf[1].u_bound for leaf in leaves]
+    u_max = (max(u for u in u_leaves if u is not None)
+             if ok and u_leaves and all(u is not None for u in u_leaves) else None)
+    if ok and u_max is None:
+        notes.append("no |u| bound: a certified box has none")
     by: dict[SetMethod, int] = {}
     for leaf in leaves:
         method = leaf[1].method
@@ -763,7 +808,7 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
                      inconclusive=len(undecided), s_ultimate=s_max if ok else None,
                      tracking_error=e_max if ok else None, V_bar=v_max, counterexample=None,
                      notes=tuple(dict.fromkeys(notes)), certified_by=by,
-                     time_limit_reached=stopped)
+                     time_limit_reached=stopped, u_bound=u_max)
 
 
 def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
@@ -792,7 +837,8 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
         return SetResult(name=name, kind=SetKind.PLANT, verdict=Verdict.CERTIFIED, certified=1,
                          refuted=0, inconclusive=0, s_ultimate=res.s_bound,
                          tracking_error=res.tracking_error, V_bar=V, counterexample=None,
-                         certified_by={} if res.method is None else {res.method: 1})
+                         certified_by={} if res.method is None else {res.method: 1},
+                         u_bound=res.u_bound)
     return SetResult(name=name, kind=SetKind.PLANT, verdict=Verdict.INCONCLUSIVE, certified=0,
                      refuted=0, inconclusive=1, s_ultimate=None, tracking_error=None, V_bar=V,
                      counterexample=None, notes=(f"LMIs: {res.detail}",))
@@ -833,9 +879,11 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
             ex.warm()
         y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
         y_m.setflags(write=False)  # held by the frozen context
+        enc = reference_enclosure(nominal, y_m, spec.design)
         ctx = _Context(nominal=nominal, design=spec.design, law=law,
                        Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
-                       enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))))
+                       enc=enc, y_max=float(np.max(np.abs(y_m))), dist=spec.disturbance,
+                       u0=u0_sup(enc))
         counters = [0, 0]
         sets: list[SetResult] = []
         if include_plants:
@@ -866,6 +914,13 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     notes = ["bounds hold at every step of the spec's run from rest (x(0) = 0), in "
              f"{spec.reference.unit}; V̄ >= sup |A_t y_m - C_t u°| is proved (u° in interval "
              "arithmetic, the float reference samples taken as exact)"]
+    if spec.disturbance.active:
+        notes.append(f"with the [disturbance] |w| <= {float(spec.disturbance.W):g} on the plant "
+                     f"input and |n| <= {float(spec.disturbance.N):g} {spec.reference.unit} on "
+                     "the measured output: V̄ bounds v - C_t w - A_t n, and the bounds are on "
+                     "the true y - y_m and s (the measured ones plus N, ||D1||_1 N)")
+    notes.append("u_bound bounds the controller's output u = u° + ũ (sup |u°| proved, |ũ| "
+                 "from the certified ellipsoid); the plant input u + w is within W of it")
     if law is Law.ROBUST:
         notes.append("(28) outside the boundary layer has an eigenvalue 1 (s(k+d) = s(k) - K "
                      "sgn s, (43)): the global sector fails; the region |s - G x| <= Phi is used, "

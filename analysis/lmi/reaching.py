@@ -118,6 +118,7 @@ class ReachingResult:
     H_bar: Fraction | None = None  # bound of |Σ h|
     pull: Fraction | None = None  # c_b sgn(σ) K
     Q: Matrix | None = None  # the re-checked ellipsoid of ρ (original coordinates)
+    u_tilde: Fraction | None = None  # bound of |ũ(k-1)| = |(E ρ)_p| (x_1 has no ũ part)
     alpha: Fraction | None = None
     beta: tuple[Fraction, Fraction] | None = None
 
@@ -560,9 +561,11 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     Q, alpha_r, beta_r = found
     W = max(_qf_sqrt(Q, vt.cw) for vt in verts) + abs(loop.matrices(thetas[0])[4]) * V_bar
     e_rho = _qf_sqrt(Q, sp.E[0])
+    u_tilde = _qf_sqrt(Q, sp.E[loop.p])  # x = x_1 ζ + E ρ and x_1[p] = 0: ũ(k-1) = (E ρ)_p
     if sp.ell is None:
         return ReachingResult(rechecked=True, solved=True, status=LmiStatus.OPTIMAL, mode=mode,
-                              tracking_error=e_rho, s_bound=W, W=W, Q=Q, alpha=alpha_r,
+                              tracking_error=e_rho, s_bound=W, W=W, Q=Q, u_tilde=u_tilde,
+                              alpha=alpha_r,
                               beta=beta_r)
     E_bar = max(_qf_sqrt(Q, vt.g) for vt in verts)
     assert pull is not None
@@ -575,4 +578,5 @@ def solve_reaching(loop: LureLoop, thetas: list[list[Fraction]], V_bar: Fraction
     return ReachingResult(rechecked=True, solved=True, status=LmiStatus.OPTIMAL, mode=mode,
                           tracking_error=(Xi + H_bar) * x10 + e_rho,
                           s_bound=max(abs(s) for s in sigmas) * (Xi + H_bar) + W, W=W,
-                          E_bar=E_bar, H_bar=H_bar, pull=pull, Q=Q, alpha=alpha_r, beta=beta_r)
+                          E_bar=E_bar, H_bar=H_bar, pull=pull, Q=Q, u_tilde=u_tilde,
+                          alpha=alpha_r, beta=beta_r)

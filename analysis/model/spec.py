@@ -17,8 +17,8 @@ from slidecert.analysis.model.design import Design, Uncertainty
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import Reference
 
-__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "family_assumption",
-           "register_builders"]
+__all__ = ["Disturbance", "Family", "SimulationSettings", "Spec", "TruePlant",
+           "family_assumption", "register_builders"]
 
 _BUILDERS: dict[str, Callable[..., Any]] = {}
 """The reader's validated constructors, registered by :mod:`slidecert.spec` when it is
@@ -99,6 +99,22 @@ def family_assumption(family: Family) -> str | None:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class Disturbance:
+    """The spec's ``[disturbance]``: |w(k)| <= W added to the plant input (in the plant
+    input's unit) and |n(k)| <= N added to the output the controller measures (in the
+    reference unit), at every step k >= 0 of the run (zero before it).  Both 0 (the
+    default, and no table): the loop of the paper, bounds exactly as without the table."""
+
+    W: Fraction = Fraction(0)
+    N: Fraction = Fraction(0)
+
+    @property
+    def active(self) -> bool:
+        """Some exogenous input is nonzero."""
+        return self.W != 0 or self.N != 0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class SimulationSettings:
     divergence_bound: Fraction = Fraction(10**9)
     steady_revs: int = 2
@@ -139,6 +155,7 @@ class Spec:
     families: tuple[Family, ...] = ()
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     eta0: Fraction | None = None
+    disturbance: Disturbance = field(default_factory=Disturbance)
     notes: str = ""
     sha256: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)

@@ -40,6 +40,8 @@ class LmiStatus(enum.Enum):
     NO_PULL = "K sgn s does not pull the offset back (c_b sgn D_1(1) <= 0)"
     UNSTABLE_OUTSIDE = "the outside loop (minus the offset) has spectral radius >= 1"
     COUPLING = "the coupling g^T ρ can outweigh the pull K c_b"
+    DISTURBANCE_SUM = ("the running sum of C_t w is not bounded (W > 0, an integrator): "
+                       "the reaching certificate does not apply")
     # stopped by the wall-time budget (analysis/lmi/budget.py)
     TIME_LIMIT = "time limit"
 
