@@ -24,6 +24,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -35,8 +36,9 @@ from .run import Trace, modelling_error
 
 if TYPE_CHECKING:  # the chain (sympy) is imported by whoever built the certificate
     from slidecert.analysis.chain.certificate import Certificate
+    from slidecert.analysis.lmi.certificate import SetResult
 
-__all__ = ["BoundCheck", "CheckStatus", "crosscheck", "observed_mu"]
+__all__ = ["BoundCheck", "CheckStatus", "crosscheck", "lmi_crosscheck", "observed_mu"]
 
 RATIO_SLACK = 1e-9
 """Relative slack on a ratio before it counts as a violation (float rounding of the run)."""
@@ -190,3 +192,36 @@ def _with_step(check: BoundCheck, step: int) -> BoundCheck:
     import dataclasses
 
     return dataclasses.replace(check, worst_step=step)
+
+
+def lmi_crosscheck(trace: Trace, result: SetResult, D1: Sequence[object]) -> tuple[BoundCheck, ...]:
+    """The LMI certificate's bounds of one set (``result``, a certified
+    :class:`~slidecert.analysis.lmi.certificate.SetResult`) against a run of a member of
+    that set, over the whole run: |y - y_m| <= ``tracking_error``, the true
+    |s| = |D1 (y - y_m)| <= ``s_ultimate`` (not the controller's measured s when the run
+    has output noise) and |u| <= ``u_bound``.  Each is claimed (the certificate holds for
+    every member, every step and every w, n within the spec's ``[disturbance]``); a bound
+    the set does not have is left out.  A diverged run violates each."""
+    n = trace.diverged_at if trace.diverged_at is not None else len(trace.k)
+    e = np.nan_to_num(trace.e[:n], nan=np.inf)
+    s_true = np.convolve(e, np.asarray([float(c) for c in D1]))[:n]  # type: ignore[arg-type]
+    out = []
+    for ref, statement, bound, obs in (
+            ("LMI |e|", "|y(k) - y_m(k)| <= E", result.tracking_error, e),
+            ("LMI |s|", "|D1 (y - y_m)(k)| <= S", result.s_ultimate, s_true),
+            ("LMI |u|", "|u(k)| <= U", result.u_bound, np.nan_to_num(trace.u[:n], nan=np.inf))):
+        if bound is None:
+            continue
+        b = float(bound)
+        ratio = _ratio(obs, b) if not trace.diverged else np.array([np.inf])
+        k = int(np.argmax(ratio)) if ratio.size else 0
+        worst = float(ratio[k]) if ratio.size else 0.0
+        out.append(BoundCheck(ref=ref, statement=statement, plant=trace.plant,
+                              controller=trace.controller, bound=b, worst_ratio=worst,
+                              worst_step=k if ratio.size else None, claimed=True,
+                              status=(CheckStatus.HOLDS if worst <= 1.0 + RATIO_SLACK
+                                      else CheckStatus.VIOLATED),
+                              detail=f"set {result.name!r}, disturbance "
+                                     f"{trace.disturbance.value}"))
+    return tuple(out)
+
