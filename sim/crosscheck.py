@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np

@@ -231,7 +231,8 @@ def test_dc_motor_family_monte_carlo_within_the_certified_bounds(law: str, mode:
                        time_limit=300, refine=0)
     (res,) = cert.sets
     assert res.verdict is Verdict.CERTIFIED, res.notes
-    assert res.tracking_error is not None and res.s_ultimate is not None
+    assert res.tracking_error is not None
+    assert res.s_ultimate is not None
     assert res.u_bound is not None
     sim = simulate(spec, controller=law, monte_carlo=300, seed=5, crosscheck=False,
                    executor="serial", disturbance=mode)
