@@ -81,6 +81,7 @@ def _law_context(cert: Any) -> dict[str, Any]:
                      "boxes": f"{s.certified}/{s.refuted}/{s.inconclusive}",
                      "tracking_error": outward(s.tracking_error),
                      "s_bound": outward(s.s_ultimate), "V_bar": outward(s.V_bar),
+                     "u_bound": outward(getattr(s, "u_bound", None)),
                      "certified_by": _certified_by({verdict_word(m): n for m, n in s.certified_by.items()})})
         ce = s.counterexample
         if ce is not None:

@@ -221,7 +221,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
              monte_carlo: int = 0, seed: int = 0, eta_mode: str | None = None,
              mu: float | None = None, crosscheck: bool = True,
              time_limit: float | None = None,
-             progress: ProgressCallback | None = None) -> SimulationResult:
+             progress: ProgressCallback | None = None,
+             disturbance: str | None = None) -> SimulationResult:
     """Every (true plant, law) run of ``spec`` and the cross-check with its chain certificate
     (:func:`slidecert.sim.simulate` with the spec's design), reused through
     :mod:`slidecert.cache`.
@@ -251,6 +252,11 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     progress
         Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` after each
         batch of the Monte-Carlo sweep (``monte_carlo`` > 0).
+    disturbance
+        ``"none"``, ``"random"``, ``"worst"``, ``"feedback"``, ``"constant"`` or
+        ``"alternating"``: the input disturbance and output noise within the spec's
+        ``[disturbance]`` (:mod:`slidecert.sim.disturbance`); default random when the spec
+        has W or N > 0.
 
     Returns
     -------
@@ -262,7 +268,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
 
     return cached.simulation(spec, plant=plant, controller=controller, monte_carlo=monte_carlo,
                              seed=seed, eta_mode=eta_mode, mu=mu, crosscheck=crosscheck,
-                             time_limit=time_limit, progress=progress)
+                             time_limit=time_limit, progress=progress,
+                             disturbance=disturbance)
 
 
 def report(spec: Spec, outdir: str | os.PathLike[str], *,

@@ -111,7 +111,8 @@ def simulation(spec: Spec, *, plant: str | None = None, controller: Law | str = 
                monte_carlo: int = 0, seed: int = 0, eta_mode: Any = None, mu: float | None = None,
                crosscheck: bool = True, certificate: Certificate | None = None,
                time_limit: float | None = None,
-               progress: ProgressCallback | None = None) -> SimulationResult:
+               progress: ProgressCallback | None = None,
+               disturbance: Any = None) -> SimulationResult:
     """Every run of ``spec`` (:func:`slidecert.sim.simulate`, the spec's design).
 
     ``certificate`` is what the runs are cross-checked against; by default the spec's
@@ -140,14 +141,17 @@ def simulation(spec: Spec, *, plant: str | None = None, controller: Law | str = 
     def compute() -> SimulationResult:
         return simulate(spec, plant=plant, controller=controller, monte_carlo=monte_carlo,
                         seed=seed, eta_mode=eta_mode, mu=mu, crosscheck=crosscheck,
-                        certificate=certificate, time_limit=time_limit, **_progress(progress))
+                        certificate=certificate, time_limit=time_limit,
+                        disturbance=disturbance, **_progress(progress))
 
     if laws is None:  # a law the simulator refuses (it says why), or an uncacheable certificate
         return compute()
     return cache.memo("simulation", compute, expect=SimulationResult, code=CODE["simulation"],
                       spec=spec, options={"plant": plant, "laws": laws, "monte_carlo": monte_carlo,
                                           "seed": seed, "eta_mode": eta, "mu": mu,
-                                          "certificate": checked})
+                                          "certificate": checked,
+                                          "disturbance": getattr(disturbance, "value",
+                                                                 disturbance)})
 
 
 def search(spec: Spec, *, runs: Callable[[], Sequence[Run]], nu_2_form: str = "derived",

@@ -314,18 +314,19 @@ def lmi_html(cert: Any) -> str:
         ("verdict", VerdictCell(cert.verdict)), ("law", cert.controller.value),
         (f"|y - y_m| <= ({cert.unit})", bounds["tracking_error"]),
         (f"|s| <= ({cert.unit})", bounds["s_ultimate"]),
+        ("|u| <= (plant input)", bounds.get("u")),
         ("boxes certified / refuted / inconclusive",
          "{certified} / {refuted} / {inconclusive}".format(**cert.boxes)),
         ("exactly re-checked / failed", f"{cert.exact_rechecked} / {cert.exact_failed}")]
     if cert.time_limit_reached:
         rows.append(("time limit reached (s)", cert.time_limit))
     sets = [(s.name, s.kind.value, VerdictCell(s.verdict), s.certified, s.refuted, s.inconclusive,
-             s.tracking_error, s.s_ultimate,
+             s.tracking_error, s.s_ultimate, s.u_bound,
              None if s.counterexample is None else s.counterexample.spectral_radius)
             for s in cert.sets]
     return html_card("LMI certificate (certify --method lmi)", rows, tables=(
         ("plant sets", ("set", "kind", "verdict", "certified", "refuted", "inconclusive",
-                        f"|y - y_m| <= ({cert.unit})", f"|s| <= ({cert.unit})",
+                        f"|y - y_m| <= ({cert.unit})", f"|s| <= ({cert.unit})", "|u| <=",
                         "counterexample: spectral radius"), sets),), notes=cert.notes)
 
 

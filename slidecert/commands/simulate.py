@@ -1,5 +1,6 @@
 """``slidecert simulate SPEC [--plant NAME] [--controller ptc|robust|both] [--trace-dir DIR]
-[--monte-carlo N --seed S] [--eta none|random|adversarial --mu X] [--figures DIR]
+[--monte-carlo N --seed S] [--eta none|random|adversarial --mu X]
+[--disturbance none|random|worst|feedback|constant|alternating] [--figures DIR]
 [--figure-format pdf|png|svg] [--no-crosscheck]``.
 
 Exit 0 when no bound the certificate claims is violated by a run and no run diverged
@@ -50,6 +51,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="additive modelling error |eta(k)| <= mu m(k) (A2) on every run")
     p.add_argument("--mu", type=float, default=None,
                    help="mu of the additive eta (default: uncertainty.mu of the spec)")
+    p.add_argument("--disturbance", default=None,
+                   choices=["none", "random", "worst", "feedback", "constant", "alternating"],
+                   help="input disturbance |w| <= W and output noise |n| <= N of the spec's "
+                        "[disturbance] on every run (default: random, seeded by --seed, when "
+                        "the spec has W or N > 0)")
     p.add_argument("--no-crosscheck", action="store_true",
                    help="skip the comparison with the certificate's bounds")
     p.add_argument("--figures", default=None, metavar="DIR",
@@ -76,7 +82,9 @@ def format_result(res: object) -> str:
     lines = [f"{res.title}",
              f"{res.steps} steps, steady window = last {res.steady_steps}; Phi = {res.Phi:g}, "
              f"K = {res.K:g}; eta: {res.eta_mode.value}"
-             + (f" (mu = {res.mu:g})" if res.mu else ""), "",
+             + (f" (mu = {res.mu:g})" if res.mu else "")
+             + (f"; disturbance: {res.disturbance.value} (|w| <= {res.W:g}, |n| <= {res.N:g} "
+                f"{u})" if res.disturbance.value != "none" else ""), "",
              f"{'plant':<18} {'law':<7} {'rms e':>10} {'peak e':>10} {'peak |u|':>10} "
              f"{'max|s| st':>10} {'|s|<Phi':>7} {'diverged':>{w}} {'rho':>8}",
              f"{'':<18} {'':<7} {'[' + u + ']':>10} {'[' + u + ']':>10} {'':>10} "
@@ -95,7 +103,10 @@ def format_result(res: object) -> str:
             lines.append(f"  {s.controller.value:<7} diverged {s.diverged}, |s|<Phi in steady "
                          f"state {s.inside_boundary_layer}; rms e worst {_f(s.worst_rms_error)}"
                          f" median {_f(s.median_rms_error)} {u}; peak e worst "
-                         f"{_f(s.worst_peak_error)} {u}; peak |u| worst {_f(s.worst_peak_u)}")
+                         f"{_f(s.worst_peak_error)} {u}; peak |u| worst {_f(s.worst_peak_u)}"
+                         + (f"; whole run: peak e worst {_f(s.worst_peak_error_run)} {u}, "
+                            f"|s| worst {_f(s.worst_abs_s_run)} {u}"
+                            if res.disturbance.value != "none" else ""))
     if res.certificate_verdict is not None:
         lines += _format_checks(res)
     return "\n".join(lines)
@@ -169,7 +180,9 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None and args.monte_carlo is None:
         raise SpecError("--scheduler", "applies to --monte-carlo N only (the single runs are "
                         "in this process)")
-    if args.seed is not None and args.monte_carlo is None and args.eta != "random":
+    random_dist = spec.disturbance.active and args.disturbance in (None, "random")
+    if (args.seed is not None and args.monte_carlo is None and args.eta != "random"
+            and not random_dist):
         warnings.warn(f"--seed {args.seed} is ignored: nothing is random without --monte-carlo "
                       "or --eta random", SeedIgnored, stacklevel=1)
     seed = 0 if args.seed is None else args.seed
@@ -200,6 +213,7 @@ def run(args: argparse.Namespace) -> int:
                 res = api.simulate(spec, plant=args.plant, controller=args.controller,
                                    monte_carlo=args.monte_carlo or 0, seed=seed,
                                    eta_mode=args.eta, mu=args.mu,
+                                   disturbance=args.disturbance,
                                    crosscheck=not args.no_crosscheck,
                                    time_limit=(args.time_limit or MONTE_CARLO_TIME_LIMIT)
                                    if args.monte_carlo else None, progress=progress)

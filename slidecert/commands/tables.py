@@ -110,11 +110,12 @@ def format_lmi(cert: LmiCertificate) -> str:
     lines = [f"LMI certificate, law {cert.controller.equation} {cert.controller.value}"
              f" (bounds in {u}, every step of the run from rest)", "",
              f"{'plant set':<22} {'kind':<7} {'verdict':<13} {'boxes c/r/i':<12} "
-             f"{'|y-y_m| <=':>11} {'|s| <=':>9} {'sup|v|':>9}"]
+             f"{'|y-y_m| <=':>11} {'|s| <=':>9} {'|u| <=':>9} {'sup|v|':>9}"]
     for s in cert.sets:
         boxes = f"{s.certified}/{s.refuted}/{s.inconclusive}"
         lines.append(f"{s.name:<22} {s.kind.value:<7} {s.verdict.value:<13} {boxes:<12} "
-                     f"{num(s.tracking_error):>11} {num(s.s_ultimate):>9} {num(s.V_bar):>9}")
+                     f"{num(s.tracking_error):>11} {num(s.s_ultimate):>9} {num(s.u_bound):>9} "
+                     f"{num(s.V_bar):>9}")
     for s in cert.sets:
         ce = s.counterexample
         if ce is not None:
