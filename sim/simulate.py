@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -57,7 +58,8 @@ if TYPE_CHECKING:  # the chain (sympy) is imported only when a run is cross-chec
     from slidecert.analysis.chain.certificate import Certificate
     from slidecert.executor import Executor
 
-__all__ = ["MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "run_result", "simulate"]
+__all__ = ["MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "lmi_checks",
+           "run_result", "simulate"]
 
 MC_CHUNK = 8192
 """Monte-Carlo members per kernel call (bounds the memory of one call)."""
@@ -83,6 +85,8 @@ class RunResult:
     spectral_radius: float
     expect_diverge: bool = False  # the spec marks this plant as expected to diverge
     trace: Trace | None = field(default=None, repr=False, compare=False)
+    peak_error_run: float = math.nan  # max |y - y_m| over the whole run
+    peak_abs_s_run: float = math.nan  # max |D1 (y - y_m)| over the whole run (the true s)
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr
@@ -233,13 +237,19 @@ def _stats(stats: np.ndarray, steady_steps: int, diverged: np.ndarray, Phi: floa
     return rms, peak_e, peak_u, peak_s, inside
 
 
-def run_result(trace: Trace) -> RunResult:
-    """Summary statistics of a trace (see the module docstring)."""
+def run_result(trace: Trace, D1: Any = None) -> RunResult:
+    """Summary statistics of a trace (see the module docstring); ``D1`` (the design's)
+    gives the whole run's true |s| = |D1 (y - y_m)|."""
     ss = slice(trace.steady_start, None)
+    e_run = s_run = math.nan
     if trace.diverged:
         rms = peak_e = peak_s = math.nan
         peak_u = math.inf
     else:
+        e_run = float(np.max(np.abs(trace.e)))
+        if D1 is not None:
+            s_run = float(np.max(np.abs(np.convolve(trace.e, [float(c) for c in D1])
+                                        [:len(trace.e)])))
         rms = float(np.sqrt(np.mean(trace.e[ss] ** 2)))
         peak_e = float(np.max(np.abs(trace.e[ss])))
         peak_u = float(np.max(np.abs(trace.u)))
@@ -248,7 +258,8 @@ def run_result(trace: Trace) -> RunResult:
                      peak_error=peak_e, peak_u=peak_u, max_abs_s_steady=peak_s,
                      inside_boundary_layer=(not trace.diverged) and peak_s < trace.Phi,
                      diverged=trace.diverged, diverged_at=trace.diverged_at,
-                     spectral_radius=trace.spectral_radius, trace=trace)
+                     spectral_radius=trace.spectral_radius, trace=trace,
+                     peak_error_run=e_run, peak_abs_s_run=s_run)
 
 
 def _resolve_eta(spec: Spec, eta_mode: EtaMode | str | None, mu: float | None, seed: int) -> Eta:
@@ -343,7 +354,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                      f"{monte_carlo} Monte-Carlo members (the draw, its ZOH and the statistics)",
                      "draw fewer members")
     runs = tuple(dataclasses.replace(
-        run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs, exogenous=exo)),
+        run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs, exogenous=exo),
+                   des.D1),
         expect_diverge=tp.expect_diverge) for tp in plants for c in ctrls)
     checks: tuple[BoundCheck, ...] = ()
     verdict = None
@@ -389,6 +401,59 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                             certificate_verdict=verdict, checks=checks,
                             diverged_unexpectedly=tuple(unexpected), disturbance=exo.mode,
                             W=exo.W if exo.active else 0.0, N=exo.N if exo.active else 0.0)
+
+
+def lmi_checks(res: SimulationResult, certificates: Mapping[Law, Any]) -> tuple[BoundCheck, ...]:
+    """The LMI certificates' bounds (one :class:`~slidecert.analysis.lmi.certificate.LmiCertificate`
+    per law) against the runs of ``res``: each run of a plant whose set is certified, over
+    the whole run, |y - y_m| <= tracking_error, true |s| <= s_ultimate, |u| <= u_bound; the
+    Monte-Carlo members (every family certified: the largest family bound).  All claimed:
+    a violation contradicts the certificate.  (The runs' w, n must lie within the
+    ``[disturbance]`` the certificates were computed for: the spec's.)"""
+    out: list[BoundCheck] = []
+
+    def add(ref: str, plant: str, law: Law, obs: float, bound: Any, detail: str) -> None:
+        if bound is None:
+            return
+        b = float(bound)
+        ratio = math.inf if not math.isfinite(obs) else (obs / b if b > 0 else
+                                                          (0.0 if obs <= 1e-12 else math.inf))
+        out.append(BoundCheck(ref=ref, statement=f"{ref[4:]} <= {b:.6g}", plant=plant,
+                              controller=law, bound=b, worst_ratio=ratio, worst_step=None,
+                              claimed=True, detail=detail,
+                              status=(CheckStatus.HOLDS if ratio <= 1 + 1e-9
+                                      else CheckStatus.VIOLATED)))
+
+    for r in res.runs:
+        cert = certificates.get(r.controller)
+        s = None if cert is None else next((x for x in cert.sets if x.name == r.plant), None)
+        if s is None or str(getattr(s.verdict, "value", s.verdict)) != "certified":
+            continue
+        obs_e = math.inf if r.diverged else r.peak_error_run
+        obs_s = math.inf if r.diverged else r.peak_abs_s_run
+        for ref, obs, bound in (("LMI |e|", obs_e, s.tracking_error),
+                                ("LMI |s|", obs_s, s.s_ultimate), ("LMI |u|", r.peak_u, s.u_bound)):
+            add(ref, r.plant, r.controller, obs, bound, f"set {s.name!r}, whole run")
+    if res.monte_carlo is not None:
+        for summary in res.monte_carlo.by_controller:
+            cert = certificates.get(summary.controller)
+            if cert is None:
+                continue
+            fams = [next((x for x in cert.sets if x.name == f), None) for f in res.monte_carlo.families]
+            if not fams or any(f is None or str(getattr(f.verdict, "value", f.verdict)) != "certified"
+                               for f in fams):
+                continue
+            worst_u = math.inf if summary.diverged else summary.worst_peak_u
+            for ref, obs, attr in (("LMI |e|", summary.worst_peak_error_run, "tracking_error"),
+                                   ("LMI |s|", summary.worst_abs_s_run, "s_ultimate"),
+                                   ("LMI |u|", worst_u, "u_bound")):
+                vals = [getattr(f, attr) for f in fams]
+                if any(v is None for v in vals):
+                    continue
+                add(ref, "Monte-Carlo", summary.controller,
+                    math.inf if summary.diverged else obs, max(vals),
+                    f"{summary.members} members, the worst over the whole run")
+    return tuple(out)
 
 
 def _resolve_exogenous(spec: Spec, mode: DisturbanceMode | str | None, seed: int) -> Exogenous:

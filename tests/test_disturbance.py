@@ -242,3 +242,42 @@ def test_dc_motor_family_monte_carlo_within_the_certified_bounds(law: str, mode:
     assert mc.worst_peak_error_run <= float(res.tracking_error)
     assert mc.worst_abs_s_run <= float(res.s_ultimate)
     assert mc.worst_peak_u <= float(res.u_bound)
+
+
+def test_lmi_checks_flag_a_shrunken_bound(certified) -> None:  # type: ignore[no-untyped-def]
+    """lmi_crosscheck and lmi_checks hold for the certificate and say VIOLATED for the same
+    certificate with each bound shrunk below what a run shows (the checker can fail)."""
+    import dataclasses
+
+    from slidecert.sim import lmi_checks
+
+    spec, cert = certified["motor-ptc"]
+    res = next(s for s in cert.sets if s.name == "nominal")
+    sim = simulate(spec, controller="ptc", crosscheck=False, disturbance="worst")
+    good = lmi_checks(sim, {cert.controller: cert})
+    assert len(good) == 3
+    assert all(c.status is CheckStatus.HOLDS for c in good)
+    r = sim.runs[0]
+    for attr, obs in (("tracking_error", r.peak_error_run), ("s_ultimate", r.peak_abs_s_run),
+                      ("u_bound", r.peak_u)):
+        small = dataclasses.replace(res, **{attr: Fraction(obs) / 2})
+        broken = dataclasses.replace(cert, sets=(small,))
+        assert sum(c.status is CheckStatus.VIOLATED for c in lmi_checks(sim, {cert.controller: broken})) == 1
+        tr = r.trace
+        assert tr is not None
+        assert sum(c.status is CheckStatus.VIOLATED
+                   for c in lmi_crosscheck(tr, small, spec.design.D1)) == 1
+
+
+def test_cli_lmi_crosscheck(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """``simulate --disturbance worst --lmi-crosscheck``: exit 0, the LMI lines printed."""
+    from slidecert.cli import main
+
+    p = tmp_path / "motor.toml"
+    p.write_text(MOTOR + "\n[disturbance]\nW = 0.001\nN = 0.05\n")
+    rc = main(["simulate", str(p), "--controller", "ptc", "--disturbance", "worst",
+               "--lmi-crosscheck", "--no-crosscheck"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "disturbance: worst" in out
+    assert "LMI |u|" in out

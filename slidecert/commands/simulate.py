@@ -1,6 +1,7 @@
 """``slidecert simulate SPEC [--plant NAME] [--controller ptc|robust|both] [--trace-dir DIR]
 [--monte-carlo N --seed S] [--eta none|random|adversarial --mu X]
-[--disturbance none|random|worst|feedback|constant|alternating] [--figures DIR]
+[--disturbance none|random|worst|feedback|constant|alternating] [--lmi-crosscheck]
+[--figures DIR]
 [--figure-format pdf|png|svg] [--no-crosscheck]``.
 
 Exit 0 when no bound the certificate claims is violated by a run and no run diverged
@@ -56,6 +57,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="input disturbance |w| <= W and output noise |n| <= N of the spec's "
                         "[disturbance] on every run (default: random, seeded by --seed, when "
                         "the spec has W or N > 0)")
+    p.add_argument("--lmi-crosscheck", action="store_true",
+                   help="also compare every run (whole run: |y - y_m|, |s| = |D1 e|, |u|) and "
+                        "the Monte-Carlo worst with the LMI certificate of each law "
+                        "(certify --method lmi, computed or read from the cache)")
     p.add_argument("--no-crosscheck", action="store_true",
                    help="skip the comparison with the certificate's bounds")
     p.add_argument("--figures", default=None, metavar="DIR",
@@ -109,6 +114,19 @@ def format_result(res: object) -> str:
                             if res.disturbance.value != "none" else ""))
     if res.certificate_verdict is not None:
         lines += _format_checks(res)
+    return "\n".join(lines)
+
+
+def format_lmi_checks(checks: object) -> str:
+    """The LMI cross-check: one line per run and bound (observed / bound over the whole run)."""
+    rows = list(checks)  # type: ignore[call-overload]
+    if not rows:
+        return "LMI cross-check: no run is of a certified set (nothing compared)"
+    lines = ["LMI cross-check (whole run; observed / certified bound, '!' violated):"]
+    for c in rows:
+        mark = "!" if c.status.value == "violated" else " "
+        lines.append(f"  {c.plant:<18} {c.controller.value:<7} {c.ref:<8} {_f(c.worst_ratio, '.3g'):>8}{mark}"
+                     f"  (bound {c.bound:.6g})")
     return "\n".join(lines)
 
 
@@ -233,8 +251,22 @@ def run(args: argparse.Namespace) -> int:
 
             with writing("--figures", args.figures):
                 make_figures(spec, figures, fmt=args.figure_format or "pdf")
-    print(dumps(res) if args.json else format_result(res))
-    bad = res.violated_claims
+    lmi: tuple = ()  # type: ignore[type-arg]
+    if args.lmi_crosscheck:
+        from slidecert.sim import lmi_checks
+
+        laws = dict.fromkeys(r.controller for r in res.runs)
+        if res.monte_carlo is not None:
+            laws.update(dict.fromkeys(s.controller for s in res.monte_carlo.by_controller))
+        lmi = lmi_checks(res, {law: api.certify(spec, method="lmi", controller=law)
+                               for law in laws})
+    if args.json:
+        print(dumps({"simulation": res, "lmi_checks": lmi}) if args.lmi_crosscheck else dumps(res))
+    else:
+        print(format_result(res))
+        if args.lmi_crosscheck:
+            print("\n" + format_lmi_checks(lmi))
+    bad = (*res.violated_claims, *(c for c in lmi if c.status.value == "violated"))
     for c in bad:
         sys.stderr.write(f"slidecert: VIOLATED: {c.ref} ({c.statement}) on plant {c.plant!r}"
                          f" under {c.controller.value}: worst ratio {c.worst_ratio:.6g} at "
