@@ -281,3 +281,18 @@ def test_cli_lmi_crosscheck(tmp_path: Path, capsys) -> None:  # type: ignore[no-
     assert rc == 0
     assert "disturbance: worst" in out
     assert "LMI |u|" in out
+
+
+def test_u_direction_ellipsoid_never_loosens_the_u_bound(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The second (min Q_pp) ellipsoid of box.U_DIRECTION only tightens |u|; |e| and |s|
+    come from the first and do not change."""
+    from slidecert.analysis.lmi import box
+
+    spec = _with(MOTOR, 0.001, 0.05)
+    with_u = _cert(spec, "ptc").sets[0]
+    monkeypatch.setattr(box, "U_DIRECTION", False)
+    without = _cert(spec, "ptc").sets[0]
+    assert with_u.u_bound is not None
+    assert without.u_bound is not None
+    assert with_u.u_bound <= without.u_bound
+    assert (with_u.tracking_error, with_u.s_ultimate) == (without.tracking_error, without.s_ultimate)

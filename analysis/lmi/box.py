@@ -56,7 +56,18 @@ from slidecert.analysis.lmi.lure import LureLoop
 from slidecert.analysis.lmi.sdp import Sdp
 from slidecert.vocabulary.statuses import LmiStatus
 
-__all__ = ["MARGIN", "BoxLmi", "solve_box", "state_scale", "vertices"]
+__all__ = ["MARGIN", "U_DIRECTION", "BoxLmi", "solve_box", "state_scale", "u_row", "vertices"]
+
+U_DIRECTION = True
+"""Solve a second SDP per certified box, at the certified α with min Q_pp (the ũ(k-1)
+direction) instead of min Q_11, re-checked exactly like the first: its sqrt(Q_pp) bounds
+|u - u°| (:mod:`.exogenous`) far tighter than the |e|-optimal ellipsoid's (every certified
+invariant ellipsoid holds the run; each bound is taken from the one that gives it)."""
+
+
+def u_row(loop: LureLoop) -> list[Fraction]:
+    """The row picking ũ(k-1) = x_p from the state of :meth:`LureLoop.matrices`."""
+    return [Fraction(int(i == loop.p)) for i in range(loop.nx)]
 
 MARGIN = 1e-7
 """Strictness asked of the float LMIs (relative), so that rounding keeps them feasible."""
@@ -86,6 +97,8 @@ class BoxLmi:
     tracking_error: Fraction | None = None  # rational upper bound of sqrt(Q_11)
     s_bound: Fraction | None = None  # rational upper bound of sqrt(c Q c^T)
     Q: Matrix | None = None
+    u_tilde: Fraction | None = None  # bound of |ũ(k-1)| = |x_p|: the tighter of sqrt(Q_pp)
+    # and that of a second certified ellipsoid at the same α with min Q_pp (U_DIRECTION)
 
 
 def vertices(box: Sequence[tuple[Fraction, Fraction]]) -> list[list[Fraction]]:
@@ -472,5 +485,22 @@ def solve_box(loop: LureLoop, box: Sequence[tuple[Fraction, Fraction]], V_bar: F
     c = loop.c_s_past()
     q_e = quad_form(Q, e)
     q_s = quad_form(Q, c)
+    u_t = sqrt_upper(quad_form(Q, u_row(loop)))
+    if U_DIRECTION and not budget.expired(deadline):
+        Tm = np.diag(scale)
+        r = np.array([float(x) for x in u_row(loop)])
+        for margin in (MARGIN, *_STRICTER[:2]):
+            b = built(margin)
+            assert isinstance(b, _Built)
+            if b.engine != "clarabel" or budget.expired(deadline):
+                break
+            b2 = _Built(b.engine, b.robust, b.data, {**b.values, "t0": Tm.T @ r}, b.margin, b.cvx)
+            st, Qx, Yx, Sv = _solve(b2, float(alpha_r), deadline)
+            if st not in _CANDIDATE or Qx is None:
+                continue
+            got = exact(float(alpha_r), Qx, Yx, Sv)
+            if got is not None:
+                u_t = min(u_t, sqrt_upper(quad_form(got[1], u_row(loop))))
+                break
     return BoxLmi(solved=True, rechecked=True, status=LmiStatus.OPTIMAL, alpha=alpha_r, V_bar=V_bar,
-                  tracking_error=sqrt_upper(q_e), s_bound=sqrt_upper(q_s), Q=Q)
+                  tracking_error=sqrt_upper(q_e), s_bound=sqrt_upper(q_s), Q=Q, u_tilde=u_t)

@@ -48,7 +48,7 @@ import numpy as np
 
 from slidecert.analysis.exact.poly import roots_z
 from slidecert.analysis.lmi import budget, multiplier
-from slidecert.analysis.lmi.box import solve_box, vertices
+from slidecert.analysis.lmi.box import solve_box, u_row, vertices
 from slidecert.analysis.lmi.budget import TIME_LIMIT, Deadline
 from slidecert.analysis.lmi.exogenous import (
     cumsum_widening,
@@ -322,9 +322,11 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
         counters[0] += 1
         assert res.Q is not None
         assert res.tracking_error is not None
-        unit_p = [Fraction(int(i == loop.p)) for i in range(loop.nx)]  # ũ(k-1) = x_p
-        return _measured(ctx, loop, res.status, res.tracking_error, res.s_bound,
-                         u_bound(res.Q, unit_p, ctx.u0), SetMethod.ELLIPSOID), V
+        u_sup = u_bound(res.Q, u_row(loop), ctx.u0)  # sup|u°| + sqrt(Q_pp) (:mod:`.exogenous`)
+        if res.u_tilde is not None:  # ... or the ũ-direction ellipsoid's (box.U_DIRECTION)
+            u_sup = min(u_sup, ctx.u0 + res.u_tilde)
+        return _measured(ctx, loop, res.status, res.tracking_error, res.s_bound, u_sup,
+                         SetMethod.ELLIPSOID), V
     if res.solved:
         counters[1] += 1
     if res.status == budget.STATUS or budget.expired(deadline):

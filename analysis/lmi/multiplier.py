@@ -92,6 +92,7 @@ from slidecert.analysis.exact.linalg import (
     round_up_dyadic,
     sqrt_upper,
 )
+from slidecert.analysis.lmi import box as _box
 from slidecert.analysis.lmi import budget
 from slidecert.analysis.lmi.alpha_search import Stopped, certified_alpha
 from slidecert.analysis.lmi.box import (
@@ -102,6 +103,7 @@ from slidecert.analysis.lmi.box import (
     Engine,
     _check_engine,
     state_scale,
+    u_row,
 )
 from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import LureLoop
@@ -708,9 +710,12 @@ def solve_multiplier(loop: LureLoop, lft: Lft, V_bar: Fraction, *,
     if engine == "clarabel":  # a second certified ellipsoid, for the |s| direction
         s_bound = min(s_bound, _s_direction(built, exact, loop, T, float(alpha_r), deadline)
                       or s_bound)
+    u_t = sqrt_upper(quad_form(Q, u_row(loop)))
+    if engine == "clarabel" and _box.U_DIRECTION:  # and one for |ũ| (:data:`.box.U_DIRECTION`)
+        u_t = min(u_t, _direction(built, exact, u_row(loop), T, float(alpha_r), deadline) or u_t)
     return BoxLmi(solved=True, rechecked=True, status=LmiStatus.OPTIMAL, alpha=alpha_r, V_bar=V_bar,
                   tracking_error=sqrt_upper(quad_form(Q, loop.c_error())),
-                  s_bound=s_bound, Q=Q)
+                  s_bound=s_bound, Q=Q, u_tilde=u_t)
 
 
 def _s_direction(built, exact, loop: LureLoop, T: np.ndarray,  # type: ignore[no-untyped-def]
@@ -720,7 +725,14 @@ def _s_direction(built, exact, loop: LureLoop, T: np.ndarray,  # type: ignore[no
     first (any certified ellipsoid bounds every step of the run; the box reports the
     tighter |s| bound of the two, and the |e| bound of the first).  None when no solution
     passes the re-check (or the deadline has passed)."""
-    c = np.array([float(x) for x in loop.c_s_past()])
+    return _direction(built, exact, loop.c_s_past(), T, alpha_f, deadline)
+
+
+def _direction(built, exact, row: Sequence[Fraction], T: np.ndarray,  # type: ignore[no-untyped-def]
+               alpha_f: float, deadline: Deadline | None) -> Fraction | None:
+    """sqrt(row Q row^T) of the certified ellipsoid with min row Q row^T at α (None: none
+    passed the exact re-check): :func:`_s_direction` for any row of the state."""
+    c = np.array([float(x) for x in row])
     for margin in (MARGIN,) + _STRICTER[:2]:
         if budget.expired(deadline):
             return None
@@ -731,7 +743,7 @@ def _s_direction(built, exact, loop: LureLoop, T: np.ndarray,  # type: ignore[no
             continue
         got = exact(alpha_f, sol)
         if got is not None:
-            return sqrt_upper(quad_form(got[1], loop.c_s_past()))
+            return sqrt_upper(quad_form(got[1], list(row)))
     return None
 
 
