@@ -219,16 +219,21 @@ def test_worst_signal_reaches_the_l1_norm_on_the_linear_loop() -> None:
         assert abs(float(tr.e[-1])) <= end * (1 + 1e-9)
 
 
-@pytest.mark.slow  # two family certificates (~4 s each) and 2 x 300 members
+FAMILIES = {"motor": ("dc_motor.toml", 0.001, 0.01), "cho": ("cho_noncircular.toml", 0.01, 0.01)}
+
+
+@pytest.mark.slow  # a family certificate (4-10 s) and 300 members per case
+@pytest.mark.parametrize("example", list(FAMILIES))
 @pytest.mark.parametrize("law", ["ptc", "robust"])
 @pytest.mark.parametrize("mode", ["random", "worst"])
-def test_dc_motor_family_monte_carlo_within_the_certified_bounds(law: str, mode: str) -> None:
-    """The DC-motor family with W = 0.001, N = 0.01: certified; 300 members with random
-    (and, for ``worst``, the sign-feedback) signals never exceed the family's |e|, true |s|
-    and |u| bounds over the whole run."""
-    spec = loads((EXAMPLES / "dc_motor.toml").read_text() + "\n[disturbance]\nW = 0.001\nN = 0.01\n")
+def test_family_monte_carlo_within_the_certified_bounds(example: str, law: str, mode: str) -> None:
+    """The DC-motor family (W = 0.001, N = 0.01) and the paper's (W = N = 0.01): certified;
+    300 members with random (and, for ``worst``, the sign-feedback) signals never exceed
+    the family's |e|, true |s| and |u| bounds over the whole run."""
+    name, W, N = FAMILIES[example]
+    spec = loads((EXAMPLES / name).read_text() + f"\n[disturbance]\nW = {W}\nN = {N}\n")
     cert = certify_lmi(spec, controller=law, include_plants=False, executor="serial",
-                       time_limit=300, refine=0)
+                       time_limit=300, refine=0, max_boxes=8)
     (res,) = cert.sets
     assert res.verdict is Verdict.CERTIFIED, res.notes
     assert res.tracking_error is not None

@@ -165,7 +165,8 @@ class SetResult:
         from slidecert.display import short_repr
 
         return short_repr(self, "name", "kind", "verdict", "certified", "refuted",
-                          "inconclusive", "tracking_error", "s_ultimate", "counterexample")
+                          "inconclusive", "tracking_error", "s_ultimate", "u_bound",
+                          "counterexample")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -228,7 +229,8 @@ class LmiCertificate:
         from slidecert.display import short_repr
 
         return short_repr(self, "controller", "verdict", ("tracking_error", self.bounds["tracking_error"]),
-                          ("s_ultimate", self.bounds["s_ultimate"]), "unit", ("boxes", self.boxes),
+                          ("s_ultimate", self.bounds["s_ultimate"]), ("u", self.bounds["u"]), "unit",
+                          ("boxes", self.boxes),
                           ("sets", tuple(f"{s.name}: {s.verdict.value}" for s in self.sets)))
 
     def _repr_html_(self) -> str:
