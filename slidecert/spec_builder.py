@@ -150,7 +150,7 @@ def from_dict(data: Mapping[str, Any]) -> Spec:
 
 def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: Any = None,
           families: Any = None, simulation: Any = None, title: str | None = None,
-          notes: str | None = None) -> Spec:
+          notes: str | None = None, disturbance: Any = None) -> Spec:
     """Validate a spec given section by section (:func:`from_dict` with these keys).
 
     Parameters
@@ -171,6 +171,8 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
         ``[[families]]``: mappings, e.g. from :func:`slidecert.family_from_control`.
     simulation : mapping, optional
         ``[simulation]``: ``divergence_bound``, ``steady_revs``.
+    disturbance : mapping, optional
+        ``[disturbance]``: ``W`` (input disturbance), ``N`` (output noise), each >= 0.
     title, notes : str, optional
         The spec's title and notes.
 
@@ -182,7 +184,7 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
     data: dict[str, Any] = {"plant": plant, "design": design, "uncertainty": uncertainty,
                             "reference": reference}
     for key, value in (("plants", plants), ("families", families), ("simulation", simulation),
-                       ("title", title), ("notes", notes)):
+                       ("disturbance", disturbance), ("title", title), ("notes", notes)):
         if value is not None:
             data[key] = value
     return from_dict(data)

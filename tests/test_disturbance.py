@@ -301,3 +301,17 @@ def test_u_direction_ellipsoid_never_loosens_the_u_bound(monkeypatch) -> None:  
     assert without.u_bound is not None
     assert with_u.u_bound <= without.u_bound
     assert (with_u.tracking_error, with_u.s_ultimate) == (without.tracking_error, without.s_ultimate)
+
+
+def test_spec_build_takes_the_disturbance() -> None:
+    """Spec.build(disturbance=...) is validated as the TOML table is."""
+    import tomllib
+    from decimal import Decimal
+
+    data = tomllib.loads(CHO, parse_float=Decimal)
+    sections = {k: data[k] for k in ("plant", "design", "uncertainty", "reference")}
+    spec = Spec.build(**sections, disturbance={"W": 0.5, "N": 0.25})
+    assert (spec.disturbance.W, spec.disturbance.N) == (Fraction(1, 2), Fraction(1, 4))
+    with pytest.raises(SpecError) as info:
+        Spec.build(**sections, disturbance={"W": -1})
+    assert info.value.field == "disturbance.W"

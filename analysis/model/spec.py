@@ -128,7 +128,8 @@ class Spec:
     @classmethod
     def build(cls, *, plant: Any, design: Any, uncertainty: Any, reference: Any,
               plants: Any = None, families: Any = None, simulation: Any = None,
-              title: str | None = None, notes: str | None = None) -> Spec:
+              title: str | None = None, notes: str | None = None,
+              disturbance: Any = None) -> Spec:
         """A spec validated as the TOML reader validates a file (:func:`slidecert.spec_builder.build`).
 
         Each section is a mapping in the spec file's format (``plant`` may also be a
@@ -137,7 +138,8 @@ class Spec:
         """
         spec: Spec = _BUILDERS["build"](plant=plant, design=design, uncertainty=uncertainty,
                                         reference=reference, plants=plants, families=families,
-                                        simulation=simulation, title=title, notes=notes)
+                                        simulation=simulation, title=title, notes=notes,
+                                        disturbance=disturbance)
         return spec
 
     @classmethod
