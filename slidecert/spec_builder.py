@@ -171,10 +171,10 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
         ``[[families]]``: mappings, e.g. from :func:`slidecert.family_from_control`.
     simulation : mapping, optional
         ``[simulation]``: ``divergence_bound``, ``steady_revs``.
-    disturbance : mapping, optional
-        ``[disturbance]``: ``W`` (input disturbance), ``N`` (output noise), each >= 0.
     title, notes : str, optional
         The spec's title and notes.
+    disturbance : mapping, optional
+        ``[disturbance]``: ``W`` (input disturbance), ``N`` (output noise), each >= 0.
 
     Returns
     -------

@@ -119,7 +119,8 @@ def test_cli_json_equals_api_json(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert len(api["runs"]) == 6
     assert set(api["runs"][0]) == {"plant", "controller", "rms_error", "peak_error", "peak_u",
                                    "max_abs_s_steady", "inside_boundary_layer", "diverged",
-                                   "diverged_at", "spectral_radius", "expect_diverge"}
+                                   "diverged_at", "spectral_radius", "expect_diverge",
+                                   "peak_error_run", "peak_abs_s_run"}  # whole run (#15)
     # order (64) diverges under (24), as the paper's Fig. 7 shows; the spec marks it expected
     assert api["diverged_unexpectedly"] == []
     assert [(r["plant"], r["controller"]) for r in api["runs"] if r["diverged"]] == [

@@ -108,7 +108,8 @@ def format_lmi(cert: LmiCertificate) -> str:
         return "-" if x is None else f"{float(x):.4g}"
 
     lines = [f"LMI certificate, law {cert.controller.equation} {cert.controller.value}"
-             f" (bounds in {u}, every step of the run from rest)", "",
+             f" (bounds in {u}, |u| in the plant input's unit; every step of the run from rest)",
+             "",
              f"{'plant set':<22} {'kind':<7} {'verdict':<13} {'boxes c/r/i':<12} "
              f"{'|y-y_m| <=':>11} {'|s| <=':>9} {'|u| <=':>9} {'sup|v|':>9}"]
     for s in cert.sets:
