@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from slidecert.analysis.lmi.certificate import LmiCertificate, certify_lmi
 from slidecert.analysis.lmi.exogenous import u0_sup, v_extra_box, v_extra_lft, v_extra_points
@@ -315,3 +317,19 @@ def test_spec_build_takes_the_disturbance() -> None:
     with pytest.raises(SpecError) as info:
         Spec.build(**sections, disturbance={"W": -1})
     assert info.value.field == "disturbance.W"
+
+
+@given(seed=st.integers(0, 2**31), scale_w=st.floats(0, 1), scale_n=st.floats(0, 1),
+       mode=st.sampled_from(list(DisturbanceMode)))
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_any_signal_within_the_bounds_stays_within_the_certificate(
+        certified, seed: int, scale_w: float, scale_n: float, mode: DisturbanceMode) -> None:  # type: ignore[no-untyped-def]
+    """Signals of any mode, seed and amplitude up to the spec's W, N keep the DC motor's
+    certified (24) and (28) bounds (the certificate holds for every |w| <= W, |n| <= N)."""
+    for key in ("motor-ptc", "motor-robust"):
+        spec, cert = certified[key]
+        _, law, W, N = CASES[key]
+        res = cert.sets[0]
+        exo = Exogenous(mode=mode, W=W * scale_w, N=N * scale_n, seed=seed)
+        checks = lmi_crosscheck(run(spec, res.name, law, exogenous=exo), res, spec.design.D1)
+        assert all(c.status is CheckStatus.HOLDS for c in checks), checks
