@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,6 +30,7 @@ from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 
 from .batch import run_batch
 from .controller import ControllerCoefficients
+from .disturbance import Exogenous
 from .eta import Eta
 from .families import allocate, uniform_coefficients, uniform_theta, zoh_batch
 
@@ -49,6 +50,7 @@ class Context:
     eta: Eta
     Ts: float  # 0.0 when every family is discrete (no ZOH)
     families: tuple[PlantFamily, ...]
+    exogenous: Exogenous = field(default_factory=Exogenous)  # w, n (own seed per batch)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -97,7 +99,7 @@ def batches(families: Sequence[PlantFamily], total: int, chunk: int, seed: int) 
 
 def run_batch_item(ctx: Context, item: MemberBatch) -> Part:
     """A worker's call: draw the batch's members, discretise them, run every law."""
-    draw_seed, eta_seed = item.seed.spawn(2)
+    draw_seed, eta_seed, dist_seed = item.seed.spawn(3)  # the first two as before
     fam = ctx.families[item.family]
     A = B = None
     if isinstance(fam, DiscreteFamily):  # the drawn θ is the member (no ZOH)
@@ -109,10 +111,12 @@ def run_batch_item(ctx: Context, item: MemberBatch) -> Part:
         num, den = uniform_coefficients(fam, item.count, np.random.default_rng(draw_seed))
         a, c = zoh_batch(num, den, ctx.Ts)
     eta = dataclasses.replace(ctx.eta, seed=int(eta_seed.generate_state(1, np.uint64)[0]))
+    exo = dataclasses.replace(ctx.exogenous, seed=int(dist_seed.generate_state(1, np.uint64)[0]))
     stats, diverged_at = [], []
     for law in ctx.laws:
         b = run_batch(ctx.coefficients, a, c, law, ctx.y_m, sigma=ctx.sigma,
-                      y_bound=ctx.y_bound, steady_start=ctx.steady_start, eta=eta)
+                      y_bound=ctx.y_bound, steady_start=ctx.steady_start, eta=eta,
+                      exogenous=exo)
         stats.append(b.stats)
         diverged_at.append(b.diverged_at)
     return Part(stats=np.stack(stats), diverged_at=np.stack(diverged_at), num=num, den=den,

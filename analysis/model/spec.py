@@ -17,7 +17,8 @@ from slidecert.analysis.model.design import Design, Uncertainty
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import Reference
 
-__all__ = ["DiscreteFamily", "Family", "PlantFamily", "SimulationSettings", "Spec", "TruePlant",
+__all__ = ["DiscreteFamily", "Disturbance", "Family", "PlantFamily", "SimulationSettings", "Spec",
+           "TruePlant",
            "family_assumption", "register_builders"]
 
 _BUILDERS: dict[str, Callable[..., Any]] = {}
@@ -167,6 +168,22 @@ def family_assumption(family: PlantFamily) -> str | None:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class Disturbance:
+    """The spec's ``[disturbance]``: |w(k)| <= W added to the plant input (in the plant
+    input's unit) and |n(k)| <= N added to the output the controller measures (in the
+    reference unit), at every step k >= 0 of the run (zero before it).  Both 0 (the
+    default, and no table): the loop of the paper, bounds exactly as without the table."""
+
+    W: Fraction = Fraction(0)
+    N: Fraction = Fraction(0)
+
+    @property
+    def active(self) -> bool:
+        """Some exogenous input is nonzero."""
+        return self.W != 0 or self.N != 0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class SimulationSettings:
     divergence_bound: Fraction = Fraction(10**9)
     steady_revs: int = 2
@@ -180,7 +197,8 @@ class Spec:
     @classmethod
     def build(cls, *, plant: Any, design: Any, uncertainty: Any, reference: Any,
               plants: Any = None, families: Any = None, simulation: Any = None,
-              title: str | None = None, notes: str | None = None) -> Spec:
+              title: str | None = None, notes: str | None = None,
+              disturbance: Any = None) -> Spec:
         """A spec validated as the TOML reader validates a file (:func:`slidecert.spec_builder.build`).
 
         Each section is a mapping in the spec file's format (``plant`` may also be a
@@ -189,7 +207,8 @@ class Spec:
         """
         spec: Spec = _BUILDERS["build"](plant=plant, design=design, uncertainty=uncertainty,
                                         reference=reference, plants=plants, families=families,
-                                        simulation=simulation, title=title, notes=notes)
+                                        simulation=simulation, title=title, notes=notes,
+                                        disturbance=disturbance)
         return spec
 
     @classmethod
@@ -207,6 +226,7 @@ class Spec:
     families: tuple[PlantFamily, ...] = ()
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     eta0: Fraction | None = None
+    disturbance: Disturbance = field(default_factory=Disturbance)
     notes: str = ""
     sha256: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
