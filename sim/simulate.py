@@ -51,7 +51,8 @@ if TYPE_CHECKING:  # the chain (sympy) is imported only when a run is cross-chec
     from slidecert.analysis.chain.certificate import Certificate
     from slidecert.executor import Executor
 
-__all__ = ["MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "run_result", "simulate"]
+__all__ = ["FamilyWorst", "MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult",
+           "run_result", "simulate", "whole_run"]
 
 MC_CHUNK = 8192
 """Monte-Carlo members per kernel call (bounds the memory of one call)."""
@@ -98,6 +99,20 @@ class RunResult:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class FamilyWorst:
+    """The worst member of one family in a Monte-Carlo sweep under one controller: the
+    largest peak |y - y_m| over the steady window (the whole run when the spec's
+    ``simulation.steady_revs`` covers it) among the members that did not diverge."""
+
+    family: str
+    members: int
+    diverged: int
+    worst_peak_error: float  # nan: every member diverged (or none drawn)
+    num: tuple[float, ...] | None  # that member's continuous coefficients
+    den: tuple[float, ...] | None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class MonteCarloSummary:
     """Statistics of N family members under one controller."""
 
@@ -114,6 +129,7 @@ class MonteCarloSummary:
     worst_member_num: tuple[float, ...] | None
     worst_member_den: tuple[float, ...] | None
     diverged_unexpectedly: int = 0  # diverged members of families without expect_diverge
+    by_family: tuple[FamilyWorst, ...] = ()  # each family's worst peak |e| member
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr
@@ -220,6 +236,15 @@ def _stats(stats: np.ndarray, steady_steps: int, diverged: np.ndarray, Phi: floa
     peak_s = stats[:, 3] * nan
     inside = (~diverged) & (stats[:, 3] < Phi)
     return rms, peak_e, peak_u, peak_s, inside
+
+
+def whole_run(spec: Spec) -> Spec:
+    """``spec`` with a steady window covering the whole run, so that a run's peak |y - y_m|
+    is over every step from rest, as the LMI certificate's bound is."""
+    T = spec.reference.steps
+    per = max(int(getattr(spec.reference, "points_per_rev", 1) or 1), 1)
+    return dataclasses.replace(spec, simulation=dataclasses.replace(
+        spec.simulation, steady_revs=max(-(-T // per), 1)))
 
 
 def run_result(trace: Trace) -> RunResult:
@@ -413,4 +438,20 @@ def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
         worst_max_abs_s_steady=_max(peak_s), worst_member=worst,
         worst_member_num=None if worst is None else tuple(float(x) for x in members.num[worst]),
         worst_member_den=None if worst is None else tuple(float(x) for x in members.den[worst]),
-        diverged_unexpectedly=unexpected)
+        diverged_unexpectedly=unexpected,
+        by_family=tuple(_family_worst(f.name, members, members.family == i, peak_e, diverged)
+                        for i, f in enumerate(spec.families)))
+
+
+def _family_worst(name: str, members: Runs, mine: np.ndarray, peak_e: np.ndarray,
+                  diverged: np.ndarray) -> FamilyWorst:
+    """The member of one family (``mine``) with the largest peak |e| among those not diverged."""
+    ok = mine & ~diverged
+    if not ok.any():
+        return FamilyWorst(family=name, members=int(mine.sum()), diverged=int((mine & diverged).sum()),
+                           worst_peak_error=math.nan, num=None, den=None)
+    j = int(np.flatnonzero(ok)[np.argmax(peak_e[ok])])
+    return FamilyWorst(family=name, members=int(mine.sum()), diverged=int((mine & diverged).sum()),
+                       worst_peak_error=float(peak_e[j]),
+                       num=tuple(float(x) for x in members.num[j]),
+                       den=tuple(float(x) for x in members.den[j]))

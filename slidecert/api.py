@@ -43,12 +43,32 @@ def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
     return {ref: getattr(v, "value", str(v)) for ref, v in verdicts_for(refs, norm=norm).items()}
 
 
+def _with_margins(spec: Spec, lmi: LmiCertificate, max_boxes: int | None,
+                  time_limit: float | None, progress: ProgressCallback | None) -> LmiCertificate:
+    """``lmi`` with each family's set carrying its margin (same law and box budget)."""
+    import dataclasses
+
+    from slidecert import cached
+    from slidecert.vocabulary.statuses import SetKind
+
+    sets = list(lmi.sets)
+    for index, fam in enumerate(spec.families):
+        j = next((k for k, st in enumerate(sets)
+                  if st.kind is SetKind.FAMILY and st.name == fam.name and st.margin is None), None)
+        if j is None:
+            continue
+        m = cached.margin(spec, index, controller=lmi.controller, max_boxes=max_boxes,
+                          time_limit=time_limit, at_one=sets[j], progress=progress)
+        sets[j] = dataclasses.replace(sets[j], margin=m)
+    return dataclasses.replace(lmi, sets=tuple(sets))
+
+
 @overload
 def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None) -> Certificate: ...
+            progress: ProgressCallback | None = None, margin: bool = False) -> Certificate: ...
 
 
 @overload
@@ -56,7 +76,7 @@ def certify(spec: Spec, *, method: Literal["lmi"], nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None) -> LmiCertificate: ...
+            progress: ProgressCallback | None = None, margin: bool = False) -> LmiCertificate: ...
 
 
 @overload
@@ -64,14 +84,14 @@ def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None) -> Certificate | LmiCertificate: ...
+            progress: ProgressCallback | None = None, margin: bool = False) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None) -> Certificate | LmiCertificate:
+            progress: ProgressCallback | None = None, margin: bool = False) -> Certificate | LmiCertificate:
     """The certificate of ``spec``; with the audit, the verdicts of the claims it rests on.
 
     Parameters
@@ -105,6 +125,14 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         For ``method="lmi"``: called with a
         :class:`~slidecert.vocabulary.progress.ProgressEvent` after each box of the
         branch and bound (what :mod:`slidecert.progress` shows on a terminal).
+    margin
+        For ``method="lmi"``: also each family's certified margin
+        (:func:`slidecert.analysis.lmi.margin.family_margin`: the largest scaling r of its
+        box about its centre still certified, by bisection on r), in its set's ``margin``.
+        It costs a bisection per family, about 4-8 certificates of one family each; its
+        budget is ``time_limit`` per family (default
+        :data:`slidecert.analysis.lmi.margin.TIME_LIMIT`), and a margin the time stopped
+        keeps the bracket reached (``time_limit_reached``).
 
     Returns
     -------
@@ -117,8 +145,14 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     from slidecert import cached  # results reused through slidecert.cache
 
     if method == "lmi":
-        return cached.lmi(spec, controller=controller, max_boxes=max_boxes, time_limit=time_limit,
-                          progress=progress)
+        lmi = cached.lmi(spec, controller=controller, max_boxes=max_boxes, time_limit=time_limit,
+                         progress=progress)
+        return _with_margins(spec, lmi, max_boxes, time_limit, progress) if margin else lmi
+    if margin:
+        from slidecert.errors import SpecError
+
+        raise SpecError("margin", "applies to method='lmi' only (the chain certifies the "
+                        "nominal model and a level mu, not a family's box)")
     cert = cached.chain(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
     if with_audit and importlib.util.find_spec("slidecert.proofs.audit") is not None:
         from slidecert.analysis.chain.certificate import with_audit as _with_audit

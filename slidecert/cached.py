@@ -30,19 +30,21 @@ from slidecert.vocabulary.progress import ProgressCallback
 
 if TYPE_CHECKING:  # the components are imported when called (sympy, cvxpy, z3 are slow to load)
     from slidecert.analysis.chain.certificate import Certificate
-    from slidecert.analysis.lmi.certificate import LmiCertificate
+    from slidecert.analysis.lmi.certificate import LmiCertificate, SetResult
+    from slidecert.analysis.lmi.margin import Margin
     from slidecert.analysis.model.spec import Spec
     from slidecert.analysis.search.chain_search import Run, SearchResult
     from slidecert.proofs.claims import AuditResult
-    from slidecert.sim.simulate import SimulationResult
+    from slidecert.sim.simulate import FamilyWorst, SimulationResult
 
-__all__ = ["CODE", "audit", "chain", "lmi", "search", "simulation"]
+__all__ = ["CODE", "audit", "chain", "lmi", "margin", "monte_carlo_worst", "search", "simulation"]
 
 _ANALYSIS = ("slidecert.analysis", "slidecert.vocabulary", "slidecert.limits", "slidecert.errors",
              "slidecert.cache", "slidecert.cached")
 CODE: dict[str, tuple[str, ...]] = {
     "chain": _ANALYSIS,
     "lmi": _ANALYSIS,
+    "margin": _ANALYSIS,
     "simulation": (*_ANALYSIS, "slidecert.sim"),
     "search": (*_ANALYSIS, "slidecert.sim"),  # the coverage runs are the simulator's
     "audit": (*_ANALYSIS, "slidecert.proofs"),
@@ -93,6 +95,51 @@ def lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int | None
     return cache.memo("lmi", compute, expect=lmi_module.LmiCertificate, code=CODE["lmi"], spec=spec,
                       options={"controller": law.value, "max_boxes": boxes, "time_limit": limit},
                       final=lambda cert: not cert.time_limit_reached)
+
+
+def margin(spec: Spec, index: int, *, controller: Law | str = Law.ROBUST,
+           max_boxes: int | None = None, time_limit: float | None = None,
+           at_one: SetResult | None = None,
+           progress: ProgressCallback | None = None) -> Margin:
+    """The certified margin of family ``index`` (:func:`slidecert.analysis.lmi.margin.family_margin`,
+    its default ``r_max`` and ``rel_tol``); ``None`` is the default budget (the LMI's
+    ``max_boxes`` per step, :data:`~slidecert.analysis.lmi.margin.TIME_LIMIT` for the whole
+    bisection).  ``at_one``: the family's set in :func:`lmi`'s certificate of the same law
+    and budget (its r = 1 step).  A margin stopped by its time limit is not stored."""
+    from slidecert.analysis.lmi import certificate as lmi_module
+    from slidecert.analysis.lmi import margin as margin_module
+
+    boxes = lmi_module.MAX_BOXES if max_boxes is None else max_boxes
+    limit = margin_module.TIME_LIMIT if time_limit is None else time_limit
+    law = Law.parse(controller)
+
+    def compute() -> Margin:
+        return margin_module.family_margin(spec, index, controller=law, max_boxes=boxes,
+                                           time_limit=limit, at_one=at_one, **_progress(progress))
+
+    return cache.memo("margin", compute, expect=margin_module.Margin, code=CODE["margin"],
+                      spec=spec, options={"index": index, "controller": law.value,
+                                          "max_boxes": boxes, "time_limit": limit,
+                                          "r_max": margin_module.R_MAX,
+                                          "rel_tol": margin_module.REL_TOL,
+                                          "at_one": at_one is not None},
+                      final=lambda m: not m.time_limit_reached)
+
+
+def monte_carlo_worst(spec: Spec, *, controller: Law | str, members: int | None = None,
+                      seed: int = 0) -> tuple[FamilyWorst, ...]:
+    """Each family's worst member (largest peak |y - y_m| over the whole run from rest) in a
+    Monte-Carlo sweep of ``members`` draws (default: the families' ``samples``) under one
+    law: a :func:`simulation` of :func:`slidecert.sim.simulate.whole_run` of ``spec``."""
+    from slidecert.sim.simulate import whole_run
+
+    law = Law.parse(controller)
+    n = sum(f.samples for f in spec.families) if members is None else members
+    if not spec.families or n < 1:
+        return ()
+    res = simulation(whole_run(spec), controller=law, monte_carlo=n, seed=seed, crosscheck=False)
+    assert res.monte_carlo is not None
+    return res.monte_carlo.by_controller[0].by_family
 
 
 def _laws(controller: Law | str) -> tuple[str, ...] | None:

@@ -42,7 +42,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -78,6 +78,9 @@ from slidecert.vocabulary.laws import Law
 from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 from slidecert.vocabulary.statuses import LmiStatus, SetKind, SetMethod
 from slidecert.vocabulary.verdicts import Verdict
+
+if TYPE_CHECKING:  # margin.py imports this module: the annotation only
+    from slidecert.analysis.lmi.margin import Margin
 
 __all__ = ["TIME_LIMIT", "Counterexample", "LmiCertificate", "SetResult", "certify_lmi"]
 
@@ -137,14 +140,16 @@ class SetResult:
     certified_by: Mapping[SetMethod, int] = field(default_factory=dict)  # boxes per certificate
     time_limit_reached: bool = False  # the wall-time budget stopped this set's boxes
     u_bound: Fraction | None = None  # certified sup |u(k)| (plant input unit); None: not certified
+    margin: Margin | None = None  # a family's certified margin, when asked (certify --margin)
 
     def __post_init__(self) -> None:
         # frozen all the way down: a caller's dict is copied into a read-only view
         object.__setattr__(self, "certified_by", MappingProxyType(dict(self.certified_by)))
 
     def __json__(self) -> dict[str, object]:
-        """One set of ``certify --method lmi --json``: the box counts grouped under ``boxes``."""
-        return {"name": self.name, "kind": self.kind, "verdict": self.verdict,
+        """One set of ``certify --method lmi --json``: the box counts grouped under ``boxes``;
+        ``margin`` only when it was computed (``--margin``)."""
+        out: dict[str, object] = {"name": self.name, "kind": self.kind, "verdict": self.verdict,
                 "boxes": {"certified": self.certified, "refuted": self.refuted,
                           "inconclusive": self.inconclusive},
                 "s_ultimate": self.s_ultimate, "tracking_error": self.tracking_error,
@@ -152,6 +157,9 @@ class SetResult:
                 "u_bound": self.u_bound,
                 "counterexample": self.counterexample, "notes": self.notes,
                 "time_limit_reached": self.time_limit_reached}
+        if self.margin is not None:
+            out["margin"] = self.margin
+        return out
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr

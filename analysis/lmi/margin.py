@@ -40,7 +40,7 @@ from slidecert.vocabulary.laws import Law
 from slidecert.vocabulary.progress import ProgressCallback, ProgressEvent
 from slidecert.vocabulary.verdicts import Verdict
 
-__all__ = ["ABS_TOL", "REL_TOL", "R_MAX", "Margin", "MarginStep", "family_margin",
+__all__ = ["ABS_TOL", "REL_TOL", "R_MAX", "TIME_LIMIT", "Margin", "MarginStep", "family_margin",
            "scaled_spec"]
 
 R_MAX = Fraction(8)
@@ -50,6 +50,8 @@ REL_TOL = Fraction(1, 16)
 ABS_TOL = Fraction(1, 64)
 """Default absolute width of the final bracket: below 1/64 of the modelled uncertainty the
 bisection stops (without it a family certified only at its centre would halve r forever)."""
+TIME_LIMIT = 600.0
+"""Default budget in seconds of one family's whole bisection."""
 _REFINE = 0
 """Default refinement splits per evaluation: the verdict is what the bisection needs (the
 bound at the certified r is then that of the unrefined boxes, a valid but looser bound)."""
@@ -152,7 +154,7 @@ def _step(r: Fraction, st: SetResult) -> MarginStep:
 
 def family_margin(spec: Spec, index: int, *, controller: Law | str = Law.ROBUST,
                   r_max: Fraction = R_MAX, rel_tol: Fraction = REL_TOL,
-                  time_limit: float = 600.0, max_boxes: int = 64,
+                  time_limit: float = TIME_LIMIT, max_boxes: int = 64,
                   executor: Executor | str | None = None,
                   progress: ProgressCallback | None = None,
                   certify: Callable[..., LmiCertificate] = certify_lmi,

@@ -35,6 +35,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--scheduler", type=parse_scheduler, default=None, metavar="ADDRESS",
                    help="for --method lmi: " + SCHEDULER_HELP)
+    p.add_argument("--margin", action="store_true",
+                   help="for --method lmi: also each family's certified margin, the largest "
+                        "scaling of its box about its centre still certified (bisection: about "
+                        "4-8 more certificates per family, each family's bisection within "
+                        "--time-limit), and the worst member of a Monte-Carlo sweep of the "
+                        "family's samples beside its bound")
     p.add_argument("--no-audit", action="store_true",
                    help="do not attach the audit's verdicts of the claims the chain rests on")
     p.add_argument("--sigma-p", type=str, default=None,
@@ -58,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
                             "(Proposition 3)")
     # an option of the other method would be silently ignored: say so instead
     wrong = ([("--controller", args.controller), ("--max-boxes", args.max_boxes),
-              ("--time-limit", args.time_limit), ("--scheduler", args.scheduler)]
+              ("--time-limit", args.time_limit), ("--scheduler", args.scheduler),
+              ("--margin", "" if args.margin else None)]
              if args.method == "paper" else
              [("--sigma-p", args.sigma_p), ("--nu2-form", args.nu2_form),
               ("--no-audit", "" if args.no_audit else None)])
@@ -82,8 +89,13 @@ def run(args: argparse.Namespace) -> int:
         with using(args.scheduler), progress_for(args) as progress:
             lmi = api.certify(spec, method="lmi", controller=args.controller or "robust",
                               max_boxes=args.max_boxes, time_limit=args.time_limit,
-                              progress=progress)
-        sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi)) + "\n")
+                              progress=progress, margin=args.margin)
+            worst = ()
+            if args.margin and not args.json and spec.families:
+                from slidecert import cached
+
+                worst = cached.monte_carlo_worst(spec, controller=lmi.controller)
+        sys.stdout.write((dumps(lmi) if args.json else format_lmi(lmi, worst)) + "\n")
         return 0 if lmi.verdict is Verdict.CERTIFIED else 1
     try:
         cert = api.certify(spec, method=args.method, nu_2_form=args.nu2_form or "derived",

@@ -7,9 +7,9 @@ JSON's floats (one conversion, :func:`slidecert.jsonout.to_data`), shown to 6 di
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from fractions import Fraction
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from slidecert.jsonout import to_data
 
@@ -100,9 +100,23 @@ def format_certificate(cert: Certificate) -> str:
     return "\n".join(lines)
 
 
-def format_lmi(cert: LmiCertificate) -> str:
-    """The human-readable table of an LMI certificate (``certify --method lmi``)."""
+def simulated_beside_bound(worst: Any, bound: Fraction | None, unit: str) -> str:
+    """"simulated worst |y - y_m| 0.51 um (member num=[...] den=[...]), bound/simulated 1.8"."""
+    if worst.num is None or worst.den is None:
+        return f"simulated: every one of {worst.members} members diverged"
+    ratio = ("" if bound is None or not worst.worst_peak_error > 0 else
+             f", certified bound / simulated worst {float(bound) / worst.worst_peak_error:.3g}")
+    return (f"simulated worst |y-y_m| {worst.worst_peak_error:.4g} {unit} over {worst.members} "
+            f"members (num={[float(f'{c:.6g}') for c in worst.num]}, "
+            f"den={[float(f'{c:.6g}') for c in worst.den]}){ratio}")
+
+
+def format_lmi(cert: LmiCertificate, worst: Sequence[Any] = ()) -> str:
+    """The human-readable table of an LMI certificate (``certify --method lmi``); ``worst``:
+    each family's worst Monte-Carlo member (:func:`slidecert.cached.monte_carlo_worst`),
+    shown beside its certified bound."""
     u = cert.unit
+    worst_of = {w.family: w for w in worst}
 
     def num(x: Fraction | None) -> str:
         return "-" if x is None else f"{float(x):.4g}"
@@ -125,6 +139,14 @@ def format_lmi(cert: LmiCertificate) -> str:
                          f"{ce.spectral_radius:.6g} >= {float(ce.rho_lower_bound):.6g} (exact Jury)"
                          + ("" if ce.spectral_radius_outside is None else
                             f", outside the boundary layer {ce.spectral_radius_outside:.6g}"))
+        if s.margin is not None:
+            m = s.margin
+            at = ("" if m.tracking_error is None else
+                  f"; at {m.percent:.4g} % |y-y_m| <= {num(m.tracking_error)} {u}")
+            lines.append(f"margin ({s.name}): {m.sentence()}{at}")
+        if s.name in worst_of:
+            lines.append(f"simulation ({s.name}): "
+                         + simulated_beside_bound(worst_of[s.name], s.tracking_error, u))
         for note in s.notes:
             lines.append(f"note ({s.name}): {note}")
     b = cert.boxes
