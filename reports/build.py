@@ -46,12 +46,14 @@ def render(inputs: ReportInputs, *, math_statements: bool = True) -> str:
 def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIMEOUT,
                  with_simulation: bool = True, with_search: bool = True,
                  with_audit: bool = True, with_lmi: bool = True,
-                 progress: ProgressCallback | None = None) -> ReportResult:
+                 progress: ProgressCallback | None = None,
+                 with_margin: bool = True) -> ReportResult:
     """Render and compile the report of ``spec`` into ``outdir``.
 
     ``progress`` is called after each item of the report's stages
     (:mod:`slidecert.reports.stages`; the last, :data:`~.stages.LATEX_TASK`, is rendering
-    and compiling) and goes on to the components (:func:`~.inputs.gather`).
+    and compiling) and goes on to the components (:func:`~.inputs.gather`).  ``with_margin``:
+    each family's certified margin and worst simulated member in the LMI section.
 
     Raises
     ------
@@ -65,7 +67,7 @@ def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIME
     with tempfile.TemporaryDirectory(prefix="slidecert-fig-") as tmp:
         inputs = gather(spec, Path(tmp), with_simulation=with_simulation,
                         with_search=with_search, with_audit=with_audit, with_lmi=with_lmi,
-                        progress=progress)
+                        progress=progress, with_margin=with_margin)
         latex = Stage(progress, LATEX_TASK, 2)
         tex = render(inputs)
         latex.step()

@@ -293,7 +293,7 @@ def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict
     if search is not None:
         ctx["search"] = search_context(search)
     if lmi is not None:
-        ctx["lmi"] = lmi_context(lmi, cert, search)
+        ctx["lmi"] = lmi_context(lmi, cert, search, getattr(inputs, "family_worst", None))
     if audit is not None:
         ctx["audit"] = audit_context(audit, cert, as_math=math_statements)
     ctx["esc"] = latex_escape

@@ -72,7 +72,28 @@ def _certified_by(by: Mapping[str, int]) -> str | None:
     return ", ".join(f"{k} {n}" for k, n in sorted(used.items())) or None
 
 
-def _law_context(cert: Any) -> dict[str, Any]:
+def _margin(m: Any) -> dict[str, Any]:
+    """A family's margin: the sentence, the certified r in % and its bound (rounded up)."""
+    return {"sentence": m.sentence(), "percent": m.percent if m.certified else None,
+            "tracking_error": outward(m.tracking_error),
+            "steps": len(m.steps), "time_limit_reached": m.time_limit_reached}
+
+
+def _simulated(w: Any, bound: Fraction | None) -> dict[str, Any]:
+    """A family's worst Monte-Carlo member beside its certified bound (the ratio rounded up)."""
+    if w.num is None or w.den is None:
+        return {"members": w.members, "diverged": w.diverged, "worst": None}
+    num = poly_latex([Fraction(c) for c in w.num][::-1], "s", 4, descending=True)
+    den = poly_latex([Fraction(c) for c in w.den][::-1], "s", 4, descending=True)
+    ratio = (None if bound is None or not w.worst_peak_error > 0
+             else outward(Fraction(bound) / Fraction(w.worst_peak_error), 3))
+    return {"members": w.members, "diverged": w.diverged, "worst": w.worst_peak_error,
+            "member": Latex(f"$\\dfrac{{{num}}}{{{den}}}$"), "ratio": ratio}
+
+
+def _law_context(cert: Any, worst: Sequence[Any] = ()) -> dict[str, Any]:
+    worst_of = {w.family: w for w in worst}
+    families: list[dict[str, Any]] = []
     rows: list[dict[str, Any]] = []
     counterexamples: list[dict[str, Any]] = []
     notes: list[dict[str, Any]] = []
@@ -91,7 +112,13 @@ def _law_context(cert: Any) -> dict[str, Any]:
                 "rho_outside": (None if ce.spectral_radius_outside is None
                                 else Latex(fmt_num(ce.spectral_radius_outside, 6)))})
         notes.extend({"plant_set": s.name, "text": n} for n in s.notes)
-    return {"law": cert.controller.value, "label": law_label(cert.controller),
+        margin = getattr(s, "margin", None)
+        if margin is not None or s.name in worst_of:
+            families.append({"name": s.name, "bound": outward(s.tracking_error),
+                             "margin": None if margin is None else _margin(margin),
+                             "simulated": (None if s.name not in worst_of else
+                                           _simulated(worst_of[s.name], s.tracking_error))})
+    return {"families": families, "law": cert.controller.value, "label": law_label(cert.controller),
             "verdict": verdict_word(cert.verdict), "unit": cert.unit, "rows": rows,
             "boxes": dict(cert.boxes), "rechecked": cert.exact_rechecked,
             "rejected": cert.exact_failed, "counterexamples": counterexamples,
@@ -113,14 +140,18 @@ def _coverage_cell(cov: Any) -> dict[str, Any]:
     return {"covered": covered, "factor": cov.factor}
 
 
-def lmi_context(certs: Sequence[Any], chain: Any | None, search: Any | None) -> dict[str, Any]:
+def lmi_context(certs: Sequence[Any], chain: Any | None, search: Any | None,
+                worst: Mapping[str, Sequence[Any]] | None = None) -> dict[str, Any]:
     """One table per law, and a comparison of each plant set with the paper's chain.
+
+    ``worst``: law value -> each family's worst Monte-Carlo member
+    (:class:`~slidecert.sim.simulate.FamilyWorst`), shown with the family's margin.
 
     ``chain``: the chain's Certificate (one verdict for the nominal model under A2, no
     per-plant information) or None; ``search``: the design search, whose coverage says,
     per explicit plant, whether it satisfies A2 with a μ within the best μ0 (or None).
     """
-    laws = [_law_context(c) for c in certs]
+    laws = [_law_context(c, (worst or {}).get(c.controller.value, ())) for c in certs]
     coverage = {c.plant: c for c in getattr(search, "coverage", ())} if search else {}
     names = list(dict.fromkeys(r["name"] for law in laws for r in law["rows"]))
     kinds = {r["name"]: r["kind"] for law in laws for r in law["rows"]}

@@ -33,6 +33,7 @@ from slidecert.analysis.search.chain_search import SearchResult
 from slidecert.errors import SpecError
 from slidecert.proofs.claims import AuditResult
 from slidecert.sim import SimulationResult
+from slidecert.sim.simulate import FamilyWorst
 from slidecert.sim.coverage_runs import coverage_runs
 from slidecert.sim.figures import make_figures
 from slidecert.spec import Spec
@@ -42,7 +43,7 @@ from slidecert.vocabulary.progress import ProgressCallback
 
 from .stages import CERTIFICATES_TASK, SEARCH_TASK, SIMULATIONS_TASK, Stage
 
-__all__ = ["DEPENDENCIES", "LMI_LAWS", "NOT_AVAILABLE", "Part", "ReportInputs", "gather",
+__all__ = ["DEPENDENCIES", "LMI_LAWS", "MARGIN_TIME_LIMIT", "NOT_AVAILABLE", "Part", "ReportInputs", "gather",
            "versions"]
 
 DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarabel",
@@ -53,6 +54,10 @@ NOT_AVAILABLE = "not available in this version"
 
 LMI_LAWS = tuple(Law)
 """The laws the LMI section certifies, in the order shown: every Law, (24) and (28)."""
+
+MARGIN_TIME_LIMIT = 60.0
+"""Seconds each family's margin (bisection on its scaling) gets per law in a report: the
+margin reached by then is shown, with "time limit reached" (such a margin is not cached)."""
 
 LMI_NOT_RUN = "the LMI certificate was not computed for this report"
 
@@ -87,12 +92,15 @@ class ReportInputs:
     search: Part[SearchResult]
     lmi: Part[tuple[LmiCertificate, ...]] = field(default_factory=_no_lmi)
     figures: Mapping[str, Path] = field(default_factory=dict)
+    # law value -> each family's worst Monte-Carlo member over the whole run (beside its bound)
+    family_worst: Mapping[str, tuple[FamilyWorst, ...]] = field(default_factory=dict)
     figures_missing: str = ""  # why Figures 5-8 are absent ("" when drawn)
     versions: tuple[tuple[str, str], ...] = ()
     tex: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "figures", MappingProxyType(dict(self.figures)))
+        object.__setattr__(self, "family_worst", MappingProxyType(dict(self.family_worst)))
 
 
 def versions() -> tuple[tuple[str, str], ...]:
@@ -131,19 +139,35 @@ def _search(spec: Spec, simulation: Part[SimulationResult],
 
 
 def _lmi(spec: Spec, progress: ProgressCallback | None = None,
-         stage: Stage | None = None) -> Part[tuple[LmiCertificate, ...]]:
+         stage: Stage | None = None, with_margin: bool = True) -> Part[tuple[LmiCertificate, ...]]:
     """``certify_lmi`` once per law; ``result`` is the tuple of LmiCertificates in the order
-    of :data:`LMI_LAWS` (each carries its ``controller``).  ``progress`` goes to the branch
-    and bound, ``stage`` steps after each law."""
+    of :data:`LMI_LAWS` (each carries its ``controller``), each family's set with its margin
+    (``with_margin``, :data:`MARGIN_TIME_LIMIT`).  ``progress`` goes to the branch and
+    bound, ``stage`` steps after each law."""
     certs: list[LmiCertificate] = []
     try:
         for law in LMI_LAWS:
-            certs.append(cached.lmi(spec, controller=law, progress=progress))
+            cert = cached.lmi(spec, controller=law, progress=progress)
+            if with_margin:
+                cert = cached.with_margins(spec, cert, time_limit=MARGIN_TIME_LIMIT,
+                                           progress=progress)
+            certs.append(cert)
             if stage is not None:
                 stage.step()
     except SpecError as exc:  # the spec lacks what the method needs (as for Figures 5-8)
         return Part(name="lmi", missing=f"the LMI certificate does not apply to this spec: {exc}")
     return Part(name="lmi", result=tuple(certs))
+
+
+def _family_worst(spec: Spec) -> dict[str, tuple[FamilyWorst, ...]]:
+    """Each law's worst Monte-Carlo member of every family (the families' ``samples``
+    draws, seed 0), or nothing when the spec has no family or cannot be swept."""
+    if not spec.families:
+        return {}
+    try:
+        return {law.value: cached.monte_carlo_worst(spec, controller=law) for law in LMI_LAWS}
+    except SpecError:  # e.g. no Ts: the LMI section says why it is missing
+        return {}
 
 
 def _sim_figures(spec: Spec, simulation: Part[SimulationResult],
@@ -160,14 +184,18 @@ def _sim_figures(spec: Spec, simulation: Part[SimulationResult],
 
 def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
            with_search: bool = True, with_audit: bool = True,
-           with_lmi: bool = True, progress: ProgressCallback | None = None) -> ReportInputs:
+           with_lmi: bool = True, progress: ProgressCallback | None = None,
+           with_margin: bool = True) -> ReportInputs:
     """Run each component once on ``spec``; figures are written into ``figdir``.
 
     ``progress`` is called after each item of the stages :data:`CERTIFICATES_TASK` (the
     chain, the audit, the LMI certificate of each law), :data:`SIMULATIONS_TASK` (the runs,
     Figures 5-8) and :data:`SEARCH_TASK` (the search, its figures), and goes on to the LMI
     branch and bound and the search.  The components run in that order; none depends on
-    the order but the simulation on the chain's certificate and the search on the runs."""
+    the order but the simulation on the chain's certificate and the search on the runs.
+    ``with_margin``: each family's certified margin in the LMI section (a bisection per
+    family and law, :data:`MARGIN_TIME_LIMIT` each) and, with the simulation, its worst
+    Monte-Carlo member beside its bound."""
     from .compile import tex_version
     from .figures import search_figures
 
@@ -181,7 +209,7 @@ def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
     if with_audit:
         certificates.step()
     lmi: Part[tuple[LmiCertificate, ...]] = (
-        _lmi(spec, progress, certificates) if with_lmi
+        _lmi(spec, progress, certificates, with_margin) if with_lmi
         else Part(name="lmi", missing="LMI certificate skipped (--no-lmi)"))
     simulations = Stage(progress, SIMULATIONS_TASK, 2 if with_simulation else 0)
     sim: Part[SimulationResult] = (
@@ -201,5 +229,7 @@ def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
         figures.update(search_figures(search.result, figdir, operating=operating))
     searching.step()
     return ReportInputs(spec=spec, certificate=cert, audit=audit, simulation=sim, search=search,
-                        lmi=lmi, figures=figures, figures_missing=figures_missing, versions=versions(),
+                        lmi=lmi, figures=figures, figures_missing=figures_missing,
+                        family_worst=_family_worst(spec) if lmi.ok and with_simulation else {},
+                        versions=versions(),
                         tex=tex_version())

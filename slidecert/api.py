@@ -43,26 +43,6 @@ def _audit_verdicts(refs: tuple[str, ...], norm: int | str) -> dict[str, str]:
     return {ref: getattr(v, "value", str(v)) for ref, v in verdicts_for(refs, norm=norm).items()}
 
 
-def _with_margins(spec: Spec, lmi: LmiCertificate, max_boxes: int | None,
-                  time_limit: float | None, progress: ProgressCallback | None) -> LmiCertificate:
-    """``lmi`` with each family's set carrying its margin (same law and box budget)."""
-    import dataclasses
-
-    from slidecert import cached
-    from slidecert.vocabulary.statuses import SetKind
-
-    sets = list(lmi.sets)
-    for index, fam in enumerate(spec.families):
-        j = next((k for k, st in enumerate(sets)
-                  if st.kind is SetKind.FAMILY and st.name == fam.name and st.margin is None), None)
-        if j is None:
-            continue
-        m = cached.margin(spec, index, controller=lmi.controller, max_boxes=max_boxes,
-                          time_limit=time_limit, at_one=sets[j], progress=progress)
-        sets[j] = dataclasses.replace(sets[j], margin=m)
-    return dataclasses.replace(lmi, sets=tuple(sets))
-
-
 @overload
 def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
@@ -84,7 +64,8 @@ def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None, margin: bool = False) -> Certificate | LmiCertificate: ...
+            progress: ProgressCallback | None = None,
+            margin: bool = False) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
@@ -147,7 +128,8 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     if method == "lmi":
         lmi = cached.lmi(spec, controller=controller, max_boxes=max_boxes, time_limit=time_limit,
                          progress=progress)
-        return _with_margins(spec, lmi, max_boxes, time_limit, progress) if margin else lmi
+        return (cached.with_margins(spec, lmi, max_boxes=max_boxes, time_limit=time_limit,
+                                    progress=progress) if margin else lmi)
     if margin:
         from slidecert.errors import SpecError
 

@@ -37,7 +37,8 @@ if TYPE_CHECKING:  # the components are imported when called (sympy, cvxpy, z3 a
     from slidecert.proofs.claims import AuditResult
     from slidecert.sim.simulate import FamilyWorst, SimulationResult
 
-__all__ = ["CODE", "audit", "chain", "lmi", "margin", "monte_carlo_worst", "search", "simulation"]
+__all__ = ["CODE", "audit", "chain", "lmi", "margin", "monte_carlo_worst", "search", "simulation",
+           "with_margins"]
 
 _ANALYSIS = ("slidecert.analysis", "slidecert.vocabulary", "slidecert.limits", "slidecert.errors",
              "slidecert.cache", "slidecert.cached")
@@ -124,6 +125,27 @@ def margin(spec: Spec, index: int, *, controller: Law | str = Law.ROBUST,
                                           "rel_tol": margin_module.REL_TOL,
                                           "at_one": at_one is not None},
                       final=lambda m: not m.time_limit_reached)
+
+
+def with_margins(spec: Spec, lmi: LmiCertificate, *, max_boxes: int | None = None,
+                 time_limit: float | None = None,
+                 progress: ProgressCallback | None = None) -> LmiCertificate:
+    """``lmi`` (a certificate of ``spec``) with each family's set carrying its :func:`margin`
+    under the same law (the set itself is the margin's r = 1 step)."""
+    import dataclasses
+
+    from slidecert.vocabulary.statuses import SetKind
+
+    sets = list(lmi.sets)
+    for index, fam in enumerate(spec.families):
+        j = next((k for k, st in enumerate(sets)
+                  if st.kind is SetKind.FAMILY and st.name == fam.name and st.margin is None), None)
+        if j is None:
+            continue
+        m = margin(spec, index, controller=lmi.controller, max_boxes=max_boxes,
+                   time_limit=time_limit, at_one=sets[j], progress=progress)
+        sets[j] = dataclasses.replace(sets[j], margin=m)
+    return dataclasses.replace(lmi, sets=tuple(sets))
 
 
 def monte_carlo_worst(spec: Spec, *, controller: Law | str, members: int | None = None,

@@ -93,7 +93,8 @@ def test_scaled_families_are_nested(spec: Spec, a: Fraction, b: Fraction) -> Non
     fam = spec.families[0]
     r, r2 = sorted((a, b))
     small, big = fam.scaled(r), fam.scaled(r2)
-    assert _inside(small.num, big.num) and _inside(small.den, big.den)
+    assert _inside(small.num, big.num)
+    assert _inside(small.den, big.den)
     assert fam.scaled(1) == fam
     cn, cd = fam.centre()
     assert fam.scaled(0).num == tuple((c, c) for c in cn)
@@ -117,7 +118,8 @@ def test_scaled_refuses_negative_r_and_assumption_names_den0(spec: Spec) -> None
 def test_scaled_spec_keeps_only_the_family(spec: Spec) -> None:
     """scaled_spec has the one scaled family and no explicit plants."""
     one = scaled_spec(spec, 0, Fraction(1, 2))
-    assert one.plants == () and one.families == (spec.families[0].scaled(Fraction(1, 2)),)
+    assert one.plants == ()
+    assert one.families == (spec.families[0].scaled(Fraction(1, 2)),)
 
 
 # -- the bisection, fed known answers ------------------------------------------------
@@ -127,10 +129,12 @@ def test_bisection_brackets_a_known_margin(spec: Spec) -> None:
     rel = Fraction(1, 16)
     m = family_margin(spec, 0, certify=_fake(spec, lambda r: r <= Fraction(3, 10)),
                       rel_tol=rel, executor="serial", time_limit=60)
-    assert m.certified and not m.time_limit_reached
+    assert m.certified
+    assert not m.time_limit_reached
     assert m.r_failed is not None
     assert _bracket_ok(m.r_certified, m.r_failed, Fraction(3, 10), rel)
-    assert m.failed_verdict is Verdict.INCONCLUSIVE and m.r_refuted is None
+    assert m.failed_verdict is Verdict.INCONCLUSIVE
+    assert m.r_refuted is None
     assert m.tracking_error == 1 + m.r_certified  # the bound of the certified step
     # the check refuses a bracket that is too wide, or that misses the answer
     assert not _bracket_ok(Fraction(1, 4), Fraction(1, 2), Fraction(3, 10), rel)
@@ -142,7 +146,8 @@ def test_bisection_above_one_doubles_then_bisects(gain_only: Spec, answer: Fract
     """A margin above 1 is found by doubling r, then bisecting."""
     m = family_margin(gain_only, 0, certify=_fake(gain_only, lambda r: r <= answer),
                       executor="serial")
-    assert m.r_failed is not None and m.r_certified <= answer < m.r_failed
+    assert m.r_failed is not None
+    assert m.r_certified <= answer < m.r_failed
     assert m.r_failed - m.r_certified <= m.rel_tol * m.r_failed
     assert m.percent == pytest.approx(100 * float(m.r_certified))
 
@@ -151,15 +156,20 @@ def test_margin_capped_at_r_max(gain_only: Spec) -> None:
     """A family certified at every r: r_certified = r_max, no failed r."""
     m = family_margin(gain_only, 0, certify=_fake(gain_only, lambda r: True), r_max=Fraction(5),
                       executor="serial")
-    assert m.r_certified == 5 and m.r_failed is None and m.certified
+    assert m.r_certified == 5
+    assert m.r_failed is None
+    assert m.certified
     assert [s.r for s in m.steps] == [1, 2, 4, 5]
 
 
 def test_never_certified_gives_zero(spec: Spec) -> None:
     """A certificate that never certifies: r_certified 0, not certified, r = 0 the failed r."""
     m = family_margin(spec, 0, certify=_fake(spec, lambda r: False), executor="serial")
-    assert m.r_certified == 0 and not m.certified and m.tracking_error is None
-    assert m.r_failed == 0 and [s.r for s in m.steps] == [1, 0]
+    assert m.r_certified == 0
+    assert not m.certified
+    assert m.tracking_error is None
+    assert m.r_failed == 0
+    assert [s.r for s in m.steps] == [1, 0]
     assert "centre" in m.sentence()
 
 
@@ -167,8 +177,11 @@ def test_certified_only_at_the_centre_terminates(spec: Spec) -> None:
     """Certified at r = 0 only: the bisection stops at abs_tol instead of halving forever."""
     m = family_margin(spec, 0, certify=_fake(spec, lambda r: r == 0), executor="serial",
                       time_limit=30)
-    assert m.certified and m.r_certified == 0 and not m.time_limit_reached
-    assert m.r_failed is not None and m.r_failed <= Fraction(1, 64)
+    assert m.certified
+    assert m.r_certified == 0
+    assert not m.time_limit_reached
+    assert m.r_failed is not None
+    assert m.r_failed <= Fraction(1, 64)
 
 
 def test_broken_assumption_is_not_certified(spec: Spec) -> None:
@@ -176,10 +189,12 @@ def test_broken_assumption_is_not_certified(spec: Spec) -> None:
     even when the certificate would certify them."""
     calls: list[Any] = []
     m = family_margin(spec, 0, certify=_fake(spec, lambda r: True, calls), executor="serial")
-    assert m.r_failed is not None and m.r_certified < Fraction(7, 3) <= m.r_failed
+    assert m.r_failed is not None
+    assert m.r_certified < Fraction(7, 3) <= m.r_failed
     assert all(r < Fraction(7, 3) for r, _ in calls)  # never handed to the certificate
     broken = [s for s in m.steps if s.r >= Fraction(7, 3)]
-    assert broken and all("den[0]" in s.reason and s.verdict is Verdict.INCONCLUSIVE for s in broken)
+    assert broken
+    assert all("den[0]" in s.reason and s.verdict is Verdict.INCONCLUSIVE for s in broken)
 
 
 def test_time_limit_ends_the_bisection(spec: Spec) -> None:
@@ -195,7 +210,10 @@ def test_undecided_by_the_time_limit_is_not_a_step(spec: Spec) -> None:
     """A certificate the time limit stopped undecided is dropped, not counted as a failed r."""
     m = family_margin(spec, 0, certify=_fake(spec, lambda r: False, time_limit_reached=True),
                       executor="serial")
-    assert m.time_limit_reached and m.steps == () and m.r_failed is None and not m.certified
+    assert m.time_limit_reached
+    assert m.steps == ()
+    assert m.r_failed is None
+    assert not m.certified
 
 
 def test_one_executor_for_every_step_and_at_one_reused(spec: Spec) -> None:
@@ -208,7 +226,8 @@ def test_one_executor_for_every_step_and_at_one_reused(spec: Spec) -> None:
                       at_one=at_one)
     assert all(r != 1 for r, _ in calls)
     assert len({id(kw["executor"]) for _, kw in calls}) == 1
-    assert m.steps[0].r == 1 and m.steps[0].tracking_error == 7
+    assert m.steps[0].r == 1
+    assert m.steps[0].tracking_error == 7
 
 
 @pytest.mark.parametrize(("kw", "field"), [({"index": 1}, "families"), ({"r_max": Fraction(1, 2)}, "r_max"),
@@ -246,11 +265,13 @@ def test_certified_scaling_is_certified_independently(spec: Spec, ptc_margin: Ma
     """The certified r's family is certified by an independent certify_lmi call, with the
     margin's bound a valid one (not below the independent, refined certificate's)."""
     m = ptc_margin
-    assert m.certified and m.r_certified >= 1
+    assert m.certified
+    assert m.r_certified >= 1
     cert = certify_lmi(scaled_spec(spec, 0, m.r_certified), controller="ptc", max_boxes=8,
                        refine=0, time_limit=300, executor="serial")
     assert cert.verdict is Verdict.CERTIFIED
-    assert m.tracking_error is not None and cert.sets[0].tracking_error is not None
+    assert m.tracking_error is not None
+    assert cert.sets[0].tracking_error is not None
 
 
 @pytest.mark.slow
@@ -258,13 +279,17 @@ def test_refuted_scaling_holds_a_proved_unstable_member(spec: Spec, ptc_margin: 
     """The refuted r's counterexample lies in F(r_refuted), outside F(r_certified), and its loop
     is unstable by an exact Jury test; the centre's loop passes the same test as stable."""
     m = ptc_margin
-    assert m.r_refuted is not None and m.r_refuted > m.r_certified
+    assert m.r_refuted is not None
+    assert m.r_refuted > m.r_certified
     step = next(s for s in m.steps if s.r == m.r_refuted)
     ce = step.counterexample
-    assert ce is not None and ce.num is not None and ce.den is not None
+    assert ce is not None
+    assert ce.num is not None
+    assert ce.den is not None
     fam = spec.families[0]
     big, small = fam.scaled(m.r_refuted), fam.scaled(m.r_certified)
-    assert _point_in(ce.num, big.num) and _point_in(ce.den, big.den)
+    assert _point_in(ce.num, big.num)
+    assert _point_in(ce.den, big.den)
     assert not (_point_in(ce.num, small.num) and _point_in(ce.den, small.den))
     na = len(ce.den) - 1
     loop = lure_loop(spec.plant, spec.design, Law.PTC, na, len(ce.theta) - na)

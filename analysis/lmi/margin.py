@@ -225,8 +225,9 @@ def family_margin(spec: Spec, index: int, *, controller: Law | str = Law.ROBUST,
                     step = _step(r, st)
         steps.append(step)
         if progress is not None:
+            best = max(lo, r) if step.verdict is Verdict.CERTIFIED else lo
             progress(ProgressEvent(task=f"margin {name!r}", done=len(steps), total=None,
-                                   best=f"r = {float(max(lo, r if step.verdict is Verdict.CERTIFIED else 0)):.4g} certified"))
+                                   best=f"r = {float(best):.4g} certified"))
         return step
 
     with executor_for(executor, work="boxes") as ex:
