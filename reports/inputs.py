@@ -33,9 +33,9 @@ from slidecert.analysis.search.chain_search import SearchResult
 from slidecert.errors import SpecError
 from slidecert.proofs.claims import AuditResult
 from slidecert.sim import SimulationResult
-from slidecert.sim.simulate import FamilyWorst
 from slidecert.sim.coverage_runs import coverage_runs
 from slidecert.sim.figures import make_figures
+from slidecert.sim.simulate import FamilyWorst
 from slidecert.spec import Spec
 from slidecert.version import __version__
 from slidecert.vocabulary.laws import Law

@@ -53,8 +53,11 @@ def test_simulated_worst_member_within_the_certified_bound(spec: Spec, cert: Lmi
     """The worst simulated member lies in the family's box and its whole-run peak |y - y_m| stays
     below the certified bound (and above a bound ten times smaller: the comparison can fail)."""
     (w,) = worst
-    assert w.family == NAME and w.members == 300 and w.diverged == 0
-    assert w.num is not None and w.den is not None
+    assert w.family == NAME
+    assert w.members == 300
+    assert w.diverged == 0
+    assert w.num is not None
+    assert w.den is not None
     fam = spec.families[0]
     assert all(lo <= c <= hi for c, (lo, hi) in zip(w.num, fam.num, strict=True))
     assert all(lo <= c <= hi for c, (lo, hi) in zip(w.den, fam.den, strict=True))
@@ -69,7 +72,8 @@ def test_table_shows_margin_and_simulation(cert: LmiCertificate, worst: tuple[Fa
     """certify's table has the margin sentence and the simulated worst beside the bound."""
     text = format_lmi(cert, worst)
     m = cert.sets[0].margin
-    assert m is not None and m.certified
+    assert m is not None
+    assert m.certified
     assert f"margin ({NAME}): tolerates {m.percent:.4g} % of the modelled uncertainty" in text
     assert f"simulation ({NAME}): simulated worst |y-y_m|" in text
     assert "certified bound / simulated worst" in text
@@ -90,7 +94,8 @@ def test_report_section_escapes_and_compiles(tmp_path: Path, spec: Spec, cert: L
     tex = render(inputs)
     section = tex[tex.index("\\section{Beyond the paper"):tex.index("\\section{Design search")]
     assert "box\\slcchar{95}\\allowbreak{}1 \\& 50\\% \\#2" in section
-    assert "tolerates" in section and "Simulated worst over 300 members" in section
+    assert "tolerates" in section
+    assert "Simulated worst over 300 members" in section
     done = compile_report(tex, inputs.figures, tmp_path / "out", timeout=120)
     flat = " ".join(subprocess.run(["pdftotext", str(done.pdf), "-"], capture_output=True,
                                    text=True, check=True).stdout.split())
