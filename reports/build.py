@@ -47,13 +47,15 @@ def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIME
                  with_simulation: bool = True, with_search: bool = True,
                  with_audit: bool = True, with_lmi: bool = True,
                  progress: ProgressCallback | None = None,
-                 with_margin: bool = True) -> ReportResult:
+                 with_margin: bool = True, design: Any = None) -> ReportResult:
     """Render and compile the report of ``spec`` into ``outdir``.
 
     ``progress`` is called after each item of the report's stages
     (:mod:`slidecert.reports.stages`; the last, :data:`~.stages.LATEX_TASK`, is rendering
     and compiling) and goes on to the components (:func:`~.inputs.gather`).  ``with_margin``:
     each family's certified margin and worst simulated member in the LMI section.
+    ``design``: a :class:`~slidecert.analysis.search.design_result.DesignResult` (from
+    ``api.design``) adds the "Certified design" section.
 
     Raises
     ------
@@ -67,7 +69,7 @@ def build_report(spec: Any, outdir: str | Path, *, timeout: float = DEFAULT_TIME
     with tempfile.TemporaryDirectory(prefix="slidecert-fig-") as tmp:
         inputs = gather(spec, Path(tmp), with_simulation=with_simulation,
                         with_search=with_search, with_audit=with_audit, with_lmi=with_lmi,
-                        progress=progress, with_margin=with_margin)
+                        progress=progress, with_margin=with_margin, design=design)
         latex = Stage(progress, LATEX_TASK, 2)
         tex = render(inputs)
         latex.step()

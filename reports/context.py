@@ -18,6 +18,7 @@ from slidecert.analysis.chain import conditions as cd
 from slidecert.analysis.model.paper_values import PAPER_PLANT, is_paper_plant
 from slidecert.version import __version__
 
+from .context_design import design_context
 from .context_evidence import (
     audit_context,
     holds_word,
@@ -294,6 +295,10 @@ def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict
         ctx["search"] = search_context(search)
     if lmi is not None:
         ctx["lmi"] = lmi_context(lmi, cert, search, getattr(inputs, "family_worst", None))
+    design = getattr(inputs, "design", None)
+    if design is not None and design.result is not None:
+        ctx["design"] = design_context(design.result, inputs.spec, inputs.design_runs,
+                                       inputs.figures)
     if audit is not None:
         ctx["audit"] = audit_context(audit, cert, as_math=math_statements)
     ctx["esc"] = latex_escape

@@ -19,6 +19,7 @@ before (same spec values, options and code) is read back, not computed again.
 from __future__ import annotations
 
 import importlib.metadata
+import math
 import platform
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -30,21 +31,24 @@ from slidecert import cached
 from slidecert.analysis.chain.certificate import Certificate
 from slidecert.analysis.lmi.certificate import LmiCertificate
 from slidecert.analysis.search.chain_search import SearchResult
+from slidecert.analysis.search.design_result import DesignResult
 from slidecert.errors import SpecError
 from slidecert.proofs.claims import AuditResult
 from slidecert.sim import SimulationResult
 from slidecert.sim.coverage_runs import coverage_runs
 from slidecert.sim.figures import make_figures
+from slidecert.sim.run import Trace, run
 from slidecert.sim.simulate import FamilyWorst
 from slidecert.spec import Spec
 from slidecert.version import __version__
 from slidecert.vocabulary.laws import Law
 from slidecert.vocabulary.progress import ProgressCallback
 
+from .context_design import DesignRun
 from .stages import CERTIFICATES_TASK, SEARCH_TASK, SIMULATIONS_TASK, Stage
 
-__all__ = ["DEPENDENCIES", "LMI_LAWS", "MARGIN_TIME_LIMIT", "NOT_AVAILABLE", "Part", "ReportInputs", "gather",
-           "versions"]
+__all__ = ["DEPENDENCIES", "LMI_LAWS", "MARGIN_TIME_LIMIT", "NOT_AVAILABLE", "Part", "ReportInputs",
+           "design_runs", "gather", "versions"]
 
 DEPENDENCIES = ("numpy", "scipy", "sympy", "mpmath", "control", "cvxpy", "clarabel",
                 "z3-solver", "jinja2", "matplotlib", "hypothesis")
@@ -81,6 +85,13 @@ def _no_lmi() -> Part[tuple[LmiCertificate, ...]]:
     return Part(name="lmi", missing=LMI_NOT_RUN)
 
 
+DESIGN_NOT_RUN = "no certified design search was given for this report (slidecert design)"
+
+
+def _no_design() -> Part[DesignResult]:
+    return Part(name="design", missing=DESIGN_NOT_RUN)
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ReportInputs:
     """Everything a report shows: the spec and the components' frozen results."""
@@ -91,6 +102,8 @@ class ReportInputs:
     simulation: Part[SimulationResult]
     search: Part[SearchResult]
     lmi: Part[tuple[LmiCertificate, ...]] = field(default_factory=_no_lmi)
+    design: Part[DesignResult] = field(default_factory=_no_design)  # issue 16's section
+    design_runs: tuple[DesignRun, ...] = ()  # the best design simulated on every true plant
     figures: Mapping[str, Path] = field(default_factory=dict)
     # law value -> each family's worst Monte-Carlo member over the whole run (beside its bound)
     family_worst: Mapping[str, tuple[FamilyWorst, ...]] = field(default_factory=dict)
@@ -170,6 +183,28 @@ def _family_worst(spec: Spec) -> dict[str, tuple[FamilyWorst, ...]]:
         return {}
 
 
+def design_runs(result: DesignResult, spec: Spec) -> tuple[tuple[DesignRun, ...], tuple[Trace, ...]]:
+    """The best design of ``result`` simulated under its law on every true plant of ``spec``
+    (``sim.run`` on ``dataclasses.replace(spec, design=best.design)``): the peaks of |e|,
+    |s| and |u| over the whole run from rest, as its certified bounds are, and the traces
+    (empty when there is no best design)."""
+    import dataclasses
+
+    import numpy as np
+
+    if result.best is None:
+        return (), ()
+    best = dataclasses.replace(spec, design=result.best.design)
+    traces = tuple(run(best, tp, result.controller) for tp in spec.plants)
+
+    def peak(x: np.ndarray) -> float:
+        return float(np.max(np.abs(x))) if np.all(np.isfinite(x)) else math.nan
+
+    rows = tuple(DesignRun(plant=t.plant, peak_error=peak(t.e), peak_s=peak(t.s), peak_u=peak(t.u),
+                           diverged=t.diverged, diverged_at=t.diverged_at) for t in traces)
+    return rows, traces
+
+
 def _sim_figures(spec: Spec, simulation: Part[SimulationResult],
                  outdir: Path) -> tuple[dict[str, Path], str]:
     """Figures 5-8 and, when there are none, why."""
@@ -185,7 +220,7 @@ def _sim_figures(spec: Spec, simulation: Part[SimulationResult],
 def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
            with_search: bool = True, with_audit: bool = True,
            with_lmi: bool = True, progress: ProgressCallback | None = None,
-           with_margin: bool = True) -> ReportInputs:
+           with_margin: bool = True, design: DesignResult | None = None) -> ReportInputs:
     """Run each component once on ``spec``; figures are written into ``figdir``.
 
     ``progress`` is called after each item of the stages :data:`CERTIFICATES_TASK` (the
@@ -195,7 +230,9 @@ def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
     the order but the simulation on the chain's certificate and the search on the runs.
     ``with_margin``: each family's certified margin in the LMI section (a bisection per
     family and law, :data:`MARGIN_TIME_LIMIT` each) and, with the simulation, its worst
-    Monte-Carlo member beside its bound."""
+    Monte-Carlo member beside its bound.  ``design``: the result of ``slidecert design``
+    (:class:`~slidecert.analysis.search.design_result.DesignResult`) for the "Certified
+    design" section; its best design is simulated on every true plant here."""
     from .compile import tex_version
     from .figures import search_figures
 
@@ -228,8 +265,16 @@ def gather(spec: Spec, figdir: Path, *, with_simulation: bool = True,
                      if cert.result is not None else None)
         figures.update(search_figures(search.result, figdir, operating=operating))
     searching.step()
+    design_part: Part[DesignResult] = (_no_design() if design is None
+                                       else Part(name="design", result=design))
+    runs: tuple[DesignRun, ...] = ()
+    if design is not None:
+        from .figures import design_figures
+
+        runs, traces = design_runs(design, spec)
+        figures.update(design_figures(design, traces, figdir))
     return ReportInputs(spec=spec, certificate=cert, audit=audit, simulation=sim, search=search,
                         lmi=lmi, figures=figures, figures_missing=figures_missing,
                         family_worst=_family_worst(spec) if lmi.ok and with_simulation else {},
-                        versions=versions(),
+                        design=design_part, design_runs=runs, versions=versions(),
                         tex=tex_version())
