@@ -93,18 +93,22 @@ def design_context(result: Any, spec: Any, runs: Sequence[DesignRun] = (),
     bounds = best.tracking_error if best is not None else {}
     s_b = best.s_bound if best is not None else {}
     u_b = best.u_bound if best is not None else {}
-    run_rows = [{"plant": r.plant, "diverged": r.diverged,
-                 "peak_error": None if r.diverged else r.peak_error,
-                 "bound": outward(bounds.get(r.plant)),
-                 "ratio": None if r.diverged else _ratio(outward(bounds.get(r.plant)), r.peak_error),
-                 "peak_s": None if r.diverged else r.peak_s, "s_bound": outward(s_b.get(r.plant)),
-                 "peak_u": None if r.diverged else r.peak_u, "u_bound": outward(u_b.get(r.plant))}
-                for r in runs]
-    frontier = sorted(({"r": float(p.r), "error_bound": outward(p.error_bound),
-                        "D1": Latex("$" + poly_latex(list(p.design.design.D1), digits=4) + "$"),
-                        "Phi": Latex(f"${fmt_num(p.design.design.Phi, 4)}$"),
-                        "K": Latex(f"${fmt_num(p.design.design.K, 4)}$")}
-                       for p in result.frontier), key=lambda row: row["r"])
+    run_rows: list[dict[str, Any]] = []
+    for r in runs:
+        bound = outward(bounds.get(r.plant))
+        run_rows.append({"plant": r.plant, "diverged": r.diverged, "bound": bound,
+                         "peak_error": None if r.diverged else r.peak_error,
+                         "ratio": None if r.diverged else _ratio(bound, r.peak_error),
+                         "peak_s": None if r.diverged else r.peak_s,
+                         "s_bound": outward(s_b.get(r.plant)),
+                         "peak_u": None if r.diverged else r.peak_u,
+                         "u_bound": outward(u_b.get(r.plant))})
+    points: list[dict[str, Any]] = [
+        {"r": float(p.r), "error_bound": outward(p.error_bound),
+         "D1": Latex("$" + poly_latex(list(p.design.design.D1), digits=4) + "$"),
+         "Phi": Latex(f"${fmt_num(p.design.design.Phi, 4)}$"),
+         "K": Latex(f"${fmt_num(p.design.design.K, 4)}$")} for p in result.frontier]
+    frontier = sorted(points, key=lambda row: float(row["r"]))
     improvement = (None if best is None or best.worst is None or paper.worst is None
                    or best.worst == 0 else float(paper.worst / best.worst))
     figs = dict(figures or {})
