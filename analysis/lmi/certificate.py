@@ -50,6 +50,7 @@ from slidecert.analysis.exact.poly import roots_z
 from slidecert.analysis.lmi import budget, multiplier
 from slidecert.analysis.lmi.box import solve_box, vertices
 from slidecert.analysis.lmi.budget import TIME_LIMIT, Deadline
+from slidecert.analysis.lmi.drive import drive_bound
 from slidecert.analysis.lmi.lure import (
     LureLoop,
     characteristic_polynomial,
@@ -91,6 +92,9 @@ Measured on the example's family (quiet 2-core machine, two workers): 0, 2 and 8
 give |e| <= 0.902, 0.606, 0.599 um under (24) in 4.5, 8.8, 22.2 s, and 7.86, 3.355,
 3.335 um under (28) in 3.1, 7.4, 30.3 s: past two splits the bound moves by ~1 % for
 three times the time.  ``certify_lmi(refine=N)`` asks for more."""
+DRIVE_REFINE = 8
+"""Further refinement splits allowed (``drive=True``) while the loosest certified box is a
+known-drive one (:mod:`.drive`: each costs no SDP, ~0.5 s)."""
 EXACT_RECHECK = ("rational LDL^T of every vertex LMI (Q, Y, S rationalized from the solver's "
                  "floats)")
 """How a certified box is re-checked (in the JSON's ``exact_recheck``)."""
@@ -236,6 +240,7 @@ class _Context:
     y_m: np.ndarray
     enc: ReferenceEnclosure
     y_max: float
+    drive: bool = False  # try the known-drive bound (lmi/drive.py) before the LMIs
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -280,6 +285,10 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
     chooses their vertex LMIs (few vertices) or the multiplier LMIs of :mod:`.multiplier`,
     whose size is linear in the directions."""
     na = loop.na
+    if ctx.drive:
+        got = _drive_box(ctx, loop, box, integrator, counters, thetas, cover)
+        if got is not None:
+            return got
     lft = None
     if cover is not None:
         lft = multiplier.plan_cover(cover.polytopes, integrator=integrator)
@@ -338,6 +347,37 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
         return _STOPPED, V
     return _Outcome(rechecked=False, solved=res.solved or reach.solved,
                     status=res.status, reaching=reach.status), V
+
+
+def _loosest_is_drive(leaves: list[tuple[_Cbox, Any, Fraction, bool, str]]) -> bool:
+    """The refinable leaf with the largest bound was certified by the known drive (its
+    split costs no SDP, and the drive's bound shrinks with the box: refine further)."""
+    refinable = [leaf for leaf in leaves if leaf[3]]
+    return bool(refinable) and max(refinable, key=lambda leaf: leaf[1].tracking_error)[1].method \
+        is SetMethod.DRIVE
+
+
+def _drive_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool, counters: list[int],
+               thetas: list[list[Fraction]] | None,
+               cover: ZohCover | None) -> tuple[_Outcome, Fraction] | None:
+    """The known-drive bound of :mod:`.drive` on the box's polytope (its exact re-check is
+    the Lyapunov matrix's; the rest is rational arithmetic on rigorous float bounds), or
+    None when it does not apply (small gain fails, (28) may leave the layer): the LMIs
+    then decide the box as before."""
+    if cover is not None:
+        verts = cover.vertices(integrator=integrator)
+    elif thetas is not None:
+        verts = thetas
+    else:
+        verts = integrator_vertices(box, loop.na) if integrator else vertices(box)
+    res = drive_bound(loop, ctx.enc, verts, box)
+    if not res.rechecked:
+        return None
+    counters[0] += 1
+    return _Outcome(rechecked=True, solved=True, status=LmiStatus.OPTIMAL,
+                    tracking_error=res.tracking_error,
+                    s_bound=_s_bound(loop, res.s_bound, res.tracking_error),
+                    method=SetMethod.DRIVE), _v_bar(ctx, box, loop.na)
 
 
 def _s_bound(loop: LureLoop, direct: Fraction | None, e_bound: Fraction | None) -> Fraction | None:
@@ -709,7 +749,8 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
         # refinement: split the certified box with the largest bound while the budget allows;
         # the parent's certificate stays valid if a child fails
         refined = 0
-        while not undecided and created + 2 <= max_boxes and refined < refine:
+        while not undecided and created + 2 <= max_boxes and (refined < refine or (
+                ctx.drive and refined < refine + DRIVE_REFINE and _loosest_is_drive(leaves))):
             if budget.expired(deadline):
                 stopped = True
                 notes.append("the time limit stopped the refinement (every box was already "
@@ -731,7 +772,10 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             created += 2
             report()
             if (all(ce is None and res.rechecked for _, ce, res, _ in kids)
-                    and max(res.tracking_error for _, _, res, _ in kids) < parent.tracking_error):
+                    and (max(res.tracking_error for _, _, res, _ in kids) < parent.tracking_error
+                         or (ctx.drive  # a box certified as its two halves: they are its kids
+                             and max(res.tracking_error for _, _, res, _ in kids)
+                             <= parent.tracking_error))):
                 leaves[i:i + 1] = [(boxes[k], res, V, True, k) for k, _, res, V in kids]
             else:
                 leaves[i] = (cbox, parent, Vp, False, bid)
@@ -801,6 +845,7 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
 def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int = MAX_BOXES,
                 refine: int = REFINE, include_plants: bool = True,
                 include_families: bool = True, time_limit: float = TIME_LIMIT,
+                drive: bool = True,
                 executor: Executor | str | None = None,
                 progress: ProgressCallback | None = None) -> LmiCertificate:
     """The LMI certificate of every true plant and family of ``spec`` for one law.
@@ -814,7 +859,11 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     ``"local:2"``, ``"tcp://host:8786"``); default the one of an enclosing
     :func:`slidecert.executor.using`, else ``SLIDECERT_SCHEDULER``, else local processes.
     The result does not depend on it.  ``progress`` is called after each box of a set
-    with a :class:`~slidecert.vocabulary.progress.ProgressEvent`.
+    with a :class:`~slidecert.vocabulary.progress.ProgressEvent`.  ``drive``: each box is
+    first given the known-drive bound of :mod:`.drive` (the centre loop's exact response
+    to the member's own reference input plus a small-gain remainder; certified by
+    :data:`SetMethod.DRIVE`), and the LMIs only where it does not apply; ``drive=False``
+    is the previous path (the LMIs alone).
     """
     deadline = Deadline.after(budget.check_time_limit(time_limit))
     if isinstance(max_boxes, bool) or not isinstance(max_boxes, int) or max_boxes < 1:
@@ -835,7 +884,8 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
         y_m.setflags(write=False)  # held by the frozen context
         ctx = _Context(nominal=nominal, design=spec.design, law=law,
                        Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
-                       enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))))
+                       enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))),
+                       drive=drive)
         counters = [0, 0]
         sets: list[SetResult] = []
         if include_plants:

@@ -72,6 +72,7 @@ class SetMethod(enum.Enum):
 
     ELLIPSOID = "ellipsoid"  # the invariant ellipsoid of the whole loop (lmi/box.py)
     REACHING = "reaching"  # (28)'s reaching certificate (lmi/reaching.py)
+    DRIVE = "drive"  # the known-drive bound (lmi/drive.py): centre loop + small gain
 
 
 class BoundMethod(enum.Enum):
