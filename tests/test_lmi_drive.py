@@ -77,10 +77,12 @@ def test_single_plant_bound_is_sound_and_tight(type0: Spec, law: Law) -> None:
     assert s_sim <= float(r.s_bound) <= 1.005 * s_sim
 
 
-@pytest.mark.parametrize(("law", "splits"), [(Law.PTC, 4), (Law.ROBUST, 2)])
-def test_family_sub_box_is_sound(dc: Spec, law: Law, splits: int) -> None:
+@pytest.mark.parametrize(("law", "splits", "how"), [(Law.PTC, 4, "ellipsoid"),
+                                                    (Law.ROBUST, 2, "small gain")])
+def test_family_sub_box_is_sound(dc: Spec, law: Law, splits: int, how: str) -> None:
     """A sub-box of the DC-motor family (``splits`` bisections, towards the worst corner
-    K = 45, T = 60 ms): certified by the drive, and its corners, centre and 200 random
+    K = 45, T = 60 ms): certified by the drive (its remainder by the small gain, or by the
+    LMIs' ellipsoid where γ is near or above 1), and its corners, centre and 200 random
     members never exceed the bounds."""
     fam = dc.families[0]
     assert dc.plant.Ts is not None
@@ -92,7 +94,7 @@ def test_family_sub_box_is_sound(dc: Spec, law: Law, splits: int) -> None:
     loop = lure_loop(dc.plant, dc.design, law, 2, 2)
     r = drive_bound(loop, _enc(dc), cover.vertices(integrator=True), box)
     assert r.rechecked, r.reason
-    assert r.gamma is not None and r.gamma < 1
+    assert r.remainder == how
     assert r.tracking_error is not None and r.s_bound is not None
     rng = np.random.default_rng(3)
     lo = np.array([float(a) for a, _ in bnum + bden])
@@ -173,7 +175,7 @@ def test_small_gain_failure_is_not_a_certificate(type0: Spec) -> None:
     box, cover = _enclose(list(fam.num), list(fam.den), type0.plant.Ts, fam.name, False)
     assert cover is not None
     loop = lure_loop(type0.plant, type0.design, Law.PTC, 2, 2)
-    r = drive_bound(loop, _enc(type0), cover.vertices(integrator=False), box)
+    r = drive_bound(loop, _enc(type0), cover.vertices(integrator=False), box, ellipsoid=False)
     assert not r.rechecked
     assert r.gamma is not None and r.gamma >= 1
     assert r.tracking_error is None

@@ -286,7 +286,7 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
     whose size is linear in the directions."""
     na = loop.na
     if ctx.drive:
-        got = _drive_box(ctx, loop, box, integrator, counters, thetas, cover)
+        got = _drive_box(ctx, loop, box, integrator, counters, thetas, cover, deadline)
         if got is not None:
             return got
     lft = None
@@ -359,7 +359,8 @@ def _loosest_is_drive(leaves: list[tuple[_Cbox, Any, Fraction, bool, str]]) -> b
 
 def _drive_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool, counters: list[int],
                thetas: list[list[Fraction]] | None,
-               cover: ZohCover | None) -> tuple[_Outcome, Fraction] | None:
+               cover: ZohCover | None,
+               deadline: Deadline | None = None) -> tuple[_Outcome, Fraction] | None:
     """The known-drive bound of :mod:`.drive` on the box's polytope (its exact re-check is
     the Lyapunov matrix's; the rest is rational arithmetic on rigorous float bounds), or
     None when it does not apply (small gain fails, (28) may leave the layer): the LMIs
@@ -370,7 +371,7 @@ def _drive_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool, counte
         verts = thetas
     else:
         verts = integrator_vertices(box, loop.na) if integrator else vertices(box)
-    res = drive_bound(loop, ctx.enc, verts, box)
+    res = drive_bound(loop, ctx.enc, verts, box, deadline=deadline)
     if not res.rechecked:
         return None
     counters[0] += 1

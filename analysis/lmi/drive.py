@@ -31,7 +31,12 @@ r = D1: s(k-1))
 .. math:: |r\\, x(k)| <= \\sup_θ |r\\, x_1(k; θ)| + N_r\\, Ω_1 / (1 - γ).
 
 (Sound for time-varying θ in the box too; the first term is exact up to rounding, the
-second is second order in the box's width.)  For (28): if the |s| bound is <= Φ, then by
+second is second order in the box's width.)  When γ >= :data:`GAMMA_ELLIPSOID` the
+remainder x_2^+ = A(θ) x_2 + b ω_1 (A_c + b Δh^T = A(θ)), |ω_1| <= Ω_1, is also bounded by
+the invariant ellipsoid of :func:`slidecert.analysis.lmi.box.solve_box` with V̄ = Ω_1 (the
+loop of the LMIs has B_v = -b: the same LMIs, re-checked exactly, without the sector rows),
+and the smaller bound is kept: the ellipsoid's looseness then multiplies a second-order
+Ω_1 instead of V̄.  For (28): if the |s| bound is <= Φ, then by
 induction ψ(s(k)) = 0 at every step (the loop up to k is the linear one, whose s(k) obeys
 the bound), so the bounds hold for (28) as well; otherwise no certificate.
 
@@ -54,6 +59,7 @@ C. A. Desoer, M. Vidyasagar, *Feedback Systems: Input-Output Properties*, 1975, 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -69,7 +75,8 @@ from slidecert.analysis.exact.linalg import (
     is_positive_semidefinite_fmpq,
     sqrt_upper,
 )
-from slidecert.analysis.lmi.box import state_scale
+from slidecert.analysis.lmi.box import solve_box, state_scale
+from slidecert.analysis.lmi.budget import Deadline
 from slidecert.analysis.lmi.lure import LureLoop
 from slidecert.analysis.lmi.reference_bound import ReferenceEnclosure
 
@@ -83,6 +90,9 @@ TAU = 1e-11
 TAIL = 1e-12
 """The ℓ1 sums run until α^{M/2} <= TAIL (at most :data:`MAX_TERMS` terms)."""
 MAX_TERMS = 200_000
+GAMMA_ELLIPSOID = Fraction(1, 2)
+"""From this γ up, the remainder is also bounded by the vertex LMIs' ellipsoid (one SDP) and
+the smaller bound is kept: near γ = 1 the small gain's 1/(1 - γ) is the looser."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -97,6 +107,7 @@ class DriveResult:
     omega: Fraction | None = None  # Ω_1
     first_order_error: Fraction | None = None  # sup_k sup_θ |ỹ of x_1|: the exact part
     alpha: Fraction | None = None
+    remainder: str = ""  # which bound of x_2 gave the |e| bound: "small gain" or "ellipsoid"
 
 
 def channel_of(loop: LureLoop, theta_c: Sequence[Fraction]) -> tuple[Matrix, list[Fraction],
@@ -216,10 +227,42 @@ def _l1(Af: np.ndarray, bf: np.ndarray, rows: np.ndarray, sqrt_alpha: float,
     return acc, rho, h
 
 
+def _remainder_ellipsoid(loop: LureLoop, thetas: Sequence[Sequence[Fraction]],
+                         box: Sequence[tuple[Fraction, Fraction]], omega: Fraction,
+                         deadline: Deadline | None) -> tuple[Fraction, Fraction] | None:
+    """(|e|, |s|) bounds of x_2 from the invariant ellipsoid of :func:`.box.solve_box` for
+    x_2^+ = A(θ) x_2 + b ω_1, |ω_1| <= Ω_1 (B_v = -b: the loop of the LMIs with V̄ = Ω_1;
+    ψ = 0, also for (28), whose bounds are then checked against Φ), re-checked exactly."""
+    lin = _LinearLoop(**{f.name: getattr(loop, f.name) for f in dataclasses.fields(loop)})
+    th = [list(t) for t in thetas]
+    rho = max(float(np.max(np.abs(np.linalg.eigvals(
+        np.array([[float(x) for x in row] for row in lin.matrices(t)[0]]))))) for t in th)
+    if rho >= 1:
+        return None
+    res = solve_box(lin, box, max(omega, Fraction(1, 10**30)), rho, thetas=th, deadline=deadline)
+    if not res.rechecked or res.tracking_error is None or res.s_bound is None:
+        return None
+    return res.tracking_error, res.s_bound
+
+
+@dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
+class _LinearLoop(LureLoop):
+    """The loop with ψ = 0 (its matrices are the law's, (28)'s λ included): no sector rows."""
+
+    @property
+    def has_dead_zone(self) -> bool:
+        return False
+
+
 def drive_bound(loop: LureLoop, enc: ReferenceEnclosure, thetas: Sequence[Sequence[Fraction]],
-                box: Sequence[tuple[Fraction, Fraction]]) -> DriveResult:
+                box: Sequence[tuple[Fraction, Fraction]], *, ellipsoid: bool = True,
+                deadline: Deadline | None = None) -> DriveResult:
     """The known-drive bounds of the module's docstring for the members in the convex hull
-    of ``thetas`` (exact vertices) that also lie in ``box`` (θ = (a_1..a_na, c_1..c_L))."""
+    of ``thetas`` (exact vertices) that also lie in ``box`` (θ = (a_1..a_na, c_1..c_L)).
+
+    ``ellipsoid``: when the small gain fails (γ >= 1), the remainder x_2 is bounded by the
+    vertex LMIs' invariant ellipsoid instead (:func:`.box.solve_box` with V̄ = Ω_1, one
+    SDP, re-checked exactly); ``False``: the small gain alone (no SDP)."""
     na, dim, nx = loop.na, len(box), loop.nx
     if enc.N == 0:
         return DriveResult(rechecked=False, reason="an empty run")
@@ -306,15 +349,30 @@ def drive_bound(loop: LureLoop, enc: ReferenceEnclosure, thetas: Sequence[Sequen
     # sup over the polytope of |Δh(θ)^T x_2(k)| <= max_v N_{Δh(θ_v)} Ω(k-1) (convex in θ)
     gamma = max(norms[2 + dim:], default=Fraction(0))
     first = _up(float(np.max(F[:, 0])))
-    if not gamma < 1:
-        return DriveResult(rechecked=False, reason=f"small gain fails: γ = {float(gamma):.3g} >= 1",
+    first_s = _up(float(np.max(F[:, 1])))
+    if loop.has_dead_zone and first_s > loop.Phi:  # no remainder bound can bring it under Φ
+        return DriveResult(rechecked=False, reason=f"|s| of the centre loop's response alone "
+                           f"{float(first_s):.3g} > Φ: (28) may leave the boundary layer",
                            gamma=gamma, omega=omega1, first_order_error=first, alpha=alpha)
-    big = omega1 / (1 - gamma)
-    e_bound = first + norms[0] * big
-    s_bound = _up(float(np.max(F[:, 1]))) + norms[1] * big
+    bounds: list[tuple[Fraction, Fraction, str]] = []
+    if gamma < 1:
+        big = omega1 / (1 - gamma)
+        bounds.append((first + norms[0] * big, first_s + norms[1] * big, "small gain"))
+    if ellipsoid and not gamma < GAMMA_ELLIPSOID:
+        # x_2^+ = A(θ) x_2 + b ω_1: the vertex LMIs' invariant ellipsoid with V̄ = Ω_1
+        rem = _remainder_ellipsoid(loop, thetas, box, omega1, deadline)
+        if rem is not None:
+            bounds.append((first + rem[0], first_s + rem[1], "ellipsoid"))
+    if not bounds:
+        return DriveResult(rechecked=False, reason=f"small gain fails (γ = {float(gamma):.3g} >= 1)"
+                           + (" and so does the remainder's ellipsoid" if ellipsoid else ""),
+                           gamma=gamma, omega=omega1, first_order_error=first, alpha=alpha)
+    e_bound, _, how = min(bounds, key=lambda b: b[0])  # each pair holds: keep the smaller
+    s_bound = min(b[1] for b in bounds)
     if loop.has_dead_zone and s_bound > loop.Phi:
         return DriveResult(rechecked=False, reason=f"|s| bound {float(s_bound):.3g} > Φ (28) may "
                            "leave the boundary layer", gamma=gamma, omega=omega1,
                            first_order_error=first, alpha=alpha)
     return DriveResult(rechecked=True, reason="", tracking_error=e_bound, s_bound=s_bound,
-                       gamma=gamma, omega=omega1, first_order_error=first, alpha=alpha)
+                       gamma=gamma, omega=omega1, first_order_error=first, alpha=alpha,
+                       remainder=how)
