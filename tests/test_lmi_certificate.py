@@ -312,7 +312,7 @@ def test_non_optimal_box_sdp_is_never_certified(monkeypatch: pytest.MonkeyPatch,
         return dataclasses.replace(real(self, *args, **kwargs), status=LmiStatus(status))
 
     monkeypatch.setattr(Sdp, "solve", solve)
-    cert = certify_lmi(loads(PLANT_63), controller="ptc")
+    cert = certify_lmi(loads(PLANT_63), controller="ptc", drive=False)  # the LMIs alone
     (res,) = cert.sets
     assert res.verdict is Verdict.INCONCLUSIVE
     assert cert.verdict is Verdict.INCONCLUSIVE
@@ -331,7 +331,7 @@ def test_failed_exact_recheck_of_a_box_is_never_certified(monkeypatch: pytest.Mo
         return False
 
     monkeypatch.setattr(lmi_box, "_exact_check", reject)
-    cert = certify_lmi(loads(PLANT_63), controller="ptc")
+    cert = certify_lmi(loads(PLANT_63), controller="ptc", drive=False)  # the LMIs alone
     (res,) = cert.sets
     assert calls  # the solver did return OPTIMAL candidates
     assert res.verdict is Verdict.INCONCLUSIVE

@@ -199,3 +199,25 @@ def test_certify_lmi_drive_on_the_dc_motor_family(dc: Spec) -> None:
     e_sim, s_sim = _runs(dc, Law.ROBUST, pts[:, :1], pts[:, 1:])
     assert e_sim <= float(res.tracking_error) <= 3 * e_sim
     assert s_sim <= float(res.s_ultimate)
+
+
+def test_rejected_lyapunov_check_falls_back_to_the_lmis(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With the drive's exact check made to reject every P, (63) under (24) is certified by
+    the LMIs' ellipsoid (the previous path), not by the drive; unpatched, by the drive,
+    with a bound no larger."""
+    from slidecert.analysis.lmi import drive as drive_mod
+
+    head = (Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
+            ).read_text().split("[[plants]]")[0]
+    text = head + ('[[plants]]\nname = "parameter (63)"\n'
+                   "continuous = { num = [150.0], den = [0.005, 1.0, 0.0] }\n")
+    from slidecert.spec import loads
+
+    (good,) = certify_lmi(loads(text), controller="ptc").sets
+    assert good.certified_by == {SetMethod.DRIVE: 1}
+    monkeypatch.setattr(drive_mod, "is_positive_semidefinite_fmpq", lambda M: False)
+    (res,) = certify_lmi(loads(text), controller="ptc").sets
+    assert res.verdict is Verdict.CERTIFIED
+    assert res.certified_by == {SetMethod.ELLIPSOID: 1}
+    assert good.tracking_error is not None and res.tracking_error is not None
+    assert good.tracking_error <= res.tracking_error

@@ -47,10 +47,10 @@ def test_second_ellipsoid_tightens_the_family_s_bound(monkeypatch) -> None:  # t
     spec = load("examples/cho_noncircular.toml")
     monkeypatch.setenv("SLIDECERT_SCHEDULER", "serial")
     with_second = certify_lmi(spec, controller="robust", include_plants=False, max_boxes=1,
-                              refine=0).sets[0]
+                              refine=0, drive=False).sets[0]
     monkeypatch.setattr(multiplier, "_s_direction", lambda *a, **k: None)
     without = certify_lmi(spec, controller="robust", include_plants=False, max_boxes=1,
-                          refine=0).sets[0]
+                          refine=0, drive=False).sets[0]
     assert with_second.tracking_error == without.tracking_error
     assert with_second.s_ultimate is not None
     assert without.s_ultimate is not None

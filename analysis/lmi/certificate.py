@@ -95,6 +95,9 @@ three times the time.  ``certify_lmi(refine=N)`` asks for more."""
 DRIVE_REFINE = 8
 """Further refinement splits allowed (``drive=True``) while the loosest certified box is a
 known-drive one (:mod:`.drive`: each costs no SDP, ~0.5 s)."""
+DRIVE_FLOOR = Fraction(1, 10**9)
+"""Unknown input |v_f| <= this times max |y_m| added to the known drive (:mod:`.drive`): the
+nominal plant's exact error is ~0, a float run's is ~1e-15 of max |y_m|."""
 EXACT_RECHECK = ("rational LDL^T of every vertex LMI (Q, Y, S rationalized from the solver's "
                  "floats)")
 """How a certified box is re-checked (in the JSON's ``exact_recheck``)."""
@@ -371,7 +374,8 @@ def _drive_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool, counte
         verts = thetas
     else:
         verts = integrator_vertices(box, loop.na) if integrator else vertices(box)
-    res = drive_bound(loop, ctx.enc, verts, box, deadline=deadline)
+    res = drive_bound(loop, ctx.enc, verts, box, deadline=deadline,
+                      v_floor=DRIVE_FLOOR * Fraction(ctx.y_max))
     if not res.rechecked:
         return None
     counters[0] += 1

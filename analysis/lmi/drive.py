@@ -256,13 +256,17 @@ class _LinearLoop(LureLoop):
 
 def drive_bound(loop: LureLoop, enc: ReferenceEnclosure, thetas: Sequence[Sequence[Fraction]],
                 box: Sequence[tuple[Fraction, Fraction]], *, ellipsoid: bool = True,
+                v_floor: Fraction = Fraction(0),
                 deadline: Deadline | None = None) -> DriveResult:
     """The known-drive bounds of the module's docstring for the members in the convex hull
     of ``thetas`` (exact vertices) that also lie in ``box`` (θ = (a_1..a_na, c_1..c_L)).
 
     ``ellipsoid``: when the small gain fails (γ >= 1), the remainder x_2 is bounded by the
     vertex LMIs' invariant ellipsoid instead (:func:`.box.solve_box` with V̄ = Ω_1, one
-    SDP, re-checked exactly); ``False``: the small gain alone (no SDP)."""
+    SDP, re-checked exactly); ``False``: the small gain alone (no SDP).  ``v_floor``: a
+    further input of the loop, |v_f(k)| <= v_floor, any signal (a larger bound is still a
+    bound; the certificate passes a floor so that a nominal plant's bound, exactly ~0, stays
+    above a float simulation's rounding)."""
     na, dim, nx = loop.na, len(box), loop.nx
     if enc.N == 0:
         return DriveResult(rechecked=False, reason="an empty run")
@@ -331,7 +335,7 @@ def drive_bound(loop: LureLoop, enc: ReferenceEnclosure, thetas: Sequence[Sequen
         pair = np.abs(np.einsum("vi,kiw->kvw", dl, sv)) * (1 + TAU) \
             + np.einsum("vi,kiw->kvw", dl_abs, er + TAU * np.abs(sv))
         om = max(om, float(np.max(pair)) if pair.size else 0.0)
-    omega1 = _up(om)
+    omega1 = _up(om) + v_floor  # the floor enters like ω: through b
     # ℓ1 norms of the rows' responses to b; Δh(θ_v) = Σ_i δ_{v,i} Δh_i per vertex
     vrows = [[sum((d[i] * dh[i][c] for i in range(dim)), Fraction(0)) for c in range(nx)]
              for d in delta]
