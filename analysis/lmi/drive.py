@@ -365,8 +365,9 @@ def drive_bound(loop: LureLoop, enc: ReferenceEnclosure, thetas: Sequence[Sequen
     if ellipsoid and not gamma < GAMMA_ELLIPSOID:
         # x_2^+ = A(θ) x_2 + b ω_1: the vertex LMIs' invariant ellipsoid with V̄ = Ω_1
         rem = _remainder_ellipsoid(loop, thetas, box, omega1, deadline)
-        if rem is not None:
-            bounds.append((first + rem[0], first_s + rem[1], "ellipsoid"))
+        if rem is not None:  # s = D1 e and e_2 = 0 before the run: |s_2| <= ||D1||_1 |e_2|
+            d1 = sum((abs(d) for d in loop.D1), Fraction(0))
+            bounds.append((first + rem[0], first_s + min(rem[1], d1 * rem[0]), "ellipsoid"))
     if not bounds:
         return DriveResult(rechecked=False, reason=f"small gain fails (γ = {float(gamma):.3g} >= 1)"
                            + (" and so does the remainder's ellipsoid" if ellipsoid else ""),
