@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from slidecert.analysis.lmi.box import state_scale
 from slidecert.analysis.lmi.certificate import _enclose, _split, _theta_of, certify_lmi
 from slidecert.analysis.lmi.drive import channel_of, drive_bound, lyapunov_certificate
 from slidecert.analysis.lmi.lure import lure_loop
-from slidecert.analysis.lmi.box import state_scale
 from slidecert.analysis.lmi.reference_bound import reference_enclosure
 from slidecert.analysis.model.reference import reference_signal
 from slidecert.analysis.model.zoh import zoh
@@ -71,7 +71,8 @@ def test_single_plant_bound_is_sound_and_tight(type0: Spec, law: Law) -> None:
     r = drive_bound(loop, _enc(type0), [theta], [(t, t) for t in theta])
     assert r.rechecked, r.reason
     assert r.gamma == 0
-    assert r.tracking_error is not None and r.s_bound is not None
+    assert r.tracking_error is not None
+    assert r.s_bound is not None
     e_sim, s_sim = _runs(type0, law, np.array([[0.9]]), np.array([[0.0001, 0.035, 1.0]]))
     assert e_sim <= float(r.tracking_error) <= 1.005 * e_sim
     assert s_sim <= float(r.s_bound) <= 1.005 * s_sim
@@ -95,7 +96,8 @@ def test_family_sub_box_is_sound(dc: Spec, law: Law, splits: int, how: str) -> N
     r = drive_bound(loop, _enc(dc), cover.vertices(integrator=True), box)
     assert r.rechecked, r.reason
     assert r.remainder == how
-    assert r.tracking_error is not None and r.s_bound is not None
+    assert r.tracking_error is not None
+    assert r.s_bound is not None
     rng = np.random.default_rng(3)
     lo = np.array([float(a) for a, _ in bnum + bden])
     hi = np.array([float(b) for _, b in bnum + bden])
@@ -116,7 +118,8 @@ def test_mutated_reference_bound_is_exceeded(type0: Spec) -> None:
     theta = _theta_of(tf.A, tf.B, tf.d, 2)
     loop = lure_loop(type0.plant, type0.design, Law.PTC, 2, 2)
     r = drive_bound(loop, _enc(type0, 0.5), [theta], [(t, t) for t in theta])
-    assert r.rechecked and r.tracking_error is not None
+    assert r.rechecked
+    assert r.tracking_error is not None
     e_sim, _ = _runs(type0, Law.PTC, np.array([[0.9]]), np.array([[0.0001, 0.035, 1.0]]))
     assert e_sim > float(r.tracking_error)
 
@@ -164,7 +167,7 @@ def test_channel_structure_is_checked(dc: Spec) -> None:
             A, Bv, Bp, Cs, D = loop.matrices(th)
             return A, [x + th[0] for x in Bv], Bp, Cs, D  # B_v moves with θ
 
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="B_v depends on θ"):
         channel_of(Broken(), theta)  # type: ignore[arg-type]
 
 
@@ -177,7 +180,8 @@ def test_small_gain_failure_is_not_a_certificate(type0: Spec) -> None:
     loop = lure_loop(type0.plant, type0.design, Law.PTC, 2, 2)
     r = drive_bound(loop, _enc(type0), cover.vertices(integrator=False), box, ellipsoid=False)
     assert not r.rechecked
-    assert r.gamma is not None and r.gamma >= 1
+    assert r.gamma is not None
+    assert r.gamma >= 1
     assert r.tracking_error is None
 
 
@@ -190,7 +194,8 @@ def test_certify_lmi_drive_on_the_dc_motor_family(dc: Spec) -> None:
     (res,) = cert.sets
     assert res.verdict is Verdict.CERTIFIED, res.notes
     assert res.certified_by.get(SetMethod.DRIVE, 0) >= 1
-    assert res.tracking_error is not None and res.s_ultimate is not None
+    assert res.tracking_error is not None
+    assert res.s_ultimate is not None
     fam = dc.families[0]
     rng = np.random.default_rng(0)
     lo = np.array([float(a) for a, _ in list(fam.num) + list(fam.den)])
@@ -219,5 +224,6 @@ def test_rejected_lyapunov_check_falls_back_to_the_lmis(monkeypatch: pytest.Monk
     (res,) = certify_lmi(loads(text), controller="ptc").sets
     assert res.verdict is Verdict.CERTIFIED
     assert res.certified_by == {SetMethod.ELLIPSOID: 1}
-    assert good.tracking_error is not None and res.tracking_error is not None
+    assert good.tracking_error is not None
+    assert res.tracking_error is not None
     assert good.tracking_error <= res.tracking_error

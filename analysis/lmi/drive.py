@@ -213,7 +213,8 @@ def _responses(Af: np.ndarray, bf: np.ndarray, X_mid: np.ndarray, X_rad: np.ndar
 
 def _l1(Af: np.ndarray, bf: np.ndarray, rows: np.ndarray, sqrt_alpha: float,
         ) -> tuple[np.ndarray, float, np.ndarray]:
-    """Float Σ_{t<M} |r ĥ(t)| (plus its rounding) per row, the max local error |ρ|_∞ of ĥ(t) = Â^t b̂, and ĥ(M)."""
+    """Float Σ_{t<M} |r ĥ(t)| (plus its rounding) per row, the max local error |ρ|_∞ of
+    ĥ(t) = Â^t b̂, and ĥ(M)."""
     M = MAX_TERMS if sqrt_alpha >= 1 else min(MAX_TERMS, max(1, math.ceil(
         math.log(TAIL) / math.log(sqrt_alpha))))
     h = bf.copy()
@@ -348,8 +349,8 @@ def drive_bound(loop: LureLoop, enc: ReferenceEnclosure, thetas: Sequence[Sequen
     hMq = [Fraction(float(x)) for x in hM]
     hM_P = sqrt_upper(sum((hMq[i] * P[i][j] * hMq[j] for i in range(nx) for j in range(nx)),
                           Fraction(0)))
-    norms = [_up(float(acc[k])) + Fraction(pr[k]) * SLACK * (M * Fraction(E_h) + (hM_P + Fraction(E_h)) * decay)
-             for k in range(len(rows))]
+    err_h = M * Fraction(E_h) + (hM_P + Fraction(E_h)) * decay  # ĥ's error, and the tail
+    norms = [_up(float(acc[k])) + Fraction(pr[k]) * SLACK * err_h for k in range(len(rows))]
     # sup over the polytope of |Δh(θ)^T x_2(k)| <= max_v N_{Δh(θ_v)} Ω(k-1) (convex in θ)
     gamma = max(norms[2 + dim:], default=Fraction(0))
     first = _up(float(np.max(F[:, 0])))
