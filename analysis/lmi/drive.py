@@ -21,12 +21,13 @@ v(k; θ) = r_0(k) + Σ_i (θ_i - θ°_i) X_i(k) (θ° the nominal plant, X_i the
 *Split.*  x = x_1 + x_2 from rest, with x_1^+ = A_c x_1 - b v(k; θ) (the centre loop
 driven by the member's own v: affine in θ, x_1 = -(z_0 + Σ_i (θ_i - θ°_i) z_i), z_i the
 centre loop's response to X_i, computed once) and x_2^+ = A_c x_2 + b ω,
-ω = Δh(θ)^T (x_1 + x_2).  With r_i >= |θ_i - θ_{c,i}| over the box, F_i(k) >= sup over the
-polytope of |Δh_i^T x_1(k; θ)| (affine: the max over its vertices), Ω_1 = sup_k Σ_i r_i F_i(k),
-N_r = Σ_{t>=0} |r A_c^t b| (the ℓ1 norm of a row r of the centre loop's response to b) and
-γ = Σ_i r_i N_{Δh_i}: by induction on k, Ω(k) = max_{m<=k} |ω(m)| <= Ω_1 + γ Ω(k-1), so
-if γ < 1, |ω| <= Ω_1 / (1 - γ) at every step, and for every row r (r = e_0: ỹ(k-1);
-r = D1: s(k-1))
+ω = Δh(θ)^T (x_1 + x_2).  With Ω_1 >= sup_k sup_θ |Δh(θ)^T x_1(k; θ)| (θ = Σ_v λ_v θ_v
+over the polytope's vertices: the max over pairs (v, w) of |Δh(θ_v)^T x_1(k; θ_w)|; above
+:data:`PAIR_LIMIT` vertices, Σ_i r_i max_w |Δh_i x_1(k; θ_w)| with r_i >= |θ_i - θ_{c,i}|
+over the box), N_r = Σ_{t>=0} |r A_c^t b| (the ℓ1 norm of a row r of the centre loop's
+response to b) and γ = max_v N_{Δh(θ_v)} (|Δh(θ)^T x_2| is convex in θ): by induction on
+k, Ω(k) = max_{m<=k} |ω(m)| <= Ω_1 + γ Ω(k-1), so if γ < 1, |ω| <= Ω_1 / (1 - γ) at
+every step, and for every row r (r = e_0: ỹ(k-1); r = D1: s(k-1))
 
 .. math:: |r\\, x(k)| <= \\sup_θ |r\\, x_1(k; θ)| + N_r\\, Ω_1 / (1 - γ).
 
@@ -90,6 +91,9 @@ TAU = 1e-11
 TAIL = 1e-12
 """The ℓ1 sums run until α^{M/2} <= TAIL (at most :data:`MAX_TERMS` terms)."""
 MAX_TERMS = 200_000
+PAIR_LIMIT = 64
+"""Up to this many vertices Ω_1 is the max over vertex pairs (keeps the correlation of θ);
+above it, the box's radii times the per-coordinate sups (memory N V^2)."""
 GAMMA_ELLIPSOID = Fraction(1, 2)
 """From this γ up, the remainder is also bounded by the vertex LMIs' ellipsoid (one SDP) and
 the smaller bound is kept: near γ = 1 the small gain's 1/(1 - γ) is the looser."""
@@ -330,7 +334,11 @@ def drive_bound(loop: LureLoop, enc: ReferenceEnclosure, thetas: Sequence[Sequen
     dl = np.array([[float(x) for x in row] for row in delta]) if dim else np.zeros((len(thetas), 0))
     dl_abs = np.abs(dl) * (1 + 1e-15)
     om = 0.0
-    for k0 in range(0, N, 256):
+    if len(thetas) > PAIR_LIMIT:  # |ω_1(k)| <= Σ_i r_i sup_θ |Δh_i x_1(k; θ)|, r_i from the box
+        r_box = [max(abs(hi - c), abs(c - lo)) for (lo, hi), c in zip(box, centre, strict=True)]
+        rb = np.array([float(r) for r in r_box]) * (1 + 1e-15)
+        om = float(np.max(F[:, 2:] @ rb)) if dim else 0.0
+    for k0 in range(0, N if len(thetas) <= PAIR_LIMIT else 0, 256):
         sv = sval[k0:k0 + 256, 2:, :]  # (k, i, w)
         er = err[k0:k0 + 256, 2:, :]
         pair = np.abs(np.einsum("vi,kiw->kvw", dl, sv)) * (1 + TAU) \
