@@ -227,3 +227,33 @@ def test_rejected_lyapunov_check_falls_back_to_the_lmis(monkeypatch: pytest.Monk
     assert good.tracking_error is not None
     assert res.tracking_error is not None
     assert good.tracking_error <= res.tracking_error
+
+
+def test_box_radius_omega_is_sound_and_no_tighter(dc: Spec, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Above PAIR_LIMIT vertices Ω_1 comes from the box's radii: on a quarter of the DC-motor
+    family under (28) that Ω_1 and bound are >= the pairwise ones, and both hold the runs."""
+    from slidecert.analysis.lmi import drive as drive_mod
+
+    fam = dc.families[0]
+    assert dc.plant.Ts is not None
+    bnum, bden = _split(*_split(list(fam.num), list(fam.den))[1])[0]
+    box, cover = _enclose(bnum, bden, dc.plant.Ts, fam.name, True)
+    assert cover is not None
+    loop = lure_loop(dc.plant, dc.design, Law.ROBUST, 2, 2)
+    verts = cover.vertices(integrator=True)
+    pair = drive_bound(loop, _enc(dc), verts, box)
+    monkeypatch.setattr(drive_mod, "PAIR_LIMIT", 1)
+    radii = drive_bound(loop, _enc(dc), verts, box)
+    assert pair.rechecked
+    assert radii.rechecked
+    assert pair.omega is not None
+    assert radii.omega is not None
+    assert radii.omega >= pair.omega
+    assert pair.tracking_error is not None
+    assert radii.tracking_error is not None
+    assert radii.tracking_error >= pair.tracking_error
+    lo = np.array([float(a) for a, _ in bnum + bden])
+    hi = np.array([float(b) for _, b in bnum + bden])
+    pts = lo + (hi - lo) * np.random.default_rng(5).random((100, len(lo)))
+    e_sim, _ = _runs(dc, Law.ROBUST, pts[:, :1], pts[:, 1:])
+    assert e_sim <= float(pair.tracking_error)
