@@ -301,7 +301,7 @@ def test_failed_multiplier_recheck_is_never_certified(spec: Spec, monkeypatch: p
     # serial: the patch below lives in this process, and certify_lmi's default executor runs
     # the boxes in worker processes (since the executor merge), which the patch never reaches
     ok = certify_lmi(fam, controller="ptc", include_plants=False, refine=0, max_boxes=1,
-                     executor="serial")
+                     executor="serial", drive=False)  # the LMIs alone: their re-check is patched
     assert ok.verdict is Verdict.CERTIFIED
     calls: list[int] = []
 
@@ -311,7 +311,7 @@ def test_failed_multiplier_recheck_is_never_certified(spec: Spec, monkeypatch: p
 
     monkeypatch.setattr(multiplier, "exact_check", reject)
     cert = certify_lmi(fam, controller="ptc", include_plants=False, refine=0, max_boxes=1,
-                       executor="serial")
+                       executor="serial", drive=False)
     assert calls
     assert cert.verdict is Verdict.INCONCLUSIVE
     assert cert.exact_rechecked == 0
