@@ -93,8 +93,9 @@ give |e| <= 0.902, 0.606, 0.599 um under (24) in 4.5, 8.8, 22.2 s, and 7.86, 3.3
 3.335 um under (28) in 3.1, 7.4, 30.3 s: past two splits the bound moves by ~1 % for
 three times the time.  ``certify_lmi(refine=N)`` asks for more."""
 DRIVE_REFINE = 8
-"""Further refinement splits allowed (``drive=True``) while the loosest certified box is a
-known-drive one (:mod:`.drive`: each costs no SDP, ~0.5 s)."""
+"""Further refinement splits allowed (``drive=True``, ``refine > 0``: ``refine=0`` asks for
+none, e.g. the margin's bisection) while the loosest certified box is a known-drive one
+(:mod:`.drive`: each costs no SDP, ~0.5 s)."""
 DRIVE_FLOOR = Fraction(1, 10**9)
 """Unknown input |v_f| <= this times max |y_m| added to the known drive (:mod:`.drive`): the
 nominal plant's exact error is ~0, a float run's is ~1e-15 of max |y_m|."""
@@ -755,7 +756,8 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
         # the parent's certificate stays valid if a child fails
         refined = 0
         while not undecided and created + 2 <= max_boxes and (refined < refine or (
-                ctx.drive and refined < refine + DRIVE_REFINE and _loosest_is_drive(leaves))):
+                ctx.drive and 0 < refine and refined < refine + DRIVE_REFINE
+                and _loosest_is_drive(leaves))):
             if budget.expired(deadline):
                 stopped = True
                 notes.append("the time limit stopped the refinement (every box was already "
