@@ -807,6 +807,10 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
         method = leaf[1].method
         assert method is not None  # a leaf is a certified box
         by[method] = by.get(method, 0) + 1
+    if by.get(SetMethod.DRIVE):
+        notes.append(f"{by[SetMethod.DRIVE]} of {len(leaves)} certified boxes by the known drive "
+                     "(the centre loop's response to the members' own v, a second-order "
+                     "remainder; Lyapunov matrix checked exactly)")
     if by.get(SetMethod.REACHING):
         notes.append(f"{by[SetMethod.REACHING]} of {len(leaves)} certified boxes by the reaching "
                      "certificate (runs may leave the boundary layer; looser bounds)")
