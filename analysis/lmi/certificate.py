@@ -1038,7 +1038,8 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
                      "the measured output: V̄ bounds v - C_t w - A_t n, and the bounds are on "
                      "the true y - y_m and s (the measured ones plus N, ||D1||_1 N)")
     notes.append("u_bound bounds the controller's output u = u° + ũ (sup |u°| proved, |ũ| "
-                 "from the certified ellipsoid); the plant input u + w is within W of it")
+                 "from the box's certificate: ellipsoid or known drive); the plant input "
+                 "u + w is within W of it")
     if law is Law.ROBUST:
         notes.append("(28) outside the boundary layer has an eigenvalue 1 (s(k+d) = s(k) - K "
                      "sgn s, (43)): the global sector fails; the region |s - G x| <= Phi is used, "
