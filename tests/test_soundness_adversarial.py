@@ -737,3 +737,71 @@ def test_ideal_input_is_the_nominal_run_when_d_is_1_and_not_when_d_is_2() -> Non
             assert np.max(gap) <= 1e-9 * scale
         else:
             assert np.max(gap[-T // 2:]) <= 1e-9 * scale < np.max(gap[:5])
+
+
+# --- random plants: orders 1-2, delays 1-3, random D1, W and N --------------------------
+
+def _random_spec(rng: np.random.Generator) -> tuple[str, float, float]:
+    """A random discrete nominal (poles in (0.3, 0.99), one at 1 in 40 % of draws), B with
+    b0 scaled in (0.05, 2), d in 1..3, a stable D1, a second plant within 1 % / 5 % of it,
+    and W, N from {0, 0.01, 0.5} x {0, 0.05, 0.5} (not both 0); the 750-step reference."""
+    def fmt(v: np.ndarray) -> str:
+        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+    n, d, m = int(rng.integers(1, 3)), int(rng.integers(1, 4)), int(rng.integers(0, 2))
+    poles = rng.uniform(0.3, 0.99, n)
+    if rng.random() < 0.4:
+        poles[0] = 1.0
+    A = np.poly(poles)
+    B = np.concatenate(([1.0], rng.uniform(-0.6, 0.6, m))) * rng.uniform(0.05, 2.0)
+    D1 = np.poly(rng.uniform(0.0, 0.5, int(rng.integers(1, n + d))))
+    A2 = A.copy()
+    A2[1:] *= 1 + rng.uniform(-0.01, 0.01, n)
+    B2 = B * (1 + rng.uniform(-0.05, 0.05, len(B)))
+    W, N = float(rng.choice([0.0, 0.01, 0.5])), float(rng.choice([0.0, 0.05, 0.5]))
+    N = N if W or N else 0.1
+    head, tail = SHORT.split("[plant]")
+    text = (head + f"[plant]\nA = {fmt(A)}\nB = {fmt(B)}\nd = {d}\n\n[design]\nD1 = {fmt(D1)}\n"
+            "Phi = 5.0\nK = 0.5\nlambda = 0.9\n[uncertainty]" + tail.split("[uncertainty]")[1]
+            + f'[[plants]]\nname = "nominal"\n[[plants]]\nname = "other"\nA = {fmt(A2)}\n'
+            f"B = {fmt(B2)}\nd = {d}\n")
+    return text, W, N
+
+
+@pytest.mark.slow  # up to 8 small certificates per law (~0.5 s each), the adversary for (28)
+@pytest.mark.parametrize("law", list(Law))
+def test_random_plants_never_beat_their_bounds(law: Law) -> None:
+    """Random plants, delays, D1, W and N: every certified bound >= the exact worst case
+    (24) (|e|, |s|, |u| and the ũ part) or the adversary's best (28).  The exact (24)
+    check is sharp here: for first-order plants the ellipsoid bound came within 2e-4 of
+    the exact worst case (150 draws, notes/review.md), and the certificate of the same
+    spec without its [disturbance] is beaten on some draw."""
+    rng = np.random.default_rng(2026 + (law is Law.ROBUST))
+    done = 0
+    caught = 0  # sets whose certificate without the [disturbance] the exact worst case beats
+    for _ in range(8):
+        text, W, N = _random_spec(rng)
+        spec = _with(text, W, N)
+        cert = _cert(spec, law.value)
+        weak = _cert(loads(text), law.value) if law is Law.PTC else cert
+        ctrl = controller_coefficients(spec.plant, spec.design)
+        y_m = _y_m(spec, ctrl)
+        u0 = float(np.max(np.abs(_ideal_u(ctrl, y_m))))
+        for res in cert.sets:
+            if res.verdict is not Verdict.CERTIFIED:
+                continue
+            tp = next(p for p in spec.plants if p.name == res.name)
+            a, c = _arx(tp.plant)
+            b = (float(res.tracking_error), float(res.s_ultimate), float(res.u_bound))  # type: ignore[arg-type]
+            if law is Law.PTC:
+                wc = {k: float(np.max(v)) for k, v in _linear_worst(ctrl, a, c, y_m, W, N).items()}
+                for bound, key in ((b[0], "e"), (b[1], "s"), (b[2], "u"), (b[2] - u0, "du")):
+                    assert not _exceeds(bound, wc[key]), (text, W, N, res.name, key, bound, wc)
+                w_res = _set(weak, res.name)
+                caught += w_res.verdict is Verdict.CERTIFIED and _exceeds(w_res.tracking_error,  # type: ignore[arg-type]
+                                                                          wc["e"])
+            else:
+                assert _adversary(ctrl, a, c, y_m, W, N, b, rounds=2, batch=24) <= 1.0 + 1e-9
+            done += 1
+    assert done >= 4
+    assert law is Law.ROBUST or caught >= 1  # the check sees a bound missing W and N
