@@ -805,3 +805,55 @@ def test_random_plants_never_beat_their_bounds(law: Law) -> None:
             done += 1
     assert done >= 4
     assert law is Law.ROBUST or caught >= 1  # the check sees a bound missing W and N
+
+
+@pytest.mark.slow  # 8 small family certificates (max_boxes 6) and their members' worst cases
+def test_random_discrete_families_never_beat_their_bounds() -> None:
+    """Random discrete families around the random plants above (A free by 0, 0.2 or 1 %,
+    B by 0.5 or 2 %): the certified bounds >= the exact (24) worst case at every corner,
+    32 uniform members and a member climbed from the worst (margins down to 1.00001 on
+    |u| in 45 draws, notes/review.md); the family's certificate without the
+    [disturbance] is beaten on some draw."""
+    from slidecert.analysis.plant_sets.theta_box import theta_box
+
+    rng = np.random.default_rng(11)
+
+    def iv(x: float, share: float) -> str:
+        lo, hi = sorted((x * (1 - share), x * (1 + share)))
+        return f"[{lo!r}, {hi!r}]" if share and x else repr(x)
+
+    done = caught = 0
+    for _ in range(8):
+        text, W, N = _random_spec(rng)
+        nominal = loads(text).plant
+        A = [float(x) for x in nominal.A]
+        B = [float(x) for x in nominal.B]
+        sa, sb = float(rng.choice([0.0, 0.002, 0.01])), float(rng.choice([0.005, 0.02]))
+        fam = (f'[[families]]\nname = "f"\nsamples = 10\nA = [1.0, '
+               f'{", ".join(iv(x, sa) for x in A[1:])}]\nB = [{", ".join(iv(x, sb) for x in B)}]\n'
+               f"d = {nominal.d}\n")
+        spec = _with(text + fam, W, N)
+        res = _cert(spec, "ptc", include_plants=False, include_families=True, max_boxes=6,
+                    refine=0).sets[0]
+        if res.verdict is not Verdict.CERTIFIED:
+            continue
+        bound = (float(res.tracking_error), float(res.s_ultimate), float(res.u_bound))  # type: ignore[arg-type]
+        tb = theta_box(spec.families[0])  # type: ignore[arg-type]
+        box = [(float(lo), float(hi)) for lo, hi in tb.box]
+        lo = np.array([b[0] for b in box])
+        hi = np.array([b[1] for b in box])
+        corners = np.array(list(itertools.product(*[sorted({a, b}) for a, b in box])))
+        members = np.vstack([corners, lo + (hi - lo) * rng.random((32, len(box)))])
+        ctrl = controller_coefficients(spec.plant, spec.design)
+        y_m = _y_m(spec, ctrl)
+        wc = _worst_over(ctrl, members, tb.na, y_m, W, N)
+        r = np.maximum.reduce([wc["e"] / bound[0], wc["s"] / bound[1], wc["u"] / bound[2]])
+        assert np.max(r) <= 1.0 + 1e-9, (text + fam, W, N, np.max(r))
+        assert _climb(ctrl, box, tb.na, y_m, W, N, bound, members[int(np.argmax(r))]) <= 1.0 + 1e-9
+        done += 1
+        weak = _cert(loads(text + fam), "ptc", include_plants=False, include_families=True,
+                     max_boxes=6, refine=0).sets[0]
+        caught += weak.verdict is Verdict.CERTIFIED and _exceeds(weak.tracking_error,  # type: ignore[arg-type]
+                                                                 float(np.max(wc["e"])))
+    assert done >= 4
+    assert caught >= 1  # the family's certificate without the [disturbance] is beaten
