@@ -147,7 +147,7 @@ def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
     ctrl = coefficients or controller_coefficients(spec.plant, des)
     T = spec.reference.steps if steps is None else int(steps)
     y_m = reference_signal(spec.reference, T + ctrl.d)
-    steady_start = max(0, T - spec.simulation.steady_revs * spec.reference.points_per_rev)
+    steady_start = max(0, T - spec.steady_steps)
     arx = true_plant_arx(plant)
     a, c = pad_plants([arx])
     batch = run_batch(ctrl, a, c, ctrl_kind, y_m, sigma=float(spec.uncertainty.sigma),

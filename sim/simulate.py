@@ -4,7 +4,8 @@
 document is its JSON).  Statistics, in the reference unit:
 
 - ``rms_error``, ``peak_error``: RMS and max |e(k)| = |y(k) - y_m(k)| over the steady
-  window (the last ``simulation.steady_revs`` revolutions);
+  window (the last :attr:`Spec.steady_steps` steps: ``simulation.steady_steps``, else
+  ``steady_revs`` revolutions of an ellipse, else the last quarter of the run);
 - ``peak_u``: max |u(k)| over the whole run;
 - ``max_abs_s_steady``: max |s(k)| over the steady window, and whether it stays below Φ
   (``inside_boundary_layer``; the claim (58));
@@ -315,8 +316,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
             names = ", ".join(repr(tp.name) for tp in spec.plants)
             raise SpecError("plant", f"no true plant named {plant!r}; the spec has {names}")
     T = spec.reference.steps
-    check_memory("reference.revolutions", len(plants) * len(ctrls) * T * TRACE_BYTES_PER_STEP,
-                 f"{len(plants) * len(ctrls)} run(s) of {T} steps (points_per_rev x revolutions) "
+    check_memory(spec.reference.steps_field, len(plants) * len(ctrls) * T * TRACE_BYTES_PER_STEP,
+                 f"{len(plants) * len(ctrls)} run(s) of {T} steps ({_length_keys(spec)}) "
                  "with their traces", "shorten the reference or run fewer with plant / "
                  "controller (--plant, --controller)")
     if monte_carlo and spec.families:
@@ -338,7 +339,7 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
         verdict = str(getattr(certificate.verdict, "value", certificate.verdict))
         checks = tuple(ch for r in runs if r.trace is not None
                        for ch in check_bounds(r.trace, certificate, spec.plant))
-    steady = min(T, spec.simulation.steady_revs * spec.reference.points_per_rev)
+    steady = spec.steady_steps
     mc = None
     if monte_carlo:
         if spec.plant.Ts is None:
@@ -371,6 +372,12 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                             diverged_unexpectedly=tuple(unexpected))
 
 
+def _length_keys(spec: Spec) -> str:
+    """The keys that set the run's length, for a memory refusal."""
+    return ("points_per_rev x revolutions" if spec.reference.kind == "ellipse"
+            else "reference.steps")
+
+
 def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> McContext:
     """What every Monte-Carlo batch shares: the controller, the reference, the families."""
     assert spec.plant.Ts is not None
@@ -381,8 +388,7 @@ def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> 
     return McContext(coefficients=coeffs, laws=laws, y_m=y_m,
                      sigma=float(spec.uncertainty.sigma),
                      y_bound=float(spec.simulation.divergence_bound),
-                     steady_start=max(0, T - spec.simulation.steady_revs
-                                      * spec.reference.points_per_rev),
+                     steady_start=max(0, T - spec.steady_steps),
                      eta=eta, Ts=float(spec.plant.Ts), families=tuple(spec.families))
 
 
@@ -391,7 +397,7 @@ def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
     """The statistics of every member under one law (row ``law_index`` of the runs)."""
     total = members.family.shape[0]
     T = spec.reference.steps
-    steady_start = max(0, T - spec.simulation.steady_revs * spec.reference.points_per_rev)
+    steady_start = max(0, T - spec.steady_steps)
     stats = members.stats[law_index]
     div_at = members.diverged_at[law_index]
     diverged = div_at >= 0

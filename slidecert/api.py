@@ -199,10 +199,12 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
     if runs is not None:  # the caller's runs: computed as given, not cached
         return _search(spec, nu_2_form=nu_2_form, forms=forms, methods=methods, runs=runs,
                        time_limit=time_limit, **_progress_keyword(progress))
-    check_memory("reference.revolutions",
+    check_memory(spec.reference.steps_field,
                  len(spec.plants) * spec.reference.steps * SEARCH_BYTES_PER_STEP,
                  f"the coverage runs of {len(spec.plants)} true plants of "
-                 f"{spec.reference.steps} steps (points_per_rev x revolutions)",
+                 f"{spec.reference.steps} steps ("
+                 + ("points_per_rev x revolutions" if spec.reference.kind == "ellipse"
+                    else "reference.steps") + ")",
                  "shorten the reference")
 
     def simulated() -> list[Run]:  # only when the search is not in the cache

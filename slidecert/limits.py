@@ -19,6 +19,9 @@ limit                       value                           why
 ``ZOH_TIME``                20 s per continuous model       the ZOH's precision schedule
 ``MIN_POLE_TS``             |p| Ts >= 10^-13, fastest pole  poles told apart from z = 1
 ``REFERENCE_STEPS``         10^7 steps                      one run's length
+``REFERENCE_FILE_BYTES``    100 MB                          a ``samples`` file (10^7 float64 in .npy)
+``REFERENCE_PEAK``          max |y_m| <= 10^15 (its unit)   y_m and u° stay double-precision
+``REFERENCE_SINES``         100 sines                       a ``multisine``'s components
 ``MEMORY_BYTES``            1 GiB                           estimated before a simulation
 ``TRACE_BYTES_PER_STEP``    160 bytes per step and run      the recorded signals of a run
 ``SEARCH_BYTES_PER_STEP``   400 bytes per step and plant    the search's coverage runs
@@ -42,7 +45,8 @@ from slidecert.errors import SlidecertError, SpecError
 
 __all__ = ["B_FLOOR", "EXACT_IMPULSE_BITS", "MAX_CONTINUOUS_ORDER", "MAX_DELAY", "MAX_ORDER",
            "MEMORY_BYTES", "MIN_POLE_TS", "MONTE_CARLO_TIME_LIMIT", "NESTING_DEPTH",
-           "NUMBER_DIGITS", "NUMBER_EXPONENT", "REFERENCE_STEPS", "SEARCH_BYTES_PER_STEP",
+           "NUMBER_DIGITS", "NUMBER_EXPONENT", "REFERENCE_FILE_BYTES", "REFERENCE_PEAK",
+           "REFERENCE_SINES", "REFERENCE_STEPS", "SEARCH_BYTES_PER_STEP",
            "SEARCH_TIME_LIMIT", "SPEC_FILE_BYTES", "TRACE_BYTES_PER_STEP",
            "ZOH_TIME", "Deadline", "TimeLimitReached", "check_memory", "check_nesting",
            "check_time_limit", "fmt_bytes", "parse_time_limit"]
@@ -73,7 +77,14 @@ e^(p Ts) lies within 1e-13 of z = 1, which double precision (the simulation, the
 choice of sigma_p) resolves to three digits at most; far below (Ts = 1e-200) even the
 ZOH's 60 digits cannot tell the plant from a chain of integrators."""
 REFERENCE_STEPS = 10**7
-"""Longest reference (points_per_rev x revolutions)."""
+"""Longest reference (points_per_rev x revolutions, or ``steps``)."""
+REFERENCE_FILE_BYTES = 100_000_000
+"""Largest ``reference.file`` read (bytes): a .npy of 10^7 float64 is 80 MB."""
+REFERENCE_PEAK = 10**15
+"""Largest max |y_m(k)| of a reference, in its unit (the ellipse's semi-axes range allows
+~10^12 um): y_m, u° and the LMI data stay well inside double precision."""
+REFERENCE_SINES = 100
+"""Most components of a ``multisine`` reference."""
 MEMORY_BYTES = 2**30
 """Memory a simulation or search may plan to hold (estimated before allocating)."""
 TRACE_BYTES_PER_STEP = 160

@@ -39,7 +39,7 @@ from slidecert.analysis.model.plant import (
     plant_from_continuous,
     plant_from_discrete,
 )
-from slidecert.analysis.model.reference import UNITS, Reference
+from slidecert.analysis.model.reference import KINDS, UNITS, AnyReference, Reference
 from slidecert.analysis.model.spec import Family, SimulationSettings, Spec, TruePlant
 from slidecert.errors import SpecError
 from slidecert.limits import (
@@ -53,8 +53,19 @@ from slidecert.limits import (
     SPEC_FILE_BYTES,
     check_nesting,
 )
+from slidecert.spec_reference import (
+    REFERENCE_REQUIRED,
+    REFERENCE_SCHEMA,
+    ReferenceBeforeDelay,
+    UnboundedIdealInput,
+    UnfollowableReference,
+    ZeroReference,
+    read_reference_kind,
+    warn_reference,
+)
 
-__all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference", "load", "loads",
+__all__ = ["Family", "ReferenceBeforeDelay", "SimulationSettings", "Spec", "TruePlant",
+           "UnboundedIdealInput", "UnfollowableReference", "ZeroReference", "load", "loads",
            "number_from_text", "parse", "read_plant"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
@@ -72,17 +83,16 @@ _SCHEMA: dict[str, set[str]] = {
     "continuous": {"num", "den"},
     "design": {"D1", "D1_roots", "Phi", "K", "lambda", "eta0"},
     "uncertainty": {"sigma", "norm", "mu", "rho1", "rho2", "sigma_p"},
-    "reference": {"kind", "semi_axes", "points_per_rev", "revolutions", "ramp_revs", "unit"},
+    "reference.ellipse": {"kind", "semi_axes", "points_per_rev", "revolutions", "ramp_revs",
+                          "unit"},
+    **REFERENCE_SCHEMA,
     "plants": {"name", "continuous", "A", "B", "d", "expect_diverge"},
     "families": {"name", "samples", "continuous", "expect_diverge"},
-    "simulation": {"divergence_bound", "steady_revs"},
+    "simulation": {"divergence_bound", "steady_revs", "steady_steps"},
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
-             "design": ["Phi", "K"], "uncertainty": ["sigma"]}
+             "design": ["Phi", "K"], "uncertainty": ["sigma"], **REFERENCE_REQUIRED}
 
-
-class ZeroReference(UserWarning):
-    """The spec's reference is zero at every step (an ellipse with equal semi-axes)."""
 
 
 # --- low-level field readers -------------------------------------------------------
@@ -320,11 +330,35 @@ def _read_uncertainty(t: Mapping[str, Any]) -> Uncertainty:
     return unc
 
 
-def _read_reference(t: Mapping[str, Any]) -> Reference:
-    _check_keys(t, "reference", "reference")
+def _read_reference(t: Mapping[str, Any], plant: Plant, base_dir: Path | None) -> AnyReference:
+    """``[reference]`` of any kind (:mod:`slidecert.analysis.model.reference_kinds`), then the
+    warnings on what the plant can follow (:func:`_warn_reference`)."""
     kind = _string(t.get("kind", "ellipse"), "reference.kind")
-    if kind != "ellipse":
-        raise SpecError("reference.kind", f"kind={kind!r}: only 'ellipse' (Section 4) is supported")
+    if kind not in KINDS:
+        close = difflib.get_close_matches(kind, list(KINDS), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise SpecError("reference.kind", f"kind={kind!r} unknown{hint}; one of {', '.join(KINDS)}")
+    _check_keys(t, f"reference.{kind}", "reference")
+    if kind == "ellipse":
+        ref: AnyReference = _read_ellipse(t)
+    else:
+        ref = read_reference_kind(kind, t, plant.Ts, base_dir, _read_unit(t))
+    warn_reference(ref, plant)
+    return ref
+
+
+def _read_unit(t: Mapping[str, Any]) -> str:
+    unit = _string(t.get("unit", "um"), "reference.unit")
+    if unit not in UNITS:
+        micro = unit.replace("\u00b5", "u").replace("\u03bc", "u")  # micro sign, Greek mu
+        close = ([micro] if micro in UNITS else
+                 difflib.get_close_matches(unit, list(UNITS), n=1))
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise SpecError("reference.unit", f"unit={unit!r} unknown{hint}; one of {', '.join(UNITS)}")
+    return unit
+
+
+def _read_ellipse(t: Mapping[str, Any]) -> Reference:
     axes = _numbers(t.get("semi_axes", []), "reference.semi_axes")
     if len(axes) != 2 or min(axes) <= 0:
         raise SpecError("reference.semi_axes", "expected two positive semi-axes [a, b] in mm")
@@ -338,14 +372,8 @@ def _read_reference(t: Mapping[str, Any]) -> Reference:
         warnings.warn(f"reference.semi_axes: equal semi-axes [{fmt_g(axes[0])}, "
                       f"{fmt_g(axes[1])}] mm make a circle, and y_m = r(theta) - r_bar (Section 4) "
                       "is then zero at every step: a zero reference, nothing is tracked",
-                      ZeroReference, stacklevel=2)
-    unit = _string(t.get("unit", "um"), "reference.unit")
-    if unit not in UNITS:
-        micro = unit.replace("\u00b5", "u").replace("\u03bc", "u")  # micro sign, Greek mu
-        close = ([micro] if micro in UNITS else
-                 difflib.get_close_matches(unit, list(UNITS), n=1))
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise SpecError("reference.unit", f"unit={unit!r} unknown{hint}; one of {', '.join(UNITS)}")
+                      ZeroReference, stacklevel=4)
+    unit = _read_unit(t)
     N = _int(t.get("points_per_rev", 250), "reference.points_per_rev", lo=4, hi=10**6)
     revs = _int(t.get("revolutions", 10), "reference.revolutions", lo=1, hi=10**4)
     ramp = _int(t.get("ramp_revs", 1), "reference.ramp_revs", lo=0, hi=10**4)
@@ -354,7 +382,7 @@ def _read_reference(t: Mapping[str, Any]) -> Reference:
     if N * revs > REFERENCE_STEPS:
         raise SpecError("reference.revolutions", f"{N * revs} steps: at most {REFERENCE_STEPS:.0e} "
                         "are allowed (slidecert.limits.REFERENCE_STEPS)")
-    return Reference(kind=kind, semi_axes=(axes[0], axes[1]), points_per_rev=N,
+    return Reference(kind="ellipse", semi_axes=(axes[0], axes[1]), points_per_rev=N,
                      revolutions=revs, ramp_revs=ramp, unit=unit)
 
 
@@ -446,35 +474,57 @@ def _read_simulation(t: Mapping[str, Any]) -> SimulationSettings:
     if bound <= 0:
         raise SpecError("simulation.divergence_bound", "must be > 0")
     revs = _int(t.get("steady_revs", 2), "simulation.steady_revs", lo=1, hi=10**4)
-    return SimulationSettings(divergence_bound=bound, steady_revs=revs)
+    if "steady_revs" in t and "steady_steps" in t:
+        raise SpecError("simulation.steady_steps", "give one of 'steady_revs' and 'steady_steps'")
+    window = (_int(t["steady_steps"], "simulation.steady_steps", lo=1, hi=REFERENCE_STEPS)
+              if "steady_steps" in t else None)
+    return SimulationSettings(divergence_bound=bound, steady_revs=revs, steady_steps=window)
 
 
-def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
-    """Validate a spec already read from TOML (with Decimal floats)."""
+def _check_steady_window(t: Mapping[str, Any], reference: AnyReference,
+                         simulation: SimulationSettings) -> None:
+    if isinstance(reference, Reference) and simulation.steady_steps is None:
+        if reference.steps <= simulation.steady_revs * reference.points_per_rev:
+            raise SpecError("simulation.steady_revs", "the run must be longer than the steady window")
+        return
+    if "steady_revs" in t:
+        raise SpecError("simulation.steady_revs", f"a {reference.kind} reference has no "
+                        "revolutions: give the steady window as steady_steps")
+    if simulation.steady_steps is not None and simulation.steady_steps >= reference.steps:
+        raise SpecError("simulation.steady_steps", f"steady_steps={simulation.steady_steps} must "
+                        f"be < the run's {reference.steps} steps (the steady window is its end)")
+
+
+def parse(data: Mapping[str, Any], *, sha256: str = "", base_dir: Path | None = None) -> Spec:
+    """Validate a spec already read from TOML (with Decimal floats); a relative
+    ``reference.file`` is taken from ``base_dir`` (None: the working directory)."""
     _check_keys(data, "", "")
     title = _string(data.get("title", "untitled"), "title")
     plant = read_plant(_table(data["plant"], "plant"))
     design, eta0 = _read_design(_table(data["design"], "design"), plant)
     uncertainty = _read_uncertainty(_table(data["uncertainty"], "uncertainty"))
-    reference = _read_reference(_table(data["reference"], "reference"))
+    reference = _read_reference(_table(data["reference"], "reference"), plant, base_dir)
     plants = _read_plants(data.get("plants", [{"name": "nominal"}]), plant)
     families = _read_families(data.get("families", []), plant)
-    simulation = _read_simulation(_table(data.get("simulation", {}), "simulation"))
-    if reference.steps <= simulation.steady_revs * reference.points_per_rev:
-        raise SpecError("simulation.steady_revs", "the run must be longer than the steady window")
+    sim_table = _table(data.get("simulation", {}), "simulation")
+    simulation = _read_simulation(sim_table)
+    _check_steady_window(sim_table, reference, simulation)
     return Spec(title=title, plant=plant, design=design, uncertainty=uncertainty,
                 reference=reference, plants=plants, families=families, simulation=simulation,
                 eta0=eta0, notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
                 raw=data)
 
 
-def loads(text: str) -> Spec:
+def loads(text: str, *, base_dir: str | Path | None = None) -> Spec:
     """Parse a spec from TOML text.
 
     Parameters
     ----------
     text : str
         The spec file's content (the format of the README's "The spec file").
+    base_dir : str or Path, optional
+        Where a relative ``reference.file`` lies (default: the working directory;
+        :func:`load` passes the spec file's directory).
 
     Returns
     -------
@@ -494,7 +544,8 @@ def loads(text: str) -> Spec:
                         f"(too long to read); at most {NUMBER_DIGITS} digits are accepted "
                         "(slidecert.limits.NUMBER_DIGITS)") from None
     check_nesting(data)
-    return parse(data, sha256=hashlib.sha256(text.encode()).hexdigest())
+    return parse(data, sha256=hashlib.sha256(text.encode()).hexdigest(),
+                 base_dir=None if base_dir is None else Path(base_dir))
 
 
 def _long_literal_line(text: str) -> str:
@@ -511,7 +562,8 @@ def load(path: str | Path) -> Spec:
     Parameters
     ----------
     path : str or Path
-        The TOML spec file (UTF-8).
+        The TOML spec file (UTF-8); a relative ``reference.file`` in it is taken from its
+        directory.
 
     Returns
     -------
@@ -531,4 +583,4 @@ def load(path: str | Path) -> Spec:
         text = raw.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")  # as read_text
     except UnicodeDecodeError:
         raise SpecError("", f"spec file {str(p)!r} is not UTF-8 text") from None
-    return loads(text)
+    return loads(text, base_dir=p.resolve().parent)

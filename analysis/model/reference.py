@@ -1,8 +1,9 @@
-"""Desired outputs y_m(k): the ellipse of Section 4 (noncircular turning).
+"""Desired outputs y_m(k): the ellipse of Section 4 (noncircular turning), and the kinds of
+:mod:`slidecert.analysis.model.reference_kinds` (step, ramp, sine, multisine, samples).
 
 y_m(k) = w(k) (r(θ_k) - r̄), r(θ) = ab / sqrt((b cos θ)^2 + (a sin θ)^2), θ_k = 2πk/N,
 r̄ the mean of r over one revolution, w a raised-cosine ramp from 0 to 1 over
-``ramp_revs`` revolutions, in ``unit``.
+``ramp_revs`` revolutions, in ``unit``; past the run it goes on periodically.
 """
 
 from __future__ import annotations
@@ -14,8 +15,16 @@ from fractions import Fraction
 import numpy as np
 
 from slidecert.analysis.exact.poly import poly_apply
+from slidecert.analysis.model.reference_kinds import (
+    MultisineReference,
+    RampReference,
+    SampledReference,
+    SineReference,
+    StepReference,
+)
 
-__all__ = ["UNITS", "Reference", "reference_signal", "y_star_sup"]
+__all__ = ["KINDS", "UNITS", "AnyReference", "MultisineReference", "RampReference", "Reference",
+           "SampledReference", "SineReference", "StepReference", "reference_signal", "y_star_sup"]
 
 UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
 """Metres per unit."""
@@ -32,9 +41,21 @@ class Reference:
     ramp_revs: int
     unit: str
 
+    steps_field = "reference.revolutions"  # the key that sets the run's length
+    growth = 0  # y_m bounded past the run (periodic)
+
     @property
     def steps(self) -> int:
         return self.points_per_rev * self.revolutions
+
+    def signal(self, total: int) -> np.ndarray:
+        """y_m(k), k = 0..total-1 (:func:`reference_signal`)."""
+        return _ellipse(self, total)
+
+    def describe(self) -> str:
+        a, b = self.semi_axes
+        return (f"ellipse {float(a):g} mm x {float(b):g} mm, {self.points_per_rev} points/rev, "
+                f"{self.revolutions} revolutions ({self.ramp_revs} ramp)")
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr
@@ -43,10 +64,27 @@ class Reference:
                           "ramp_revs", "unit")
 
 
-def reference_signal(ref: Reference, steps: int | None = None) -> np.ndarray:
-    """y_m(k) for k = 0..steps-1 (default: the whole run, plus nothing), in ``ref.unit``."""
+AnyReference = (Reference | StepReference | RampReference | SineReference | MultisineReference
+                | SampledReference)
+"""A spec's reference, of any kind."""
+
+KINDS: dict[str, type] = {"ellipse": Reference, "step": StepReference, "ramp": RampReference,
+                          "sine": SineReference, "multisine": MultisineReference,
+                          "samples": SampledReference}
+"""``kind`` -> its class."""
+
+
+def reference_signal(ref: AnyReference, steps: int | None = None) -> np.ndarray:
+    """y_m(k) for k = 0..steps-1 (default: the whole run, plus nothing), in ``ref.unit``.
+
+    Past the run (``steps`` > ``ref.steps``, as law (24)'s preview of y_m(k+d) asks) the
+    ellipse and the formula kinds go on by their formula, ``samples`` hold the last value.
+    """
+    return ref.signal(ref.steps if steps is None else steps)
+
+
+def _ellipse(ref: Reference, total: int) -> np.ndarray:
     N = ref.points_per_rev
-    total = ref.steps if steps is None else steps
     a, b = (float(x) * 1e-3 / UNITS[ref.unit] for x in ref.semi_axes)  # mm -> unit
     k = np.arange(total)
     theta = 2 * np.pi * k / N
@@ -61,7 +99,7 @@ def reference_signal(ref: Reference, steps: int | None = None) -> np.ndarray:
     return w * (rad - r_bar)
 
 
-def y_star_sup(D1: Sequence[Fraction], ref: Reference) -> float:
+def y_star_sup(D1: Sequence[Fraction], ref: AnyReference) -> float:
     """Y* = sup_k |y*(k)|, y*(k) = D1(z^-1) y_m(k) over the whole run (zero initial
     conditions), in ``ref.unit``: the one place the chain (36) and the search compute it."""
     return float(np.max(np.abs(poly_apply(tuple(D1), reference_signal(ref)))))  # Y*

@@ -15,7 +15,7 @@ from typing import Any
 
 from slidecert.analysis.model.design import Design, Uncertainty
 from slidecert.analysis.model.plant import Plant
-from slidecert.analysis.model.reference import Reference
+from slidecert.analysis.model.reference import AnyReference, Reference
 
 __all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "family_assumption",
            "register_builders"]
@@ -100,8 +100,13 @@ def family_assumption(family: Family) -> str | None:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SimulationSettings:
+    """``[simulation]``: the divergence threshold and the steady window of the statistics
+    (``steady_steps`` steps, else ``steady_revs`` revolutions of an ellipse, else the last
+    quarter of the run: :attr:`Spec.steady_steps`)."""
+
     divergence_bound: Fraction = Fraction(10**9)
     steady_revs: int = 2
+    steady_steps: int | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -134,7 +139,7 @@ class Spec:
     plant: Plant
     design: Design
     uncertainty: Uncertainty
-    reference: Reference
+    reference: AnyReference
     plants: tuple[TruePlant, ...]
     families: tuple[Family, ...] = ()
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
@@ -142,6 +147,20 @@ class Spec:
     notes: str = ""
     sha256: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def steady_steps(self) -> int:
+        """Length of the simulator's steady window (the last steps of the run): the spec's
+        ``simulation.steady_steps``; else ``steady_revs`` revolutions of an ellipse; else the
+        last quarter of the run (at least one step)."""
+        ref, sim = self.reference, self.simulation
+        if sim.steady_steps is not None:
+            window = sim.steady_steps
+        elif isinstance(ref, Reference):
+            window = sim.steady_revs * ref.points_per_rev
+        else:
+            window = max(1, ref.steps // 4)
+        return min(ref.steps, window)
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr
