@@ -46,6 +46,15 @@ FIGURE_CAPTIONS: tuple[tuple[str, str], ...] = (
 """Figure key -> caption (LaTeX written here, not user text), in the paper's numbering."""
 
 
+def _caption(key: str, caption: str, spec: Any) -> str:
+    """The caption of figure ``key``; Fig. 6 of a reference other than the paper's ellipse
+    is that reference's y_m(k), not the paper's figure."""
+    if key == "fig6" and spec.reference.kind != "ellipse":
+        return (f"Desired trajectory $y_m(k)$ of the spec's {spec.reference.kind} reference "
+                "(the paper's Fig. 6 shows its ellipse).")
+    return caption
+
+
 def _norm_latex(norm: object) -> Latex:
     """The norm index of A3/A4 for math mode: 1, 2 or \\infty."""
     return Latex({1: "1", 2: "2", "inf": "\\infty"}.get(norm, "?"))  # type: ignore[call-overload]
@@ -110,8 +119,10 @@ def spec_context(spec: Any) -> dict[str, Any]:
         "sigma": unc.sigma, "norm": _norm_latex(unc.norm),
         "mu": unc.mu, "rho_1": unc.rho_1, "rho_2": unc.rho_2, "sigma_p": unc.sigma_p,
         "eta0": spec.eta0,
-        "reference": {"a": ref.semi_axes[0], "b": ref.semi_axes[1], "N": ref.points_per_rev,
-                      "revs": ref.revolutions, "ramp": ref.ramp_revs, "unit": ref.unit},
+        "reference": ({"kind": "ellipse", "a": ref.semi_axes[0], "b": ref.semi_axes[1],
+                       "N": ref.points_per_rev, "revs": ref.revolutions, "ramp": ref.ramp_revs,
+                       "unit": ref.unit} if ref.kind == "ellipse" else
+                      {"kind": ref.kind, "text": ref.describe(), "unit": ref.unit}),
         "plants": plants,
         "families": [{"name": f.name, "samples": f.samples,
                       "model": Latex(f"$\\frac{{{_interval_poly(f.num)}}}"
@@ -274,7 +285,7 @@ def build_context(inputs: ReportInputs, *, math_statements: bool = True) -> dict
                                                 inputs.lmi)},
         "figures": {name: Latex(f"figures/{path.name}") for name, path in inputs.figures.items()
                     if _SAFE_NAME.fullmatch(path.name)},
-        "figure_captions": [(key, Latex(cap)) for key, cap in FIGURE_CAPTIONS],
+        "figure_captions": [(key, Latex(_caption(key, cap, spec))) for key, cap in FIGURE_CAPTIONS],
     }
     ctx["missing"]["figures"] = inputs.figures_missing or f"Figures 5-8 are {NOT_AVAILABLE}"
     ctx["missing"]["crosscheck"] = NOT_AVAILABLE

@@ -3,6 +3,9 @@
 - Fig. 5: the desired noncircular shape r(θ) (polar; the radial axis starts near the
   smallest radius so that the 0.1 mm ellipticity is visible);
 - Fig. 6: the extended desired trajectory y_m(k);
+
+  (Fig. 5 is drawn for an ellipse only: another kind of reference has no shape r(θ), and
+  :func:`make_figures` leaves it out; Fig. 6 shows y_m(k) of any kind);
 - Fig. 7: control input and output error, PTC (24) and robust law (28), on one true
   plant (:func:`fig7_plant`: the paper's order uncertainty (64) when the spec has it);
 - Fig. 8: output error for several Φ (K fixed) under parameter uncertainty: (a) a true
@@ -28,7 +31,7 @@ import numpy as np
 
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant, plant_from_continuous
-from slidecert.analysis.model.reference import UNITS, reference_signal
+from slidecert.analysis.model.reference import UNITS, Reference, reference_signal
 from slidecert.analysis.model.spec import Spec
 from slidecert.display import new_figure
 from slidecert.errors import SpecError
@@ -116,8 +119,11 @@ def _xlabel(Ts: Fraction | float | None) -> str:
 
 
 def fig5(spec: Spec) -> Any:
-    """Fig. 5: the desired noncircular shape r(θ), polar, in mm."""
+    """Fig. 5: the desired noncircular shape r(θ), polar, in mm (an ellipse reference only)."""
     ref = spec.reference
+    if not isinstance(ref, Reference):
+        raise SpecError("reference.kind", f"Fig. 5 is the ellipse's shape: a {ref.kind} "
+                        "reference has none (Fig. 6 shows its y_m(k))")
     a, b = (float(x) for x in ref.semi_axes)
     theta = np.linspace(0, 2 * np.pi, 721)
     r = a * b / np.sqrt((b * np.cos(theta)) ** 2 + (a * np.sin(theta)) ** 2)
@@ -137,7 +143,7 @@ def fig5(spec: Spec) -> Any:
 
 
 def fig6(spec: Spec) -> Any:
-    """Fig. 6: the extended desired trajectory y_m(k), in µm."""
+    """Fig. 6: the extended desired trajectory y_m(k), in µm (any kind of reference)."""
     ref = spec.reference
     y_m = reference_signal(ref) * _um(spec)
     fig = new_figure(figsize=(7, 3))
@@ -145,8 +151,11 @@ def fig6(spec: Spec) -> Any:
     ax.plot(np.arange(len(y_m)), y_m, lw=0.8, label="$y_m(k)$")
     ax.set_xlabel(_xlabel(spec.plant.Ts))
     ax.set_ylabel("desired tool position $y_m$ [µm]")
-    ax.set_title(f"Fig. 6  Extended desired trajectory ({ref.revolutions} revolutions, "
-                 f"{ref.ramp_revs} of ramp)")
+    if isinstance(ref, Reference):
+        ax.set_title(f"Fig. 6  Extended desired trajectory ({ref.revolutions} revolutions, "
+                     f"{ref.ramp_revs} of ramp)")
+    else:
+        ax.set_title(f"Fig. 6  Desired trajectory: {ref.describe()}", fontsize=9)
     ax.legend(loc="upper right")
     ax.grid(alpha=0.3)
     return fig
@@ -249,7 +258,8 @@ def fig8(spec: Spec, panels: Sequence[tuple[str, Trace, Sequence[Trace]]]) -> An
 
 def make_figures(spec: Spec, outdir: str | Path, fmt: str = "pdf", *,
                  result: Any = None) -> dict[str, Path]:
-    """Draw Figs. 5-8 into ``outdir``; returns {"fig5": path, ..., "fig8": path}.
+    """Draw Figs. 5-8 into ``outdir``; returns {"fig5": path, ..., "fig8": path} (no "fig5"
+    for a reference other than an ellipse: it has no shape r(θ)).
 
     Works for any plant names (:func:`fig7_plant`, :func:`fig8_plants`); no backend is
     chosen (:func:`~slidecert.display.new_figure`).  ``result``, a
@@ -258,8 +268,10 @@ def make_figures(spec: Spec, outdir: str | Path, fmt: str = "pdf", *,
     """
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {"fig5": _save(fig5(spec), out, "fig5_desired_shape", fmt),
-             "fig6": _save(fig6(spec), out, "fig6_desired_trajectory", fmt)}
+    paths = {}
+    if isinstance(spec.reference, Reference):
+        paths["fig5"] = _save(fig5(spec), out, "fig5_desired_shape", fmt)
+    paths["fig6"] = _save(fig6(spec), out, "fig6_desired_trajectory", fmt)
 
     name, plant = fig7_plant(spec)
     reuse = {r.controller: r.trace for r in getattr(result, "runs", ())

@@ -270,9 +270,12 @@ def spec_html(spec: Any) -> str:
     rows += [(name, getattr(u, attr)) for name, attr in
              (("mu (A2)", "mu"), ("rho1 (A3)", "rho_1"), ("rho2 (A4)", "rho_2"),
               ("sigma_p (Prop. 3)", "sigma_p")) if getattr(u, attr) is not None]
-    a, b = r.semi_axes
-    rows.append(("reference", f"{r.kind} {fmt(a)} mm x {fmt(b)} mm, {r.points_per_rev} points/rev, "
-                              f"{r.revolutions} revolutions ({r.ramp_revs} ramp), unit {r.unit}"))
+    if r.kind == "ellipse":
+        a, b = r.semi_axes
+        rows.append(("reference", f"{r.kind} {fmt(a)} mm x {fmt(b)} mm, {r.points_per_rev} points/rev, "
+                                  f"{r.revolutions} revolutions ({r.ramp_revs} ramp), unit {r.unit}"))
+    else:
+        rows.append(("reference", f"{r.describe()}, unit {r.unit}"))
     plants = [(tp.name, plant_text(tp.plant), tp.expect_diverge) for tp in spec.plants]
     fams = [(f.name, f.samples, _intervals(f.num), _intervals(f.den), f.expect_diverge)
             for f in spec.families]

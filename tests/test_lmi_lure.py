@@ -111,10 +111,12 @@ def test_rho_lower_bound_decides_root_moduli() -> None:
 
 
 def _delay_spec(d: int, ramp: int) -> Spec:
-    from slidecert.spec import loads
+    import warnings
+
+    from slidecert.spec import ReferenceBeforeDelay, loads
 
     roots = {2: "[0.3, -0.9]", 3: "[0.05, -0.95, -0.95]"}[d]
-    return loads(f"""
+    text = f"""
 [plant]
 A = [1.0, -0.05]
 B = [0.1]
@@ -139,7 +141,10 @@ name = "slower"
 A = [1.0, -0.08]
 B = [0.11]
 d = {d}
-""")
+"""
+    with warnings.catch_warnings():  # ramp = 0: y_m(0) != 0 before the delay, as intended here
+        warnings.simplefilter("ignore", ReferenceBeforeDelay)
+        return loads(text)
 
 
 @pytest.mark.parametrize("d", [2, 3])

@@ -218,6 +218,7 @@ def test_reaching_bounds_hold_over_the_whole_run_for_other_designs(design: str) 
     assert reaching >= 1  # the reaching certificate itself was exercised
 
 
+@pytest.mark.filterwarnings("ignore::slidecert.spec.ReferenceBeforeDelay")  # no ramp: y_m(0) != 0
 def test_deviation_model_matches_the_simulator_for_unit_nominal_delay() -> None:
     """With the nominal delay d = 1 the loop of lure.py reproduces the simulator's error to
     rounding, also for true plants with longer delays and orders and a step reference."""

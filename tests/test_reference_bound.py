@@ -300,6 +300,7 @@ def test_section4_example_agreement() -> None:
     assert hf * (1 - 1e-9) <= H <= hf * (1 + 1e-9)
 
 
+@pytest.mark.filterwarnings("ignore::slidecert.spec.ReferenceBeforeDelay")  # no ramp: y_m(0) != 0
 def test_law_ideal_input_is_enclosed_for_a_longer_delay() -> None:
     """With the design (d = 3), u° is the law's own, B S1 u° = D1 y_m(k+d) - R1 y_m(k) from
     rest: the enclosure contains it (an exact Fraction recursion here), differs from

@@ -831,7 +831,8 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     with (executor_for(executor, work="boxes") if families else contextlib.nullcontext()) as ex:
         if ex is not None:
             ex.warm()
-        y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
+        # (24) previews y_m(k+d): past the run the formula goes on, samples hold their last value
+        y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)
         y_m.setflags(write=False)  # held by the frozen context
         ctx = _Context(nominal=nominal, design=spec.design, law=law,
                        Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import TypeAlias
 
 import numpy as np
 
@@ -64,8 +65,8 @@ class Reference:
                           "ramp_revs", "unit")
 
 
-AnyReference = (Reference | StepReference | RampReference | SineReference | MultisineReference
-                | SampledReference)
+AnyReference: TypeAlias = (Reference | StepReference | RampReference | SineReference
+                           | MultisineReference | SampledReference)
 """A spec's reference, of any kind."""
 
 KINDS: dict[str, type] = {"ellipse": Reference, "step": StepReference, "ramp": RampReference,
