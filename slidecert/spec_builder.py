@@ -163,14 +163,16 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
     uncertainty : mapping
         ``[uncertainty]``: ``sigma``, optional ``norm``, ``mu``, ``rho1``, ``rho2``, ``sigma_p``.
     reference : mapping
-        ``[reference]``: ``semi_axes``, optional ``points_per_rev``, ``revolutions``,
-        ``ramp_revs``, ``unit``.
+        ``[reference]``: ``kind`` (default ``"ellipse"``: ``semi_axes``, optional
+        ``points_per_rev``, ``revolutions``, ``ramp_revs``) or ``"step"``, ``"ramp"``,
+        ``"sine"``, ``"multisine"``, ``"samples"`` with their keys (the README's
+        "References"); ``unit``.  A relative ``file`` is taken from the working directory.
     plants : sequence, optional
         ``[[plants]]``: mappings (``name``, a model or ``system``), or systems.
     families : sequence, optional
         ``[[families]]``: mappings, e.g. from :func:`slidecert.family_from_control`.
     simulation : mapping, optional
-        ``[simulation]``: ``divergence_bound``, ``steady_revs``.
+        ``[simulation]``: ``divergence_bound``, ``steady_revs`` or ``steady_steps``.
     title, notes : str, optional
         The spec's title and notes.
 
