@@ -337,12 +337,13 @@ def _value_field(ref: AnyReference) -> str:
 
 def warn_reference(ref: AnyReference, plant: Plant) -> None:
     """Check y_m over the run and law (24)'s preview (``steps + d`` samples): finite and
-    within ``REFERENCE_PEAK`` (else SpecError); warn of a zero reference, of y_m(k) != 0
-    before the plant's delay, and of an unbounded ideal input (module docstring)."""
+    within ``REFERENCE_PEAK`` (else SpecError; an ellipse has its semi-axes' range); warn
+    of a zero reference, of y_m(k) != 0 before the plant's delay, and of an unbounded
+    ideal input (module docstring)."""
     d = plant.d
     y = reference_signal(ref, ref.steps + d)
     peak = float(np.max(np.abs(y))) if np.all(np.isfinite(y)) else math.inf
-    if peak > REFERENCE_PEAK:
+    if peak > REFERENCE_PEAK and not isinstance(ref, Reference):  # the ellipse: SEMI_AXES_RANGE
         raise SpecError(_value_field(ref), f"max |y_m| = {peak:.3g} {ref.unit} over the run: at "
                         f"most {REFERENCE_PEAK:.0e} are accepted (slidecert.limits.REFERENCE_PEAK; "
                         "y_m and the ideal input are computed in double precision)")

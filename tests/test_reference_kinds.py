@@ -17,11 +17,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from slidecert.analysis.lmi.certificate import certify_lmi
 from slidecert.analysis.lmi.reference_bound import reference_enclosure, v_sup
 from slidecert.analysis.model.plant import Plant
-from slidecert.analysis.model.reference import reference_signal
+from slidecert.analysis.model.reference import (
+    MultisineReference,
+    SineReference,
+    StepReference,
+    reference_signal,
+)
 from slidecert.cli import main
 from slidecert.errors import SpecError
 from slidecert.sim.batch import run_batch
@@ -409,3 +416,43 @@ def test_example_step_spec_reads_without_warnings() -> None:
         spec = load(EXAMPLE_STEP)
     assert spec.reference.kind == "step"
     assert spec.steady_steps == 500
+
+
+@settings(max_examples=25)
+@given(amplitude=st.integers(0, 10**4), delay=st.integers(0, 40), rise=st.integers(0, 40),
+       period=st.integers(3, 500), phase=st.integers(-360, 360))
+def test_formula_kinds_are_zero_before_the_delay_and_bounded_by_their_amplitude(
+        amplitude: int, delay: int, rise: int, period: int, phase: int) -> None:
+    """y_m(k) = 0 for k < delay; |step| <= A and = A from delay + rise on; |sine| <= A;
+    the multisine of one component is the sine."""
+    A = F(amplitude, 100)
+    step = StepReference(amplitude=A, steps=100, delay=delay, rise=rise)
+    sine = SineReference(amplitude=A, period=F(period), phase=F(phase), steps=100, delay=delay,
+                         rise=rise)
+    multi = MultisineReference(amplitudes=(A,), periods=(F(period),), phases=(F(phase),),
+                               steps=100, delay=delay, rise=rise)
+    ys, yn, ym = (reference_signal(r, 120) for r in (step, sine, multi))
+    for y in (ys, yn):
+        assert np.all(y[:delay] == 0)
+        assert np.all(np.abs(y) <= float(A) * (1 + 1e-15))
+    np.testing.assert_array_equal(ys[delay + rise:], float(A))
+    np.testing.assert_array_equal(ym, yn)
+
+
+def test_figures_spec_card_and_report_context_of_a_step(tmp_path: Path) -> None:
+    """Fig. 5 (the ellipse's shape) is refused for a step and left out of make_figures;
+    Fig. 6, 7, 8 are drawn; the spec card and the report's spec table describe the step."""
+    from slidecert.display import spec_html
+    from slidecert.reports.context import spec_context
+    from slidecert.sim.figures import fig5, make_figures
+
+    spec = _spec(MOTOR, "step", tmp_path, MOTOR_PLANTS)
+    with pytest.raises(SpecError) as exc:
+        fig5(spec)
+    assert exc.value.field == "reference.kind"
+    paths = make_figures(spec, tmp_path / "figs", fmt="png")
+    assert set(paths) == {"fig6", "fig7", "fig8"}
+    assert all(p.stat().st_size > 0 for p in paths.values())
+    text = "step of 10 um from k=1, rise 50 steps, 600 steps"
+    assert text in spec_html(spec)
+    assert spec_context(spec)["reference"] == {"kind": "step", "text": text, "unit": "um"}
