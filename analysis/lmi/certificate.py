@@ -82,7 +82,9 @@ from slidecert.vocabulary.verdicts import Verdict
 __all__ = ["TIME_LIMIT", "Counterexample", "LmiCertificate", "SetResult", "certify_lmi"]
 
 V_FLOOR = 1e-4
-"""Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
+"""Smallest V̄ used, relative to max |y_m| for the ellipse and to the largest step change
+max |y_m(k) - y_m(k-1)| for the other kinds (:func:`_floor_scale`; a larger V̄ is still a
+bound; avoids V̄ = 0)."""
 MAX_BOXES = 64
 """Default budget of boxes per family in the branch and bound."""
 REFINE = 2
@@ -766,6 +768,16 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
                      time_limit_reached=stopped)
 
 
+def _floor_scale(kind: str, y_m: np.ndarray) -> float:
+    """The scale of :data:`V_FLOOR`: max |y_m| for the paper's ellipse (as it always was);
+    for the other kinds max |y_m(k) - y_m(k-1)| (y_m(-1) = 0), which a ramp's or a held
+    step's size does not inflate (max |y_m| made the floor 19x the proved V̄ of a 120 um
+    ramp on the paper's small family, and the bound 14x looser)."""
+    if kind == "ellipse" or not len(y_m):
+        return float(np.max(np.abs(y_m))) if len(y_m) else 0.0
+    return float(np.max(np.abs(np.diff(y_m, prepend=0.0))))
+
+
 def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
                     deadline: Deadline | None = None) -> SetResult:
     """An explicit plant given by exact discrete coefficients: a one-point box."""
@@ -836,7 +848,8 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
         y_m.setflags(write=False)  # held by the frozen context
         ctx = _Context(nominal=nominal, design=spec.design, law=law,
                        Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
-                       enc=reference_enclosure(nominal, y_m, spec.design), y_max=float(np.max(np.abs(y_m))))
+                       enc=reference_enclosure(nominal, y_m, spec.design),
+                       y_max=_floor_scale(spec.reference.kind, y_m))
         counters = [0, 0]
         sets: list[SetResult] = []
         if include_plants:
