@@ -68,6 +68,11 @@ class StepReference:
         _, w = rise_weight(total, self.delay, self.rise)
         return float(self.amplitude) * w
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "kind", "amplitude", "steps", "delay", "rise", "unit")
+
     def describe(self) -> str:
         return (f"step of {_fmt(self.amplitude)} {self.unit}{_start(self.delay, self.rise)}, "
                 f"{self.steps} steps")
@@ -98,6 +103,11 @@ class RampReference:
         j, w = rise_weight(total, self.delay, self.rise)
         hold = np.inf if self.duration is None else self.duration
         return float(self.slope) * np.clip(j, 0, hold) * w
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "kind", "slope", "rate", "duration", "steps", "delay", "rise", "unit")
 
     def describe(self) -> str:
         speed = (f"{_fmt(self.rate)} {self.unit}/s" if self.rate is not None
@@ -143,6 +153,12 @@ class SineReference:
         return _sines(total, self.delay, self.rise, (self.amplitude,), (self.period,),
                       (self.phase,))
 
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "kind", "amplitude", "period", "frequency", "phase", "steps",
+                          "delay", "rise", "unit")
+
     def describe(self) -> str:
         phase = f", phase {_fmt(self.phase)} deg" if self.phase else ""
         return (f"sine of amplitude {_fmt(self.amplitude)} {self.unit}, "
@@ -171,6 +187,12 @@ class MultisineReference:
     def signal(self, total: int) -> np.ndarray:
         phases = self.phases or (Fraction(0),) * len(self.amplitudes)
         return _sines(total, self.delay, self.rise, self.amplitudes, self.periods, phases)
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "kind", "amplitudes", "periods", "frequencies", "phases", "steps", "delay",
+                          "rise", "unit")
 
     def describe(self) -> str:
         freqs = self.frequencies
@@ -205,6 +227,11 @@ class SampledReference:
         if total <= n:
             return np.array(self.values[:total], dtype=float)
         return np.concatenate([self.values, np.full(total - n, self.values[-1])])
+
+    def __repr__(self) -> str:
+        from slidecert.display import short_repr
+
+        return short_repr(self, "kind", "file", "steps", "unit")
 
     def describe(self) -> str:
         return f"samples from {self.file} ({len(self.values)} values), {self.steps} steps"
