@@ -456,3 +456,23 @@ def test_figures_spec_card_and_report_context_of_a_step(tmp_path: Path) -> None:
     text = "step of 10 um from k=1, rise 50 steps, 600 steps"
     assert text in spec_html(spec)
     assert spec_context(spec)["reference"] == {"kind": "step", "text": text, "unit": "um"}
+
+
+@pytest.mark.slow  # the LMI certificate, a Monte-Carlo sweep and a compiled report (~60 s)
+def test_cli_certify_simulate_report_on_the_step_example(tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """`slidecert certify --method lmi`, `simulate --monte-carlo` and `report` run on
+    examples/dc_motor_step.toml (exit 0, no warning); the PDF's spec table describes the step
+    and its figures leave out the ellipse's Fig. 5."""
+    import subprocess
+
+    assert main(["certify", str(EXAMPLE_STEP), "--method", "lmi"]) == 0
+    assert main(["simulate", str(EXAMPLE_STEP), "--monte-carlo", "50"]) == 0
+    assert main(["report", str(EXAMPLE_STEP), "-o", str(tmp_path / "out")]) == 0
+    assert "warning" not in capsys.readouterr().err
+    text = subprocess.run(["pdftotext", "-layout", str(tmp_path / "out" / "report.pdf"), "-"],
+                          check=True, capture_output=True, text=True).stdout
+    assert "step of 10 um from k=50, rise 25 steps, 1500 steps" in text
+    assert "Desired noncircular shape" not in text
+    assert "Fig. 6" in text
+    assert not (tmp_path / "out" / "figures" / "fig5_desired_shape.pdf").exists()
