@@ -223,7 +223,7 @@ def _resolve(file: str, base_dir: Path | None) -> Path:
 
 def _read_csv(path: Path) -> np.ndarray:
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's byte-order mark is skipped
     except UnicodeDecodeError:
         raise SpecError("reference.file", f"{str(path)!r} is not UTF-8 text (a CSV of "
                         "y_m(k), one value a line)") from None
@@ -233,6 +233,8 @@ def _read_csv(path: Path) -> np.ndarray:
         if not item:
             continue
         cells = item.replace(";", ",").split(",")
+        while len(cells) > 1 and not cells[-1].strip():  # "1.5," : a trailing separator
+            cells.pop()
         if len(cells) != 1:
             raise SpecError("reference.file", f"{path.name} line {no} has {len(cells)} values: "
                             "a reference is 1-D, one value y_m(k) a line")

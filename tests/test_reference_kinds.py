@@ -134,7 +134,7 @@ def test_unbounded_ramp_keeps_rising_and_samples_hold_past_the_run(tmp_path: Pat
     last value; a truncated run takes the file's next samples."""
     ramp = loads(_head(MOTOR) + '[reference]\nkind = "ramp"\nslope = 0.5\nsteps = 10\n').reference
     np.testing.assert_array_equal(reference_signal(ramp, 13), 0.5 * np.arange(13))
-    (tmp_path / "r.csv").write_text("0\n1\n2.5\n")
+    (tmp_path / "r.csv").write_text("\ufeff0\r\n1,\r\n\r\n2.5 # last\r\n")  # BOM, CRLF, a trailing comma
     (tmp_path / "s.toml").write_text(_head(MOTOR) + '[reference]\nkind = "samples"\nfile = "r.csv"\n'
                                      "[simulation]\nsteady_steps = 1\n")
     ref = load(tmp_path / "s.toml").reference
