@@ -10,7 +10,12 @@ document is its JSON).  Statistics, in the reference unit:
 - ``max_abs_s_steady``: max |s(k)| over the steady window, and whether it stays below Φ
   (``inside_boundary_layer``; the claim (58));
 - ``spectral_radius``: of the loop where it is linear (the robust law: inside the
-  boundary layer, (50)).
+  boundary layer, (50));
+- with the spec's ``[disturbance]`` every run gets an input disturbance and output noise
+  (:mod:`.disturbance`; ``disturbance="random"`` by default then, ``"none"`` runs without);
+  the errors are the true ones (y, not the measured y + n), ``max_abs_s_steady`` is the
+  controller's s, and the Monte-Carlo summaries also give the whole run's worst |e| and
+  true |s| (``worst_peak_error_run``, ``worst_abs_s_run``), what the LMI bounds compare with.
 
 ``diverged_unexpectedly`` lists the runs (and the Monte-Carlo members, per family and
 law) that diverged although the spec does not mark their plant or family
@@ -21,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -43,6 +49,7 @@ from slidecert.vocabulary.progress import ProgressCallback
 from .controller import controller_coefficients
 from .crosscheck import BoundCheck, CheckStatus
 from .crosscheck import crosscheck as check_bounds
+from .disturbance import DisturbanceMode, Exogenous
 from .eta import Eta, EtaMode
 from .families import arx_widths
 from .monte_carlo import Context as McContext
@@ -53,7 +60,8 @@ if TYPE_CHECKING:  # the chain (sympy) is imported only when a run is cross-chec
     from slidecert.analysis.chain.certificate import Certificate
     from slidecert.executor import Executor
 
-__all__ = ["MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult", "run_result", "simulate"]
+__all__ = ["FamilyWorst", "MonteCarloResult", "MonteCarloSummary", "RunResult", "SimulationResult",
+           "lmi_checks", "run_result", "simulate", "whole_run"]
 
 MC_CHUNK = 8192
 """Monte-Carlo members per kernel call (bounds the memory of one call)."""
@@ -79,6 +87,8 @@ class RunResult:
     spectral_radius: float
     expect_diverge: bool = False  # the spec marks this plant as expected to diverge
     trace: Trace | None = field(default=None, repr=False, compare=False)
+    peak_error_run: float = math.nan  # max |y - y_m| over the whole run
+    peak_abs_s_run: float = math.nan  # max |D1 (y - y_m)| over the whole run (the true s)
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr
@@ -100,6 +110,20 @@ class RunResult:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class FamilyWorst:
+    """The worst member of one family in a Monte-Carlo sweep under one controller: the
+    largest peak |y - y_m| over the steady window (the whole run when the spec's steady
+    window, :attr:`Spec.steady_steps`, covers it) among the members that did not diverge."""
+
+    family: str
+    members: int
+    diverged: int
+    worst_peak_error: float  # nan: every member diverged (or none drawn)
+    num: tuple[float, ...] | None  # that member's continuous coefficients
+    den: tuple[float, ...] | None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class MonteCarloSummary:
     """Statistics of N family members under one controller."""
 
@@ -118,6 +142,9 @@ class MonteCarloSummary:
     diverged_unexpectedly: int = 0  # diverged members of families without expect_diverge
     worst_member_A: tuple[float, ...] | None = None  # discrete worst member: A, B (ascending
     worst_member_B: tuple[float, ...] | None = None  # powers of z^-1, its family's d)
+    worst_peak_error_run: float = math.nan  # max |y - y_m| over the whole run (every member)
+    worst_abs_s_run: float = math.nan  # max |D1 (y - y_m)| over the whole run (the true s)
+    by_family: tuple[FamilyWorst, ...] = ()  # each family's worst peak |e| member
 
     def __repr__(self) -> str:
         from slidecert.display import short_repr
@@ -160,6 +187,9 @@ class SimulationResult:
     certificate_verdict: str | None = None  # None: no cross-check was asked for
     checks: tuple[BoundCheck, ...] = ()
     diverged_unexpectedly: tuple[str, ...] = ()  # "plant (law) at k=...", see the docstring
+    disturbance: DisturbanceMode = DisturbanceMode.NONE  # w, n of every run (.disturbance)
+    W: float = 0.0
+    N: float = 0.0
 
     @property
     def violated_claims(self) -> tuple[BoundCheck, ...]:
@@ -226,13 +256,28 @@ def _stats(stats: np.ndarray, steady_steps: int, diverged: np.ndarray, Phi: floa
     return rms, peak_e, peak_u, peak_s, inside
 
 
-def run_result(trace: Trace) -> RunResult:
-    """Summary statistics of a trace (see the module docstring)."""
+def whole_run(spec: Spec) -> Spec:
+    """``spec`` with a steady window covering the whole run, so that a run's peak |y - y_m|
+    is over every step from rest, as the LMI certificate's bound is."""
+    T = spec.reference.steps
+    per = max(int(getattr(spec.reference, "points_per_rev", 1) or 1), 1)
+    return dataclasses.replace(spec, simulation=dataclasses.replace(  # any reference kind
+        spec.simulation, steady_revs=max(-(-T // per), 1), steady_steps=T))
+
+
+def run_result(trace: Trace, D1: Any = None) -> RunResult:
+    """Summary statistics of a trace (see the module docstring); ``D1`` (the design's)
+    gives the whole run's true |s| = |D1 (y - y_m)|."""
     ss = slice(trace.steady_start, None)
+    e_run = s_run = math.nan
     if trace.diverged:
         rms = peak_e = peak_s = math.nan
         peak_u = math.inf
     else:
+        e_run = float(np.max(np.abs(trace.e)))
+        if D1 is not None:
+            s_run = float(np.max(np.abs(np.convolve(trace.e, [float(c) for c in D1])
+                                        [:len(trace.e)])))
         rms = float(np.sqrt(np.mean(trace.e[ss] ** 2)))
         peak_e = float(np.max(np.abs(trace.e[ss])))
         peak_u = float(np.max(np.abs(trace.u)))
@@ -241,7 +286,8 @@ def run_result(trace: Trace) -> RunResult:
                      peak_error=peak_e, peak_u=peak_u, max_abs_s_steady=peak_s,
                      inside_boundary_layer=(not trace.diverged) and peak_s < trace.Phi,
                      diverged=trace.diverged, diverged_at=trace.diverged_at,
-                     spectral_radius=trace.spectral_radius, trace=trace)
+                     spectral_radius=trace.spectral_radius, trace=trace,
+                     peak_error_run=e_run, peak_abs_s_run=s_run)
 
 
 def _resolve_eta(spec: Spec, eta_mode: EtaMode | str | None, mu: float | None, seed: int) -> Eta:
@@ -261,7 +307,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
              mu: float | None = None, design: Design | None = None,
              crosscheck: bool = True, certificate: Certificate | None = None,
              time_limit: float | None = None, executor: Executor | str | None = None,
-             progress: ProgressCallback | None = None) -> SimulationResult:
+             progress: ProgressCallback | None = None,
+             disturbance: DisturbanceMode | str | None = None) -> SimulationResult:
     """Run every (true plant, controller) pair of ``spec``; optionally a Monte-Carlo sweep.
 
     The memory the runs need (their traces, the Monte-Carlo draw) is estimated first
@@ -301,6 +348,10 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     progress : callable, optional
         Called after each Monte-Carlo batch with a
         :class:`~slidecert.vocabulary.progress.ProgressEvent` (members run of N).
+    disturbance : "none", "random", "worst", "constant", "alternating", optional
+        The input disturbance and output noise of every run and member within the spec's
+        ``[disturbance]`` bounds (:mod:`.disturbance`); default ``"random"`` (seeded by
+        ``seed``) when the spec has W or N > 0, else none.
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise SpecError("seed", f"seed={seed!r} must be an integer >= 0")
@@ -311,6 +362,7 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     ctrls = _controllers(controller)
     des = design or spec.design
     eta = _resolve_eta(spec, eta_mode, mu, seed)
+    exo = _resolve_exogenous(spec, disturbance, seed)
     coeffs = controller_coefficients(spec.plant, des)
     plants = spec.plants
     if plant is not None:
@@ -331,7 +383,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                      f"{monte_carlo} Monte-Carlo members (the draw, its ZOH and the statistics)",
                      "draw fewer members")
     runs = tuple(dataclasses.replace(
-        run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs)),
+        run_result(run(spec, tp, c, eta=eta, design=des, coefficients=coeffs, exogenous=exo),
+                   des.D1),
         expect_diverge=tp.expect_diverge) for tp in plants for c in ctrls)
     checks: tuple[BoundCheck, ...] = ()
     verdict = None
@@ -352,7 +405,9 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
         deadline = Deadline.after(None if time_limit is None else check_time_limit(time_limit))
         deadline.check(f"Monte-Carlo: 0 of {monte_carlo} members run, nothing is concluded "
                        "from a partial sweep")
-        members = monte_carlo_runs(_mc_context(spec, des, ctrls, eta), monte_carlo, seed,
+        mc_exo = (dataclasses.replace(exo, mode=DisturbanceMode.FEEDBACK)
+                  if exo.mode is DisturbanceMode.WORST else exo)  # (.disturbance)
+        members = monte_carlo_runs(_mc_context(spec, des, ctrls, eta, mc_exo), monte_carlo, seed,
                                    max(1, min(MC_CHUNK, MC_CHUNK_STEPS // max(T, 1))),
                                    deadline=deadline, executor=executor, progress=progress,
                                    unit=spec.reference.unit)
@@ -373,7 +428,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
                             steady_steps=steady, Phi=float(des.Phi), K=float(des.K),
                             eta_mode=eta.mode, mu=eta.mu, runs=runs, monte_carlo=mc,
                             certificate_verdict=verdict, checks=checks,
-                            diverged_unexpectedly=tuple(unexpected))
+                            diverged_unexpectedly=tuple(unexpected), disturbance=exo.mode,
+                            W=exo.W if exo.active else 0.0, N=exo.N if exo.active else 0.0)
 
 
 def _length_keys(spec: Spec) -> str:
@@ -382,7 +438,78 @@ def _length_keys(spec: Spec) -> str:
             else "reference.steps")
 
 
-def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> McContext:
+def lmi_checks(res: SimulationResult, certificates: Mapping[Law, Any]) -> tuple[BoundCheck, ...]:
+    """The LMI certificates' bounds (one :class:`~slidecert.analysis.lmi.certificate.LmiCertificate`
+    per law) against the runs of ``res``: each run of a plant whose set is certified, over
+    the whole run, |y - y_m| <= tracking_error, true |s| <= s_ultimate, |u| <= u_bound; the
+    Monte-Carlo members (every family certified: the largest family bound).  All claimed:
+    a violation contradicts the certificate.  (The runs' w, n must lie within the
+    ``[disturbance]`` the certificates were computed for: the spec's.)"""
+    out: list[BoundCheck] = []
+
+    def add(ref: str, plant: str, law: Law, obs: float, bound: Any, detail: str) -> None:
+        if bound is None:
+            return
+        b = float(bound)
+        ratio = math.inf if not math.isfinite(obs) else (obs / b if b > 0 else
+                                                          (0.0 if obs <= 1e-12 else math.inf))
+        out.append(BoundCheck(ref=ref, statement=f"{ref[4:]} <= {b:.6g}", plant=plant,
+                              controller=law, bound=b, worst_ratio=ratio, worst_step=None,
+                              claimed=True, detail=detail,
+                              status=(CheckStatus.HOLDS if ratio <= 1 + 1e-9
+                                      else CheckStatus.VIOLATED)))
+
+    for r in res.runs:
+        cert = certificates.get(r.controller)
+        s = None if cert is None else next((x for x in cert.sets if x.name == r.plant), None)
+        if s is None or str(getattr(s.verdict, "value", s.verdict)) != "certified":
+            continue
+        obs_e = math.inf if r.diverged else r.peak_error_run
+        obs_s = math.inf if r.diverged else r.peak_abs_s_run
+        for ref, obs, bound in (("LMI |e|", obs_e, s.tracking_error),
+                                ("LMI |s|", obs_s, s.s_ultimate), ("LMI |u|", r.peak_u, s.u_bound)):
+            add(ref, r.plant, r.controller, obs, bound, f"set {s.name!r}, whole run")
+    if res.monte_carlo is not None:
+        for summary in res.monte_carlo.by_controller:
+            cert = certificates.get(summary.controller)
+            if cert is None:
+                continue
+            fams = [next((x for x in cert.sets if x.name == f), None) for f in res.monte_carlo.families]
+            if not fams or any(f is None or str(getattr(f.verdict, "value", f.verdict)) != "certified"
+                               for f in fams):
+                continue
+            worst_u = math.inf if summary.diverged else summary.worst_peak_u
+            for ref, obs, attr in (("LMI |e|", summary.worst_peak_error_run, "tracking_error"),
+                                   ("LMI |s|", summary.worst_abs_s_run, "s_ultimate"),
+                                   ("LMI |u|", worst_u, "u_bound")):
+                vals = [getattr(f, attr) for f in fams]
+                if any(v is None for v in vals):
+                    continue
+                add(ref, "Monte-Carlo", summary.controller,
+                    math.inf if summary.diverged else obs, max(vals),
+                    f"{summary.members} members, the worst over the whole run")
+    return tuple(out)
+
+
+def _resolve_exogenous(spec: Spec, mode: DisturbanceMode | str | None, seed: int) -> Exogenous:
+    """The runs' w and n: ``mode`` (default random when the spec bounds any) within the
+    spec's ``[disturbance]``; none when the spec has none."""
+    if isinstance(mode, str):
+        try:
+            mode = DisturbanceMode(mode)
+        except ValueError:
+            raise SpecError("disturbance", f"disturbance={mode!r}: expected one of "
+                            f"{', '.join(m.value for m in DisturbanceMode)}") from None
+    dist = spec.disturbance
+    if mode is None:
+        mode = DisturbanceMode.RANDOM if dist.active else DisturbanceMode.NONE
+    if not dist.active:
+        mode = DisturbanceMode.NONE
+    return Exogenous(mode=mode, W=float(dist.W), N=float(dist.N), seed=seed)
+
+
+def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta,
+                exogenous: Exogenous | None = None) -> McContext:
     """What every Monte-Carlo batch shares: the controller, the reference, the families."""
     coeffs = controller_coefficients(spec.plant, design)
     T = spec.reference.steps
@@ -393,7 +520,7 @@ def _mc_context(spec: Spec, design: Design, laws: tuple[Law, ...], eta: Eta) -> 
                      y_bound=float(spec.simulation.divergence_bound),
                      steady_start=max(0, T - spec.steady_steps),
                      eta=eta, Ts=0.0 if spec.plant.Ts is None else float(spec.plant.Ts),
-                     families=tuple(spec.families))
+                     families=tuple(spec.families), exogenous=exogenous or Exogenous())
 
 
 def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
@@ -431,4 +558,22 @@ def _monte_carlo(spec: Spec, design: Design, controller: Law, members: Runs,
         worst_max_abs_s_steady=_max(peak_s), worst_member=worst,
         worst_member_num=row(members.num, False), worst_member_den=row(members.den, False),
         diverged_unexpectedly=unexpected, worst_member_A=row(members.A, True),
-        worst_member_B=row(members.B, True))
+        worst_member_B=row(members.B, True),
+        worst_peak_error_run=_max(np.where(diverged, np.nan, stats[:, 4])),
+        worst_abs_s_run=_max(np.where(diverged, np.nan, stats[:, 5])),
+        by_family=tuple(_family_worst(f.name, members, members.family == i, peak_e, diverged)
+                        for i, f in enumerate(spec.families)))
+
+
+def _family_worst(name: str, members: Runs, mine: np.ndarray, peak_e: np.ndarray,
+                  diverged: np.ndarray) -> FamilyWorst:
+    """The member of one family (``mine``) with the largest peak |e| among those not diverged."""
+    ok = mine & ~diverged
+    if not ok.any():
+        return FamilyWorst(family=name, members=int(mine.sum()), diverged=int((mine & diverged).sum()),
+                           worst_peak_error=math.nan, num=None, den=None)
+    j = int(np.flatnonzero(ok)[np.argmax(peak_e[ok])])
+    return FamilyWorst(family=name, members=int(mine.sum()), diverged=int((mine & diverged).sum()),
+                       worst_peak_error=float(peak_e[j]),
+                       num=tuple(float(x) for x in members.num[j]) if members.num.shape[1] else None,
+                       den=tuple(float(x) for x in members.den[j]) if members.den.shape[1] else None)

@@ -48,7 +48,7 @@ def certify(spec: Spec, *, method: Literal["paper"] = "paper", nu_2_form: str = 
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None) -> Certificate: ...
+            progress: ProgressCallback | None = None, margin: bool = False) -> Certificate: ...
 
 
 @overload
@@ -56,7 +56,7 @@ def certify(spec: Spec, *, method: Literal["lmi"], nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None) -> LmiCertificate: ...
+            progress: ProgressCallback | None = None, margin: bool = False) -> LmiCertificate: ...
 
 
 @overload
@@ -64,14 +64,15 @@ def certify(spec: Spec, *, method: str, nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None) -> Certificate | LmiCertificate: ...
+            progress: ProgressCallback | None = None,
+            margin: bool = False) -> Certificate | LmiCertificate: ...
 
 
 def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
             sigma_p: Fraction | None = None, controller: Law | str = Law.ROBUST,
             with_audit: bool = True, max_boxes: int | None = None,
             time_limit: float | None = None,
-            progress: ProgressCallback | None = None) -> Certificate | LmiCertificate:
+            progress: ProgressCallback | None = None, margin: bool = False) -> Certificate | LmiCertificate:
     """The certificate of ``spec``; with the audit, the verdicts of the claims it rests on.
 
     Parameters
@@ -105,6 +106,14 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
         For ``method="lmi"``: called with a
         :class:`~slidecert.vocabulary.progress.ProgressEvent` after each box of the
         branch and bound (what :mod:`slidecert.progress` shows on a terminal).
+    margin
+        For ``method="lmi"``: also each family's certified margin
+        (:func:`slidecert.analysis.lmi.margin.family_margin`: the largest scaling r of its
+        box about its centre still certified, by bisection on r), in its set's ``margin``.
+        It costs a bisection per family, about 4-8 certificates of one family each; its
+        budget is ``time_limit`` per family (default
+        :data:`slidecert.analysis.lmi.margin.TIME_LIMIT`), and a margin the time stopped
+        keeps the bracket reached (``time_limit_reached``).
 
     Returns
     -------
@@ -117,8 +126,15 @@ def certify(spec: Spec, *, method: str = "paper", nu_2_form: str = "derived",
     from slidecert import cached  # results reused through slidecert.cache
 
     if method == "lmi":
-        return cached.lmi(spec, controller=controller, max_boxes=max_boxes, time_limit=time_limit,
-                          progress=progress)
+        lmi = cached.lmi(spec, controller=controller, max_boxes=max_boxes, time_limit=time_limit,
+                         progress=progress)
+        return (cached.with_margins(spec, lmi, max_boxes=max_boxes, time_limit=time_limit,
+                                    progress=progress) if margin else lmi)
+    if margin:
+        from slidecert.errors import SpecError
+
+        raise SpecError("margin", "applies to method='lmi' only (the chain certifies the "
+                        "nominal model and a level mu, not a family's box)")
     cert = cached.chain(spec, method=method, nu_2_form=nu_2_form, sigma_p=sigma_p)
     if with_audit and importlib.util.find_spec("slidecert.proofs.audit") is not None:
         from slidecert.analysis.chain.certificate import with_audit as _with_audit
@@ -223,7 +239,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
              monte_carlo: int = 0, seed: int = 0, eta_mode: str | None = None,
              mu: float | None = None, crosscheck: bool = True,
              time_limit: float | None = None,
-             progress: ProgressCallback | None = None) -> SimulationResult:
+             progress: ProgressCallback | None = None,
+             disturbance: str | None = None) -> SimulationResult:
     """Every (true plant, law) run of ``spec`` and the cross-check with its chain certificate
     (:func:`slidecert.sim.simulate` with the spec's design), reused through
     :mod:`slidecert.cache`.
@@ -253,6 +270,11 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
     progress
         Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` after each
         batch of the Monte-Carlo sweep (``monte_carlo`` > 0).
+    disturbance
+        ``"none"``, ``"random"``, ``"worst"``, ``"feedback"``, ``"constant"`` or
+        ``"alternating"``: the input disturbance and output noise within the spec's
+        ``[disturbance]`` (:mod:`slidecert.sim.disturbance`); default random when the spec
+        has W or N > 0.
 
     Returns
     -------
@@ -264,7 +286,8 @@ def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "b
 
     return cached.simulation(spec, plant=plant, controller=controller, monte_carlo=monte_carlo,
                              seed=seed, eta_mode=eta_mode, mu=mu, crosscheck=crosscheck,
-                             time_limit=time_limit, progress=progress)
+                             time_limit=time_limit, progress=progress,
+                             disturbance=disturbance)
 
 
 def report(spec: Spec, outdir: str | os.PathLike[str], *,

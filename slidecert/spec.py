@@ -42,6 +42,7 @@ from slidecert.analysis.model.plant import (
 from slidecert.analysis.model.reference import KINDS, UNITS, AnyReference, Reference
 from slidecert.analysis.model.spec import (
     DiscreteFamily,
+    Disturbance,
     Family,
     PlantFamily,
     SimulationSettings,
@@ -71,9 +72,9 @@ from slidecert.spec_reference import (
     warn_reference,
 )
 
-__all__ = ["DiscreteFamily", "Family", "ReferenceBeforeDelay", "SimulationSettings", "Spec",
-           "TruePlant", "UnboundedIdealInput", "UnfollowableReference", "ZeroReference", "load",
-           "loads", "number_from_text", "parse", "read_plant"]
+__all__ = ["DiscreteFamily", "Disturbance", "Family", "ReferenceBeforeDelay", "SimulationSettings",
+           "Spec", "TruePlant", "UnboundedIdealInput", "UnfollowableReference", "ZeroReference",
+           "load", "loads", "number_from_text", "parse", "read_plant"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""
@@ -85,7 +86,7 @@ SEMI_AXES_RANGE = (Fraction(1, 10**9), Fraction(10**9))
 
 _SCHEMA: dict[str, set[str]] = {
     "": {"title", "plant", "design", "uncertainty", "reference", "plants", "families",
-         "simulation", "notes"},
+         "simulation", "disturbance", "notes"},
     "plant": {"continuous", "Ts", "A", "B", "d"},
     "continuous": {"num", "den"},
     "design": {"D1", "D1_roots", "Phi", "K", "lambda", "eta0"},
@@ -96,6 +97,7 @@ _SCHEMA: dict[str, set[str]] = {
     "plants": {"name", "continuous", "A", "B", "d", "expect_diverge"},
     "families": {"name", "samples", "continuous", "A", "B", "d", "expect_diverge"},
     "simulation": {"divergence_bound", "steady_revs", "steady_steps"},
+    "disturbance": {"W", "N"},
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
              "design": ["Phi", "K"], "uncertainty": ["sigma"], **REFERENCE_REQUIRED}
@@ -556,6 +558,19 @@ def _check_steady_window(t: Mapping[str, Any], reference: AnyReference,
                         f"be < the run's {reference.steps} steps (the steady window is its end)")
 
 
+def _read_disturbance(t: Mapping[str, Any]) -> Disturbance:
+    """``[disturbance]``: W (input disturbance) and N (output noise), each >= 0, default 0."""
+    _check_keys(t, "disturbance", "disturbance")
+    out = {}
+    for key, what in (("W", "|w(k)| <= W, added to the plant input"),
+                      ("N", "|n(k)| <= N, added to the measured output")):
+        x = _number(t.get(key, 0), f"disturbance.{key}")
+        if x < 0:
+            raise SpecError(f"disturbance.{key}", f"{key}={fmt_g(x)} must be >= 0 (a bound: {what})")
+        out[key] = x
+    return Disturbance(W=out["W"], N=out["N"])
+
+
 def parse(data: Mapping[str, Any], *, sha256: str = "", base_dir: Path | None = None) -> Spec:
     """Validate a spec already read from TOML (with Decimal floats); a relative
     ``reference.file`` is taken from ``base_dir`` (None: the working directory)."""
@@ -570,9 +585,11 @@ def parse(data: Mapping[str, Any], *, sha256: str = "", base_dir: Path | None = 
     sim_table = _table(data.get("simulation", {}), "simulation")
     simulation = _read_simulation(sim_table)
     _check_steady_window(sim_table, reference, simulation)
+    disturbance = _read_disturbance(_table(data.get("disturbance", {}), "disturbance"))
     return Spec(title=title, plant=plant, design=design, uncertainty=uncertainty,
                 reference=reference, plants=plants, families=families, simulation=simulation,
-                eta0=eta0, notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
+                eta0=eta0, disturbance=disturbance,
+                notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
                 raw=data)
 
 
