@@ -389,7 +389,7 @@ def test_family_certified_and_monte_carlo_within_the_bounds(tmp_path: Path, kind
     spec = _spec(PAPER if base == "paper" else MOTOR, kind, tmp_path, rest)
     law = FAMILY_LAW[kind]
     cert = certify_lmi(spec, controller=law, include_plants=False, refine=0, max_boxes=8,
-                       time_limit=300)
+                       time_limit=300, executor="serial")  # the result does not depend on it
     (res,) = cert.sets
     assert res.verdict is Verdict.CERTIFIED, res.notes
     assert res.tracking_error is not None
@@ -460,11 +460,14 @@ def test_figures_spec_card_and_report_context_of_a_step(tmp_path: Path) -> None:
 
 @pytest.mark.slow  # the LMI certificate, a Monte-Carlo sweep and a compiled report (~60 s)
 def test_cli_certify_simulate_report_on_the_step_example(tmp_path: Path,
-                                                         capsys: pytest.CaptureFixture[str]) -> None:
+                                                         capsys: pytest.CaptureFixture[str],
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
     """`slidecert certify --method lmi`, `simulate --monte-carlo` and `report` run on
     examples/dc_motor_step.toml (exit 0, no warning); the PDF's spec table describes the step
     and its figures leave out the ellipse's Fig. 5."""
     import subprocess
+
+    monkeypatch.setenv("SLIDECERT_SCHEDULER", "serial")  # no worker processes in a test worker
 
     assert main(["certify", str(EXAMPLE_STEP), "--method", "lmi"]) == 0
     assert main(["simulate", str(EXAMPLE_STEP), "--monte-carlo", "50"]) == 0
