@@ -52,6 +52,7 @@ from slidecert.analysis.exact.poly import roots_z
 from slidecert.analysis.lmi import budget, multiplier
 from slidecert.analysis.lmi.box import solve_box, u_row, vertices
 from slidecert.analysis.lmi.budget import TIME_LIMIT, Deadline
+from slidecert.analysis.lmi.drive import drive_bound
 from slidecert.analysis.lmi.exogenous import (
     cumsum_widening,
     u0_sup,
@@ -106,6 +107,13 @@ Measured on the example's family (quiet 2-core machine, two workers): 0, 2 and 8
 give |e| <= 0.902, 0.606, 0.599 um under (24) in 4.5, 8.8, 22.2 s, and 7.86, 3.355,
 3.335 um under (28) in 3.1, 7.4, 30.3 s: past two splits the bound moves by ~1 % for
 three times the time.  ``certify_lmi(refine=N)`` asks for more."""
+DRIVE_REFINE = 8
+"""Further refinement splits allowed (``drive=True``, ``refine > 0``: ``refine=0`` asks for
+none, e.g. the margin's bisection) while the loosest certified box is a known-drive one
+(:mod:`.drive`: each costs no SDP, ~0.5 s)."""
+DRIVE_FLOOR = Fraction(1, 10**9)
+"""Unknown input |v_f| <= this times max |y_m| added to the known drive (:mod:`.drive`): the
+nominal plant's exact error is ~0, a float run's is ~1e-15 of max |y_m|."""
 EXACT_RECHECK = ("rational LDL^T of every vertex LMI (Q, Y, S rationalized from the solver's "
                  "floats)")
 """How a certified box is re-checked (in the JSON's ``exact_recheck``)."""
@@ -263,6 +271,14 @@ class _Context:
     y_max: float
     dist: Disturbance = field(default_factory=Disturbance)  # the spec's [disturbance]
     u0: Fraction = Fraction(0)  # proved sup |u°| (exogenous.u0_sup)
+    drive: bool = False  # try the known-drive bound (lmi/drive.py) before the LMIs
+    floor_scale: float | None = None  # V_FLOOR's scale (_floor_scale); None: y_max
+
+    @property
+    def v_floor(self) -> Fraction:
+        """The smallest V̄ used (:data:`V_FLOOR`)."""
+        return Fraction(V_FLOOR) * Fraction(self.y_max if self.floor_scale is None
+                                            else self.floor_scale)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -308,6 +324,10 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
     chooses their vertex LMIs (few vertices) or the multiplier LMIs of :mod:`.multiplier`,
     whose size is linear in the directions."""
     na = loop.na
+    if ctx.drive:
+        got = _drive_box(ctx, loop, box, integrator, counters, thetas, cover, deadline)
+        if got is not None:
+            return got
     lft = None
     if cover is not None:
         lft = multiplier.plan_cover(cover.polytopes, integrator=integrator)
@@ -320,7 +340,7 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
     V_box = _v_bar(ctx, box, na) + v_extra_box(box, na, dist)
     if lft is not None:  # the zonotope's own bound on v, no vertex enumerated
         V = min(max(v_sup_lft(ctx.enc, lft.points, lft.directions, na),
-                    Fraction(V_FLOOR) * Fraction(ctx.y_max))
+                    ctx.v_floor)
                 + v_extra_lft(lft.points, lft.directions, na, dist), V_box)
         res = multiplier.solve_multiplier(loop, lft, V, deadline=deadline)
     elif thetas is None:
@@ -394,6 +414,42 @@ def _measured(ctx: _Context, loop: LureLoop, status: LmiStatus, e_hat: Fraction,
                     u_bound=u_sup)
 
 
+def _loosest_is_drive(leaves: list[tuple[_Cbox, Any, Fraction, bool, str]]) -> bool:
+    """The refinable leaf with the largest bound was certified by the known drive (its
+    split costs no SDP, and the drive's bound shrinks with the box: refine further)."""
+    refinable = [leaf for leaf in leaves if leaf[3]]
+    return bool(refinable) and max(refinable, key=lambda leaf: leaf[1].tracking_error)[1].method \
+        is SetMethod.DRIVE
+
+
+def _drive_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool, counters: list[int],
+               thetas: list[list[Fraction]] | None,
+               cover: ZohCover | None,
+               deadline: Deadline | None = None) -> tuple[_Outcome, Fraction] | None:
+    """The known-drive bound of :mod:`.drive` on the box's polytope (its exact re-check is
+    the Lyapunov matrix's; the rest is rational arithmetic on rigorous float bounds), or
+    None when it does not apply (small gain fails, (28) may leave the layer): the LMIs
+    then decide the box as before."""
+    if cover is not None:
+        verts = cover.vertices(integrator=integrator)
+    elif thetas is not None:
+        verts = thetas
+    else:
+        verts = integrator_vertices(box, loop.na) if integrator else vertices(box)
+    # w and n enter the measured loop like v (:mod:`.exogenous`): through the same channel b
+    # as the drive's floor, any signal with |v_extra| <= v_extra_box
+    extra = v_extra_box(box, loop.na, ctx.dist)
+    res = drive_bound(loop, ctx.enc, verts, box, deadline=deadline,
+                      v_floor=DRIVE_FLOOR * Fraction(ctx.y_max) + extra)
+    if not res.rechecked:
+        return None
+    counters[0] += 1
+    assert res.tracking_error is not None
+    u_sup = None if res.u_tilde is None else ctx.u0 + res.u_tilde
+    return (_measured(ctx, loop, LmiStatus.OPTIMAL, res.tracking_error, res.s_bound, u_sup,
+                      SetMethod.DRIVE), _v_bar(ctx, box, loop.na) + extra)
+
+
 def _s_bound(loop: LureLoop, direct: Fraction | None, e_bound: Fraction | None) -> Fraction | None:
     """The tighter of a certificate's own |s| bound and the one its |y - y_m| bound implies:
     s(k) = D1(z^-1) e(k) (27) with |e(j)| <= E at every step j >= 0 and e(j) = 0 before the
@@ -448,7 +504,7 @@ def _member_check(ctx: _Context, loop: LureLoop, name: str, theta: list[Fraction
 
 def _v_bar(ctx: _Context, box: Box, na: int) -> Fraction:
     """A proved V̄ >= sup |v| over the run and the box (analysis/reference_bound.py)."""
-    floor = Fraction(V_FLOOR) * Fraction(ctx.y_max)
+    floor = ctx.v_floor
     v = v_sup(ctx.enc, box, na)
     return v if v > floor else floor
 
@@ -799,7 +855,9 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
         # refinement: split the certified box with the largest bound while the budget allows;
         # the parent's certificate stays valid if a child fails
         refined = 0
-        while not undecided and created + 2 <= max_boxes and refined < refine:
+        while not undecided and created + 2 <= max_boxes and (refined < refine or (
+                ctx.drive and 0 < refine and refined < refine + DRIVE_REFINE
+                and _loosest_is_drive(leaves))):
             if budget.expired(deadline):
                 stopped = True
                 notes.append("the time limit stopped the refinement (every box was already "
@@ -821,7 +879,10 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             created += 2
             report()
             if (all(ce is None and res.rechecked for _, ce, res, _ in kids)
-                    and max(res.tracking_error for _, _, res, _ in kids) < parent.tracking_error):
+                    and (max(res.tracking_error for _, _, res, _ in kids) < parent.tracking_error
+                         or (ctx.drive  # a box certified as its two halves: they are its kids
+                             and max(res.tracking_error for _, _, res, _ in kids)
+                             <= parent.tracking_error))):
                 leaves[i:i + 1] = [(boxes[k], res, V, True, k) for k, _, res, V in kids]
             else:
                 leaves[i] = (cbox, parent, Vp, False, bid)
@@ -851,6 +912,10 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
         method = leaf[1].method
         assert method is not None  # a leaf is a certified box
         by[method] = by.get(method, 0) + 1
+    if by.get(SetMethod.DRIVE):
+        notes.append(f"{by[SetMethod.DRIVE]} of {len(leaves)} certified boxes by the known drive "
+                     "(the centre loop's response to the members' own v, a second-order "
+                     "remainder; Lyapunov matrix checked exactly)")
     if by.get(SetMethod.REACHING):
         notes.append(f"{by[SetMethod.REACHING]} of {len(leaves)} certified boxes by the reaching "
                      "certificate (runs may leave the boundary layer; looser bounds)")
@@ -907,6 +972,7 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
 def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int = MAX_BOXES,
                 refine: int = REFINE, include_plants: bool = True,
                 include_families: bool = True, time_limit: float = TIME_LIMIT,
+                drive: bool = True,
                 executor: Executor | str | None = None,
                 progress: ProgressCallback | None = None) -> LmiCertificate:
     """The LMI certificate of every true plant and family of ``spec`` for one law.
@@ -920,7 +986,11 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     ``"local:2"``, ``"tcp://host:8786"``); default the one of an enclosing
     :func:`slidecert.executor.using`, else ``SLIDECERT_SCHEDULER``, else local processes.
     The result does not depend on it.  ``progress`` is called after each box of a set
-    with a :class:`~slidecert.vocabulary.progress.ProgressEvent`.
+    with a :class:`~slidecert.vocabulary.progress.ProgressEvent`.  ``drive``: each box is
+    first given the known-drive bound of :mod:`.drive` (the centre loop's exact response
+    to the member's own reference input plus a small-gain remainder; certified by
+    :data:`SetMethod.DRIVE`), and the LMIs only where it does not apply; ``drive=False``
+    is the previous path (the LMIs alone).
     """
     deadline = Deadline.after(budget.check_time_limit(time_limit))
     if isinstance(max_boxes, bool) or not isinstance(max_boxes, int) or max_boxes < 1:
@@ -944,8 +1014,9 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
         enc = reference_enclosure(nominal, y_m, spec.design)
         ctx = _Context(nominal=nominal, design=spec.design, law=law,
                        Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
-                       enc=enc, y_max=_floor_scale(spec.reference.kind, y_m), dist=spec.disturbance,
-                       u0=u0_sup(enc))
+                       enc=enc, y_max=float(np.max(np.abs(y_m))), dist=spec.disturbance,
+                       u0=u0_sup(enc), drive=drive,
+                       floor_scale=_floor_scale(spec.reference.kind, y_m))
         counters = [0, 0]
         sets: list[SetResult] = []
         if include_plants:
@@ -988,7 +1059,8 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
                      "the measured output: V̄ bounds v - C_t w - A_t n, and the bounds are on "
                      "the true y - y_m and s (the measured ones plus N, ||D1||_1 N)")
     notes.append("u_bound bounds the controller's output u = u° + ũ (sup |u°| proved, |ũ| "
-                 "from the certified ellipsoid); the plant input u + w is within W of it")
+                 "from the box's certificate: ellipsoid or known drive); the plant input "
+                 "u + w is within W of it")
     if law is Law.ROBUST:
         notes.append("(28) outside the boundary layer has an eigenvalue 1 (s(k+d) = s(k) - K "
                      "sgn s, (43)): the global sector fails; the region |s - G x| <= Phi is used, "
