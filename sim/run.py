@@ -156,7 +156,7 @@ def run(spec: Spec, true_plant: TruePlant | Plant | str | None = None,
     ctrl = coefficients or controller_coefficients(spec.plant, des)
     T = spec.reference.steps if steps is None else int(steps)
     y_m = reference_signal(spec.reference, T + ctrl.d)
-    steady_start = max(0, T - spec.simulation.steady_revs * spec.reference.points_per_rev)
+    steady_start = max(0, T - spec.steady_steps)
     arx = true_plant_arx(plant)
     a, c = pad_plants([arx])
     if (exogenous is not None and exogenous.mode is DisturbanceMode.WORST and exogenous.active

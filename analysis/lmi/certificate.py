@@ -96,7 +96,9 @@ if TYPE_CHECKING:  # margin.py imports this module: the annotation only
 __all__ = ["TIME_LIMIT", "Counterexample", "LmiCertificate", "SetResult", "certify_lmi"]
 
 V_FLOOR = 1e-4
-"""Smallest V̄ used, relative to max |y_m| (a larger V̄ is still a bound; avoids V̄ = 0)."""
+"""Smallest V̄ used, relative to max |y_m| for the ellipse and to the largest step change
+max |y_m(k) - y_m(k-1)| for the other kinds (:func:`_floor_scale`; a larger V̄ is still a
+bound; avoids V̄ = 0)."""
 MAX_BOXES = 64
 """Default budget of boxes per family in the branch and bound."""
 REFINE = 2
@@ -270,6 +272,13 @@ class _Context:
     dist: Disturbance = field(default_factory=Disturbance)  # the spec's [disturbance]
     u0: Fraction = Fraction(0)  # proved sup |u°| (exogenous.u0_sup)
     drive: bool = False  # try the known-drive bound (lmi/drive.py) before the LMIs
+    floor_scale: float | None = None  # V_FLOOR's scale (_floor_scale); None: y_max
+
+    @property
+    def v_floor(self) -> Fraction:
+        """The smallest V̄ used (:data:`V_FLOOR`)."""
+        return Fraction(V_FLOOR) * Fraction(self.y_max if self.floor_scale is None
+                                            else self.floor_scale)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -331,7 +340,7 @@ def _certify_box(ctx: _Context, loop: LureLoop, box: Box, integrator: bool,
     V_box = _v_bar(ctx, box, na) + v_extra_box(box, na, dist)
     if lft is not None:  # the zonotope's own bound on v, no vertex enumerated
         V = min(max(v_sup_lft(ctx.enc, lft.points, lft.directions, na),
-                    Fraction(V_FLOOR) * Fraction(ctx.y_max))
+                    ctx.v_floor)
                 + v_extra_lft(lft.points, lft.directions, na, dist), V_box)
         res = multiplier.solve_multiplier(loop, lft, V, deadline=deadline)
     elif thetas is None:
@@ -495,7 +504,7 @@ def _member_check(ctx: _Context, loop: LureLoop, name: str, theta: list[Fraction
 
 def _v_bar(ctx: _Context, box: Box, na: int) -> Fraction:
     """A proved V̄ >= sup |v| over the run and the box (analysis/reference_bound.py)."""
-    floor = Fraction(V_FLOOR) * Fraction(ctx.y_max)
+    floor = ctx.v_floor
     v = v_sup(ctx.enc, box, na)
     return v if v > floor else floor
 
@@ -917,6 +926,16 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
                      time_limit_reached=stopped, u_bound=u_max)
 
 
+def _floor_scale(kind: str, y_m: np.ndarray) -> float:
+    """The scale of :data:`V_FLOOR`: max |y_m| for the paper's ellipse (as it always was);
+    for the other kinds max |y_m(k) - y_m(k-1)| (y_m(-1) = 0), which a ramp's or a held
+    step's size does not inflate (max |y_m| made the floor 19x the proved V̄ of a 120 um
+    ramp on the paper's small family, and the bound 14x looser)."""
+    if kind == "ellipse" or not len(y_m):
+        return float(np.max(np.abs(y_m))) if len(y_m) else 0.0
+    return float(np.max(np.abs(np.diff(y_m, prepend=0.0))))
+
+
 def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
                     deadline: Deadline | None = None) -> SetResult:
     """An explicit plant given by exact discrete coefficients: a one-point box."""
@@ -989,13 +1008,15 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     with (executor_for(executor, work="boxes") if families else contextlib.nullcontext()) as ex:
         if ex is not None:
             ex.warm()
-        y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)  # (24) previews y_m(k+d)
+        # (24) previews y_m(k+d): past the run the formula goes on, samples hold their last value
+        y_m = reference_signal(spec.reference, spec.reference.steps + nominal.d)
         y_m.setflags(write=False)  # held by the frozen context
         enc = reference_enclosure(nominal, y_m, spec.design)
         ctx = _Context(nominal=nominal, design=spec.design, law=law,
                        Ts=nominal.Ts if nominal.Ts is not None else Fraction(0), y_m=y_m,
                        enc=enc, y_max=float(np.max(np.abs(y_m))), dist=spec.disturbance,
-                       u0=u0_sup(enc), drive=drive)
+                       u0=u0_sup(enc), drive=drive,
+                       floor_scale=_floor_scale(spec.reference.kind, y_m))
         counters = [0, 0]
         sets: list[SetResult] = []
         if include_plants:
