@@ -1,6 +1,7 @@
 """Monte-Carlo members drawn from the spec's ``[[families]]`` (continuous, interval coefficients).
 
-Each coefficient is drawn uniformly and independently from its interval; the member is
+Each coefficient is drawn uniformly and independently from its interval (a family written
+with named parameters draws its parameters so and evaluates its coefficients); the member is
 discretised by zero-order hold at the nominal Ts, vectorised over the whole draw
 (one matrix exponential per member of the augmented matrix [[A_c, B_c], [0, 0]] Ts,
 then the discrete transfer function from eigenvalues).  Floating point: these are
@@ -15,10 +16,12 @@ from typing import Any
 
 import numpy as np
 
+from slidecert.analysis.model.expression import Expr
 from slidecert.analysis.model.spec import Family
 from slidecert.errors import SpecError
 
-__all__ = ["Draw", "allocate", "draw_members", "expm_batch", "uniform_coefficients", "zoh_batch"]
+__all__ = ["Draw", "allocate", "draw_members", "expm_batch", "uniform_coefficients",
+           "uniform_parameters", "zoh_batch"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -133,13 +136,39 @@ def _poly_from_roots(r: np.ndarray) -> np.ndarray:
 def uniform_coefficients(family: Family, count: int, rng: np.random.Generator,
                          ) -> tuple[np.ndarray, np.ndarray]:
     """``count`` members' (num, den), each coefficient uniform on its interval (numerator
-    first, then denominator, from ``rng``)."""
+    first, then denominator, from ``rng``).  A family written with named parameters draws
+    its parameters instead, each uniform on its interval and independent (in the order of
+    ``family.parameters``), and evaluates the coefficient expressions: its members are
+    plants of the parameter family, a subset of the coefficient box."""
+    if family.parameters:
+        return _parameter_coefficients(family, count, rng)
     lo_n = np.array([float(lo) for lo, _ in family.num])
     hi_n = np.array([float(hi) for _, hi in family.num])
     lo_d = np.array([float(lo) for lo, _ in family.den])
     hi_d = np.array([float(hi) for _, hi in family.den])
     num = lo_n + (hi_n - lo_n) * rng.random((count, len(family.num)))
     den = lo_d + (hi_d - lo_d) * rng.random((count, len(family.den)))
+    return num, den
+
+
+def uniform_parameters(family: Family, count: int, rng: np.random.Generator
+                       ) -> dict[str, np.ndarray]:
+    """``count`` draws of the family's parameters: name -> (count,) uniform on its interval."""
+    lo = np.array([float(p.interval[0]) for p in family.parameters])
+    hi = np.array([float(p.interval[1]) for p in family.parameters])
+    u = lo + (hi - lo) * rng.random((count, len(family.parameters)))
+    return {p.name: u[:, i] for i, p in enumerate(family.parameters)}
+
+
+def _parameter_coefficients(family: Family, count: int, rng: np.random.Generator,
+                            ) -> tuple[np.ndarray, np.ndarray]:
+    values = uniform_parameters(family, count, rng)
+
+    def column(e: Expr) -> np.ndarray:
+        return np.broadcast_to(np.asarray(e.evaluate_array(values), dtype=float), (count,))
+
+    num = np.stack([column(e) for e in family.num_expr], axis=1)
+    den = np.stack([column(e) for e in family.den_expr], axis=1)
     return num, den
 
 

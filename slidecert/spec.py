@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import difflib
 import hashlib
+import keyword
 import math
+import re
 import tomllib
 import warnings
 from collections.abc import Mapping
@@ -26,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from slidecert.analysis.exact.poly import fmt_g, poly
+from slidecert.analysis.model import expression
 from slidecert.analysis.model.design import (
     Design,
     Uncertainty,
@@ -33,6 +36,8 @@ from slidecert.analysis.model.design import (
     check_uncertainty,
     d1_from_roots,
 )
+from slidecert.analysis.model.expression import Expr
+from slidecert.analysis.model.parameters import Parameter, parameter_values, times_lag
 from slidecert.analysis.model.plant import (
     Plant,
     check_nominal,
@@ -67,18 +72,23 @@ SEMI_AXES_RANGE = (Fraction(1, 10**9), Fraction(10**9))
 
 _SCHEMA: dict[str, set[str]] = {
     "": {"title", "plant", "design", "uncertainty", "reference", "plants", "families",
-         "simulation", "notes"},
+         "parameters", "simulation", "notes"},
     "plant": {"continuous", "Ts", "A", "B", "d"},
     "continuous": {"num", "den"},
     "design": {"D1", "D1_roots", "Phi", "K", "lambda", "eta0"},
     "uncertainty": {"sigma", "norm", "mu", "rho1", "rho2", "sigma_p"},
     "reference": {"kind", "semi_axes", "points_per_rev", "revolutions", "ramp_revs", "unit"},
-    "plants": {"name", "continuous", "A", "B", "d", "expect_diverge"},
-    "families": {"name", "samples", "continuous", "expect_diverge"},
+    "plants": {"name", "continuous", "A", "B", "d", "expect_diverge", "values"},
+    "families": {"name", "samples", "continuous", "expect_diverge", "lag", "multiplicative"},
+    "parameters": {"name", "nominal", "interval", "tolerance_percent"},
     "simulation": {"divergence_bound", "steady_revs"},
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
-             "design": ["Phi", "K"], "uncertainty": ["sigma"]}
+             "design": ["Phi", "K"], "uncertainty": ["sigma"], "parameters": ["name", "nominal"]}
+
+
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+"""A parameter's name: an ASCII identifier of at most 64 characters."""
 
 
 class ZeroReference(UserWarning):
@@ -202,6 +212,20 @@ def _numbers(value: Any, path: str, *, min_len: int = 1) -> list[Fraction]:
     return [_number(v, f"{path}[{i}]") for i, v in enumerate(value)]
 
 
+def _coefficients(value: Any, path: str, at: Mapping[str, Fraction], *,
+                  min_len: int = 1) -> list[Fraction]:
+    """A list of coefficients, each a number or an expression of the parameters
+    (:mod:`slidecert.analysis.model.expression`) evaluated exactly at ``at``."""
+    if not isinstance(value, list) or not any(isinstance(v, str) for v in value):
+        return _numbers(value, path, min_len=min_len)
+    if len(value) < min_len:
+        raise SpecError(path, f"expected at least {min_len} coefficient(s), got {len(value)}")
+    if len(value) > MAX_ORDER + 1:
+        raise SpecError(path, f"{len(value)} coefficients: orders above {MAX_ORDER} are refused")
+    return [expression.parse(v, f"{path}[{i}]", at).evaluate(at) if isinstance(v, str)
+            else _number(v, f"{path}[{i}]") for i, v in enumerate(value)]
+
+
 def _bool(value: Any, path: str) -> bool:
     if not isinstance(value, bool):
         raise SpecError(path, f"expected a boolean (true or false), got {_shown(value)}")
@@ -228,7 +252,8 @@ def _check_continuous_order(den: list[Any], path: str) -> None:
 
 
 def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
-                nominal: bool) -> Plant | None:
+                nominal: bool, params: tuple[Parameter, ...] = (),
+                values: Mapping[str, Fraction] | None = None) -> Plant | None:
     has_cont = "continuous" in t
     has_disc = any(k in t for k in ("A", "B", "d"))
     if has_cont and has_disc:
@@ -239,8 +264,9 @@ def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
         for key in ("num", "den"):
             if key not in c:
                 raise SpecError(f"{path}.continuous.{key}", f"missing required key {key!r}")
-        num = _numbers(c["num"], f"{path}.continuous.num")
-        den = _numbers(c["den"], f"{path}.continuous.den", min_len=2)
+        at = parameter_values(params, values)
+        num = _coefficients(c["num"], f"{path}.continuous.num", at)
+        den = _coefficients(c["den"], f"{path}.continuous.den", at, min_len=2)
         _check_continuous_order(den, f"{path}.continuous.den")
         if den[0] == 0:
             raise SpecError(f"{path}.continuous.den[0]", "the leading coefficient is 0: the "
@@ -266,13 +292,14 @@ def _read_model(t: Mapping[str, Any], path: str, Ts: Fraction | None, kind: str,
     return None
 
 
-def read_plant(t: Mapping[str, Any]) -> Plant:
-    """The ``[plant]`` table, validated: the model, Ts, and the nominal assumptions."""
+def read_plant(t: Mapping[str, Any], params: tuple[Parameter, ...] = ()) -> Plant:
+    """The ``[plant]`` table, validated: the model, Ts, and the nominal assumptions (its
+    coefficients may be expressions of ``params``, taken at their nominals)."""
     _check_keys(t, "plant", "plant")
     Ts = _number(t["Ts"], "plant.Ts") if "Ts" in t else None
     if Ts is not None and Ts <= 0:
         raise SpecError("plant.Ts", f"Ts={fmt_g(Ts)} must be > 0 (sampling period, (59))")
-    plant = _read_model(t, "plant", Ts, "plant", nominal=True)
+    plant = _read_model(t, "plant", Ts, "plant", nominal=True, params=params)
     assert plant is not None
     check_nominal(plant, "plant")
     return plant
@@ -358,7 +385,73 @@ def _read_reference(t: Mapping[str, Any]) -> Reference:
                      revolutions=revs, ramp_revs=ramp, unit=unit)
 
 
-def _read_plants(items: Any, nominal: Plant) -> tuple[TruePlant, ...]:
+def _read_parameters(items: Any) -> tuple[Parameter, ...]:
+    """``[[parameters]]``: name (an identifier), nominal, and interval or tolerance_percent."""
+    if not isinstance(items, list):
+        raise SpecError("parameters", "expected an array of tables [[parameters]]")
+    out: list[Parameter] = []
+    for i, raw in enumerate(items):
+        path = f"parameters[{i}]"
+        t = _table(raw, path)
+        _check_keys(t, "parameters", path)
+        name = _string(t["name"], f"{path}.name")
+        if not _IDENTIFIER.fullmatch(name) or keyword.iskeyword(name):
+            raise SpecError(f"{path}.name", f"name={name!r} is not an identifier (ASCII letters, "
+                            "digits and _, not starting with a digit, not a Python keyword): "
+                            "coefficient expressions use it by name")
+        if any(p.name == name for p in out):
+            raise SpecError(f"{path}.name", f"duplicate parameter name {name!r}")
+        nominal = _number(t["nominal"], f"{path}.nominal")
+        if ("interval" in t) == ("tolerance_percent" in t):
+            raise SpecError(f"{path}.interval", "give exactly one of 'interval = [lo, hi]' or "
+                            "'tolerance_percent = p' (nominal +- p % of |nominal|; p = 0 fixes "
+                            "the value)")
+        if "interval" in t:
+            iv = t["interval"]
+            if not isinstance(iv, list):
+                raise SpecError(f"{path}.interval", f"expected [lo, hi], got {_shown(iv)}")
+            lo, hi = _interval(iv, f"{path}.interval")
+            if not lo <= nominal <= hi:
+                raise SpecError(f"{path}.nominal", f"nominal={fmt_g(nominal)} lies outside "
+                                f"interval [{fmt_g(lo)}, {fmt_g(hi)}] (the nominal is a member)")
+            out.append(Parameter(name=name, nominal=nominal, interval=(lo, hi)))
+        else:
+            pct = _number(t["tolerance_percent"], f"{path}.tolerance_percent")
+            if not 0 <= pct < 100:
+                raise SpecError(f"{path}.tolerance_percent", f"tolerance_percent={fmt_g(pct)} "
+                                "must lie in [0, 100): 100 % or more reaches 0 or changes the "
+                                "sign of the parameter (give an interval if that is meant)")
+            if nominal == 0 and pct != 0:
+                raise SpecError(f"{path}.tolerance_percent", "a percentage of nominal=0 is 0: "
+                                "give 'interval = [lo, hi]'")
+            out.append(Parameter.from_percent(name, nominal, pct))
+    return tuple(out)
+
+
+def _plant_values(t: Mapping[str, Any], path: str, params: tuple[Parameter, ...]
+                  ) -> dict[str, Fraction]:
+    """``values = { K = 52 }`` of a [[plants]] entry: parameters in place of their nominals."""
+    v = _table(t["values"], f"{path}.values")
+    names = [p.name for p in params]
+    out = {}
+    for key, raw in v.items():
+        if key not in names:
+            close = difflib.get_close_matches(key, names, n=1, cutoff=0.5)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            known = f"declared: {', '.join(names)}" if names else "no [[parameters]] are declared"
+            raise SpecError(f"{path}.values.{key}", f"unknown parameter {key!r}{hint}; {known}")
+        out[key] = _number(raw, f"{path}.values.{key}")
+    return out
+
+
+def _uses_parameters(t: Mapping[str, Any]) -> bool:
+    c = t.get("continuous")
+    return isinstance(c, Mapping) and any(
+        isinstance(c.get(k), list) and any(isinstance(x, str) for x in c[k]) for k in ("num", "den"))
+
+
+def _read_plants(items: Any, nominal: Plant, params: tuple[Parameter, ...] = (),
+                 plant_table: Mapping[str, Any] | None = None) -> tuple[TruePlant, ...]:
     if not isinstance(items, list):
         raise SpecError("plants", "expected an array of tables [[plants]]")
     if not items:  # simulate would run nothing and report that no bound failed
@@ -374,7 +467,19 @@ def _read_plants(items: Any, nominal: Plant) -> tuple[TruePlant, ...]:
         if name in names:
             raise SpecError(f"{path}.name", f"duplicate plant name {name!r}")
         names.add(name)
-        model = _read_model(t, path, nominal.Ts, "plants", nominal=False)
+        values = _plant_values(t, path, params) if "values" in t else None
+        source = t
+        if values is not None and not _uses_parameters(t):
+            if "continuous" in t or any(k in t for k in ("A", "B", "d")):
+                raise SpecError(f"{path}.values", "the plant's model uses no parameter: "
+                                "'values' sets parameters of a model written with them")
+            if plant_table is None or not _uses_parameters(plant_table):
+                raise SpecError(f"{path}.values", "no model is given and [plant]'s model uses "
+                                "no parameter: 'values' sets parameters of a model written "
+                                "with them")
+            source = {"continuous": plant_table["continuous"]}  # [plant]'s model at values
+        model = _read_model(source, path, nominal.Ts, "plants", nominal=False, params=params,
+                            values=values)
         out.append(TruePlant(name=name, plant=model or nominal, is_nominal=model is None,
                              expect_diverge=_bool(t.get("expect_diverge", False),
                                                   f"{path}.expect_diverge")))
@@ -393,7 +498,131 @@ def _interval(value: Any, path: str) -> tuple[Fraction, Fraction]:
     return v, v
 
 
-def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
+LAG_PARAMETER = "tau_lag"
+"""The name of the time constant of ``lag = [tau_min, tau_max]`` in a family's expressions."""
+
+
+def _family_coefficient(v: Any, path: str, params: Mapping[str, Parameter]
+                        ) -> tuple[Fraction, Fraction] | Expr:
+    """A family's coefficient: a number, an interval [lo, hi], or an expression."""
+    if isinstance(v, str):
+        return expression.parse(v, path, params)
+    return _interval(v, path)
+
+
+def _read_lag(value: Any, path: str, params: Mapping[str, Parameter]) -> Parameter:
+    """``lag = [tau_min, tau_max]`` (tau_min > 0) or ``lag = "tau"`` (a parameter)."""
+    if isinstance(value, str):
+        if value not in params:
+            close = difflib.get_close_matches(value, sorted(params), n=1, cutoff=0.5)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise SpecError(path, f"unknown parameter {value!r}{hint}: give lag = [tau_min, "
+                            "tau_max] in s or the name of a [[parameters]] entry")
+        tau = params[value]
+    elif isinstance(value, list):
+        if LAG_PARAMETER in params:
+            raise SpecError(path, f"a [[parameters]] entry is named {LAG_PARAMETER!r}, the name "
+                            f"this lag's time constant takes: write lag = {LAG_PARAMETER!r} to "
+                            "use that parameter, or rename it")
+        lo, hi = _interval(value, path)
+        tau = Parameter(name=LAG_PARAMETER, nominal=(lo + hi) / 2, interval=(lo, hi))
+    else:
+        raise SpecError(path, f"expected [tau_min, tau_max] (s) or a parameter name, got "
+                        f"{_shown(value)}")
+    lo, hi = tau.interval
+    if lo <= 0:
+        raise SpecError(path, f"the lag's time constant reaches tau={fmt_g(lo)} <= 0: tau_min "
+                        "must be > 0 (at tau = 0 the lag (tau s + 1) vanishes and den loses a "
+                        "degree, which the family's enclosure refuses; the model without the "
+                        "lag is certified as its own plant, [plant] or [[plants]])")
+    return tau
+
+
+def _read_family(t: Mapping[str, Any], path: str, name: str, samples: int,
+                 expect_diverge: bool, c: Mapping[str, Any],
+                 params: tuple[Parameter, ...]) -> Family:
+    """One [[families]] table's coefficients: intervals, or expressions of the parameters
+    (with an optional lag); validated on the coefficient box."""
+    if "multiplicative" in t:
+        raise SpecError(f"{path}.multiplicative", "multiplicative dynamic uncertainty with a "
+                        "frequency bound is not supported: the certificate covers sets of "
+                        "finite-dimensional plants (a coefficient box); a norm-bounded "
+                        "dynamic uncertainty around the dead-zone loop would need IQCs or a "
+                        "small-gain argument with the saturation, which slidecert does not "
+                        "implement.  Model the neglected dynamics as a lag = [tau_min, "
+                        "tau_max] or as parameters of the model")
+    by_name = {p.name: p for p in params}
+    raw: dict[str, list[tuple[Fraction, Fraction] | Expr]] = {}
+    for key in ("num", "den"):
+        if key not in c or not isinstance(c[key], list) or not c[key]:
+            raise SpecError(f"{path}.continuous.{key}", "expected a list of numbers, [lo, hi] "
+                            "or parameter expressions")
+        if len(c[key]) > MAX_ORDER + 1:
+            raise SpecError(f"{path}.continuous.{key}", f"orders above {MAX_ORDER} are refused")
+        raw[key] = [_family_coefficient(v, f"{path}.continuous.{key}[{j}]", by_name)
+                    for j, v in enumerate(c[key])]
+    tau = _read_lag(t["lag"], f"{path}.lag", by_name) if "lag" in t else None
+    parametric = tau is not None or any(isinstance(x, Expr) for x in raw["num"] + raw["den"])
+    if not parametric:
+        num = tuple(x for x in raw["num"] if not isinstance(x, Expr))
+        den = tuple(x for x in raw["den"] if not isinstance(x, Expr))
+        fam = Family(name=name, samples=samples, num=num, den=den, expect_diverge=expect_diverge)
+        _check_family_box(fam, path)
+        return fam
+    # an interval written as [lo, hi] beside expressions: a parameter of its own (centre nominal)
+    anonymous: list[Parameter] = []
+
+    def as_expr(x: tuple[Fraction, Fraction] | Expr, key: str, j: int) -> Expr:
+        if isinstance(x, Expr):
+            return x
+        lo, hi = x
+        if lo == hi:
+            return Expr.number(lo)
+        anonymous.append(Parameter(name=f"{key}[{j}]", nominal=(lo + hi) / 2, interval=(lo, hi)))
+        return Expr.parameter(f"{key}[{j}]")
+
+    num_expr = tuple(as_expr(x, "num", j) for j, x in enumerate(raw["num"]))
+    den_expr = tuple(as_expr(x, "den", j) for j, x in enumerate(raw["den"]))
+    if tau is not None:
+        den_expr = times_lag(den_expr, tau.name)
+    used: set[str] = set()
+    for e in num_expr + den_expr:
+        used |= set(e.names())
+    chosen = tuple(p for p in params if p.name in used)
+    if tau is not None and tau.name not in by_name:
+        chosen += (tau,)
+    fam = Family.of_parameters(name=name, samples=samples, parameters=chosen + tuple(anonymous),
+                               num_expr=num_expr, den_expr=den_expr,
+                               expect_diverge=expect_diverge,
+                               lag=None if tau is None else tau.name)
+    _check_family_box(fam, path)
+    return fam
+
+
+def _check_family_box(fam: Family, path: str) -> None:
+    """The assumptions the certificate needs, on the family's coefficient box."""
+    of = ""
+    if fam.parameters:
+        of = " (the interval enclosure of its expression over the parameters' box)"
+    if len(fam.den) - 1 > MAX_CONTINUOUS_ORDER:
+        raise SpecError(f"{path}.continuous.den", f"a continuous family of order "
+                        f"{len(fam.den) - 1}: at most {MAX_CONTINUOUS_ORDER} are accepted "
+                        "(slidecert.limits.MAX_CONTINUOUS_ORDER)")
+    if all(lo <= 0 <= hi for lo, hi in fam.num):
+        raise SpecError(f"{path}.continuous.num", "every coefficient's interval" + of
+                        + " contains 0: the family has the member num = 0, with no input path "
+                        "(its ZOH model has B = 0, and b0 != 0 fails, model (1))")
+    lo, hi = fam.den[0]
+    if lo <= 0 <= hi:
+        raise SpecError(f"{path}.continuous.den[0]", f"the leading coefficient's interval{of} [{fmt_g(lo)}, "
+                        f"{fmt_g(hi)}] contains 0: members near it lose an order and have "
+                        "unbounded poles (the family's plants must keep the degree of den)")
+    if len(fam.num) >= len(fam.den):
+        raise SpecError(f"{path}.continuous.num", "the family's plants must be strictly proper")
+
+
+def _read_families(items: Any, nominal: Plant, params: tuple[Parameter, ...] = ()
+                   ) -> tuple[Family, ...]:
     if not isinstance(items, list):
         raise SpecError("families", "expected an array of tables [[families]]")
     out = []
@@ -407,35 +636,10 @@ def _read_families(items: Any, nominal: Plant) -> tuple[Family, ...]:
             raise SpecError("plant.Ts", "families are continuous: the nominal plant needs Ts")
         c = _table(t["continuous"], f"{path}.continuous")
         _check_keys(c, "continuous", f"{path}.continuous")
-        lists = {}
-        for key in ("num", "den"):
-            if key not in c or not isinstance(c[key], list) or not c[key]:
-                raise SpecError(f"{path}.continuous.{key}", "expected a list of numbers or [lo, hi]")
-            if len(c[key]) > MAX_ORDER + 1:
-                raise SpecError(f"{path}.continuous.{key}", f"orders above {MAX_ORDER} are refused")
-            lists[key] = tuple(_interval(v, f"{path}.continuous.{key}[{j}]")
-                               for j, v in enumerate(c[key]))
-        if len(lists["den"]) - 1 > MAX_CONTINUOUS_ORDER:
-            raise SpecError(f"{path}.continuous.den", f"a continuous family of order "
-                            f"{len(lists['den']) - 1}: at most {MAX_CONTINUOUS_ORDER} are accepted "
-                            "(slidecert.limits.MAX_CONTINUOUS_ORDER)")
-        if all(lo <= 0 <= hi for lo, hi in lists["num"]):
-            raise SpecError(f"{path}.continuous.num", "every coefficient's interval contains 0: "
-                            "the family has the member num = 0, with no input path (its ZOH "
-                            "model has B = 0, and b0 != 0 fails, model (1))")
-        lo, hi = lists["den"][0]
-        if lo <= 0 <= hi:
-            raise SpecError(f"{path}.continuous.den[0]",
-                            f"the leading coefficient's interval [{fmt_g(lo)}, {fmt_g(hi)}] "
-                            "contains 0: members near it lose an order and have unbounded poles "
-                            "(the family's plants must keep the degree of den)")
-        if len(lists["num"]) >= len(lists["den"]):
-            raise SpecError(f"{path}.continuous.num", "the family's plants must be strictly proper")
-        out.append(Family(name=_string(t.get("name", f"family {i}"), f"{path}.name"),
-                          samples=_int(t.get("samples", 100), f"{path}.samples", lo=1, hi=10**7),
-                          num=lists["num"], den=lists["den"],
-                          expect_diverge=_bool(t.get("expect_diverge", False),
-                                               f"{path}.expect_diverge")))
+        out.append(_read_family(t, path, _string(t.get("name", f"family {i}"), f"{path}.name"),
+                                _int(t.get("samples", 100), f"{path}.samples", lo=1, hi=10**7),
+                                _bool(t.get("expect_diverge", False), f"{path}.expect_diverge"),
+                                c, params))
     return tuple(out)
 
 
@@ -453,17 +657,20 @@ def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
     """Validate a spec already read from TOML (with Decimal floats)."""
     _check_keys(data, "", "")
     title = _string(data.get("title", "untitled"), "title")
-    plant = read_plant(_table(data["plant"], "plant"))
+    params = _read_parameters(data.get("parameters", []))
+    plant_table = _table(data["plant"], "plant")
+    plant = read_plant(plant_table, params)
     design, eta0 = _read_design(_table(data["design"], "design"), plant)
     uncertainty = _read_uncertainty(_table(data["uncertainty"], "uncertainty"))
     reference = _read_reference(_table(data["reference"], "reference"))
-    plants = _read_plants(data.get("plants", [{"name": "nominal"}]), plant)
-    families = _read_families(data.get("families", []), plant)
+    plants = _read_plants(data.get("plants", [{"name": "nominal"}]), plant, params, plant_table)
+    families = _read_families(data.get("families", []), plant, params)
     simulation = _read_simulation(_table(data.get("simulation", {}), "simulation"))
     if reference.steps <= simulation.steady_revs * reference.points_per_rev:
         raise SpecError("simulation.steady_revs", "the run must be longer than the steady window")
     return Spec(title=title, plant=plant, design=design, uncertainty=uncertainty,
-                reference=reference, plants=plants, families=families, simulation=simulation,
+                reference=reference, plants=plants, families=families, parameters=params,
+                simulation=simulation,
                 eta0=eta0, notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
                 raw=data)
 

@@ -150,7 +150,7 @@ def from_dict(data: Mapping[str, Any]) -> Spec:
 
 def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: Any = None,
           families: Any = None, simulation: Any = None, title: str | None = None,
-          notes: str | None = None) -> Spec:
+          notes: str | None = None, parameters: Any = None) -> Spec:
     """Validate a spec given section by section (:func:`from_dict` with these keys).
 
     Parameters
@@ -169,6 +169,9 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
         ``[[plants]]``: mappings (``name``, a model or ``system``), or systems.
     families : sequence, optional
         ``[[families]]``: mappings, e.g. from :func:`slidecert.family_from_control`.
+    parameters : sequence, optional
+        ``[[parameters]]``: mappings ``{"name", "nominal", "interval" or
+        "tolerance_percent"}``, used by name in the continuous coefficients.
     simulation : mapping, optional
         ``[simulation]``: ``divergence_bound``, ``steady_revs``.
     title, notes : str, optional
@@ -181,7 +184,8 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
     """
     data: dict[str, Any] = {"plant": plant, "design": design, "uncertainty": uncertainty,
                             "reference": reference}
-    for key, value in (("plants", plants), ("families", families), ("simulation", simulation),
+    for key, value in (("plants", plants), ("families", families), ("parameters", parameters),
+                       ("simulation", simulation),
                        ("title", title), ("notes", notes)):
         if value is not None:
             data[key] = value

@@ -36,6 +36,8 @@ inconclusive otherwise; the spec's verdict is refuted if one set is, certified i
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import itertools
 import math
 from collections import deque
 from collections.abc import Iterator, Mapping, Sequence
@@ -67,7 +69,7 @@ from slidecert.analysis.lmi.reference_lft import v_sup_lft
 from slidecert.analysis.model.design import Design
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import reference_signal
-from slidecert.analysis.model.spec import Spec
+from slidecert.analysis.model.spec import Family, Spec
 from slidecert.analysis.model.zoh import ZohRefused, zoh
 from slidecert.analysis.plant_sets.cover import ZohCover, zoh_cover
 from slidecert.analysis.plant_sets.interval_zoh import Box, zoh_enclosure
@@ -390,6 +392,44 @@ def _member_check(ctx: _Context, loop: LureLoop, name: str, theta: list[Fraction
     return Counterexample(plant_set=name, num=num, den=den, theta=tuple(theta),
                           spectral_radius=rho, rho_lower_bound=r,
                           spectral_radius_outside=rho_out)
+
+
+_PARAMETER_NOTE = ("a family of named parameters: its coefficient box is the exact interval "
+                   "enclosure of the coefficient expressions over the parameters' box, which "
+                   "holds every member's coefficients; the box is what is certified")
+
+MAX_PARAMETER_CORNERS = 2**10
+"""Most corners of a parameter box tried for a member that refutes it (10 free parameters)."""
+
+
+def _member_refutation(ctx: _Context, fam: Family, res: SetResult) -> SetResult:
+    """A refutation of a parameter family whose coefficient box holds points that are no
+    member's (:attr:`Family.box_is_members` false): the box's counterexample may be no
+    plant of the family, so the parameters' corners and nominals (members) are checked;
+    one of them proved unstable refutes the family, else the set is inconclusive."""
+    free = [p for p in fam.parameters if not p.fixed]
+    points: list[dict[str, Fraction]] = [{p.name: p.nominal for p in fam.parameters}]
+    if 2 ** len(free) <= MAX_PARAMETER_CORNERS:
+        for corner in itertools.product(*(p.interval for p in free)):
+            points.append({**points[0], **{p.name: x for p, x in zip(free, corner, strict=True)}})
+    n = len(fam.den) - 1
+    loop = lure_loop(ctx.nominal, ctx.design, ctx.law, n, n)
+    for values in points:
+        num = tuple(e.evaluate(values) for e in fam.num_expr)
+        den = tuple(e.evaluate(values) for e in fam.den_expr)
+        tf = zoh(list(num), list(den), ctx.Ts)
+        ce = _member_check(ctx, loop, fam.name, _theta_of(tf.A, tf.B, tf.d, loop.L), num, den)
+        if ce is not None:
+            return dataclasses.replace(res, counterexample=ce, notes=res.notes + (
+                "the counterexample is the member at the parameter values "
+                + ", ".join(f"{k} = {float(v):g}" for k, v in values.items()),))
+    return dataclasses.replace(res, verdict=Verdict.INCONCLUSIVE, refuted=0,
+                               inconclusive=res.inconclusive + 1, counterexample=None,
+                               notes=res.notes + (
+        "a point of the coefficient box (the interval enclosure of the parameter "
+        "expressions) has an unstable loop, but it is not shown to be a member of the "
+        "parameter family (a parameter occurs in several coefficients), and no corner of "
+        "the parameters' box is unstable: not refuted",))
 
 
 def _v_bar(ctx: _Context, box: Box, na: int) -> Fraction:
@@ -851,9 +891,14 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
         if families:
             for i, fam in enumerate(spec.families):
                 try:
-                    sets.append(_family(ctx, fam.name, list(fam.num), list(fam.den),
-                                        SetKind.FAMILY, max_boxes, counters, refine, ex,
-                                        deadline, progress, spec.reference.unit))
+                    res = _family(ctx, fam.name, list(fam.num), list(fam.den),
+                                  SetKind.FAMILY, max_boxes, counters, refine, ex,
+                                  deadline, progress, spec.reference.unit)
+                    if res.verdict is Verdict.REFUTED and not fam.box_is_members:
+                        res = _member_refutation(ctx, fam, res)
+                    if fam.parameters:
+                        res = dataclasses.replace(res, notes=res.notes + (_PARAMETER_NOTE,))
+                    sets.append(res)
                 except ZohRefused as exc:  # a member outside what the exact ZOH handles
                     raise SpecError(f"families[{i}].continuous.den", f"a member of family "
                                     f"{fam.name!r}: {exc}") from None

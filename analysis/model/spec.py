@@ -14,6 +14,13 @@ from fractions import Fraction
 from typing import Any
 
 from slidecert.analysis.model.design import Design, Uncertainty
+from slidecert.analysis.model.expression import Expr
+from slidecert.analysis.model.parameters import (
+    Parameter,
+    box_is_image,
+    coefficient_box,
+    nominal_values,
+)
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import Reference
 
@@ -48,29 +55,71 @@ class TruePlant:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Family:
-    """Continuous plants whose coefficients lie in intervals (lo, hi) (lo == hi: fixed)."""
+    """Continuous plants whose coefficients lie in intervals (lo, hi) (lo == hi: fixed).
+
+    ``num`` and ``den`` are the coefficient box (descending powers of s): what the
+    certificate, the ZOH enclosure and the margin take.  A family written with named
+    parameters (``[[parameters]]``) also has ``parameters`` and the coefficients'
+    expressions ``num_expr`` / ``den_expr`` (:mod:`.expression`); its members are the
+    plants at the points of the parameters' box, and ``num`` / ``den`` are then the
+    interval enclosures of the expressions over that box (:meth:`of_parameters`), which
+    hold every member's coefficients.  Without parameters the two expression tuples are
+    empty and every point of the box is a member."""
 
     name: str
     samples: int
     num: tuple[tuple[Fraction, Fraction], ...]
     den: tuple[tuple[Fraction, Fraction], ...]
     expect_diverge: bool = False  # diverged Monte-Carlo members do not make simulate exit 1
+    parameters: tuple[Parameter, ...] = ()
+    num_expr: tuple[Expr, ...] = ()
+    den_expr: tuple[Expr, ...] = ()
+    lag: str | None = None  # the parameter of the unmodelled lag (tau s + 1) den carries
+
+    @classmethod
+    def of_parameters(cls, *, name: str, samples: int, parameters: tuple[Parameter, ...],
+                      num_expr: tuple[Expr, ...], den_expr: tuple[Expr, ...],
+                      expect_diverge: bool = False, lag: str | None = None) -> Family:
+        """The family of the expressions over the parameters' box, its coefficient box
+        their interval enclosure (:func:`.parameters.coefficient_box`)."""
+        return cls(name=name, samples=samples, num=coefficient_box(num_expr, parameters),
+                   den=coefficient_box(den_expr, parameters), expect_diverge=expect_diverge,
+                   parameters=parameters, num_expr=num_expr, den_expr=den_expr, lag=lag)
+
+    @property
+    def box_is_members(self) -> bool:
+        """Whether every point of the coefficient box is a member (always without
+        parameters; with them, when each free parameter occurs once in all the
+        coefficients: :func:`.parameters.box_is_image`)."""
+        return not self.parameters or box_is_image(self.num_expr + self.den_expr,
+                                                   self.parameters)
 
     def centre(self) -> tuple[tuple[Fraction, ...], tuple[Fraction, ...]]:
-        """The point the family's uncertainty is scaled about (:meth:`scaled`): here the
-        box's centre; a family written with named parameters uses their nominals."""
+        """The point the family's uncertainty is scaled about (:meth:`scaled`): the box's
+        centre; for a family written with named parameters, the coefficients at their
+        nominals."""
+        if self.parameters:
+            values = nominal_values(self.parameters)
+            return (tuple(e.evaluate(values) for e in self.num_expr),
+                    tuple(e.evaluate(values) for e in self.den_expr))
         return (tuple((lo + hi) / 2 for lo, hi in self.num),
                 tuple((lo + hi) / 2 for lo, hi in self.den))
 
     def scaled(self, r: Fraction) -> Family:
         """The family with its uncertainty scaled by ``r >= 0`` about :meth:`centre`: each
         interval [lo, hi] with centre c becomes [c - r (c - lo), c + r (hi - c)] (r = 1: the
-        family itself, r = 0: the centre alone).  The result is not validated: a caller
-        (the margin's bisection) checks that its members keep the family's assumptions
-        (:func:`family_assumption`)."""
+        family itself, r = 0: the centre alone).  For a family written with parameters the
+        parameters' intervals are scaled about their nominals and the box is recomputed.
+        The result is not validated: a caller (the margin's bisection) checks that its
+        members keep the family's assumptions (:func:`family_assumption`)."""
         r = Fraction(r)
         if r < 0:
             raise ValueError(f"scaling r={r} must be >= 0")
+        if self.parameters:
+            params = tuple(p.scaled(r) for p in self.parameters)
+            return replace(self, parameters=params,
+                           num=coefficient_box(self.num_expr, params),
+                           den=coefficient_box(self.den_expr, params))
         cn, cd = self.centre()
 
         def scale(box: tuple[tuple[Fraction, Fraction], ...], c: tuple[Fraction, ...]
@@ -83,6 +132,9 @@ class Family:
     def __repr__(self) -> str:
         from slidecert.display import short_repr
 
+        if self.parameters:
+            return short_repr(self, "name", "samples", "parameters", "num_expr", "den_expr",
+                              "num", "den", "expect_diverge")
         return short_repr(self, "name", "samples", "num", "den", "expect_diverge")
 
 
@@ -112,7 +164,8 @@ class Spec:
     @classmethod
     def build(cls, *, plant: Any, design: Any, uncertainty: Any, reference: Any,
               plants: Any = None, families: Any = None, simulation: Any = None,
-              title: str | None = None, notes: str | None = None) -> Spec:
+              title: str | None = None, notes: str | None = None,
+              parameters: Any = None) -> Spec:
         """A spec validated as the TOML reader validates a file (:func:`slidecert.spec_builder.build`).
 
         Each section is a mapping in the spec file's format (``plant`` may also be a
@@ -121,7 +174,8 @@ class Spec:
         """
         spec: Spec = _BUILDERS["build"](plant=plant, design=design, uncertainty=uncertainty,
                                         reference=reference, plants=plants, families=families,
-                                        simulation=simulation, title=title, notes=notes)
+                                        simulation=simulation, title=title, notes=notes,
+                                        parameters=parameters)
         return spec
 
     @classmethod
@@ -137,6 +191,7 @@ class Spec:
     reference: Reference
     plants: tuple[TruePlant, ...]
     families: tuple[Family, ...] = ()
+    parameters: tuple[Parameter, ...] = ()  # the spec's [[parameters]], as declared
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     eta0: Fraction | None = None
     notes: str = ""
