@@ -75,6 +75,51 @@ def _interval_poly(coeffs: Sequence[tuple[Fraction, Fraction]], var: str = "s") 
     return Latex(out or "0")
 
 
+def _name_latex(name: str) -> str:
+    """A parameter's name in math mode (an ASCII identifier, or ``den[1]``)."""
+    return "\\mathit{" + name.replace("_", "\\_") + "}"
+
+
+def _expr_poly(exprs: Sequence[Any], names: dict[str, str], var: str = "s") -> str:
+    """A polynomial whose coefficients are parameter expressions (descending powers)."""
+    n = len(exprs) - 1
+    terms = []
+    for i, e in enumerate(exprs):
+        if e.op == "num" and e.value == 0:
+            continue
+        power = n - i
+        x = "" if power == 0 else (var if power == 1 else f"{var}^{{{power}}}")
+        if e.op == "num":
+            body = ("" if abs(e.value) == 1 and x else fmt_num(abs(e.value))) + x
+            terms.append(("-" if e.value < 0 else "+", body))
+            continue
+        c = e.latex(names)
+        if x and e.op in ("+", "-", "neg"):
+            c = f"\\left({c}\\right)"
+        terms.append(("+", f"{c}\\,{x}" if x else c))
+    out = ""
+    for sign, body in terms:
+        out += ("-" if sign == "-" else "") + body if not out else f" {sign} {body}"
+    return out or "0"
+
+
+def _family_model(f: Any) -> Latex:
+    """A family: its interval transfer function, or (named parameters) the expressions,
+    the parameters' intervals and the coefficient box the certificate uses."""
+    box = f"$\\frac{{{_interval_poly(f.num)}}}{{{_interval_poly(f.den)}}}$"
+    if not getattr(f, "parameters", ()):
+        return Latex(box)
+    names = {p.name: _name_latex(p.name) for p in f.parameters}
+    model = f"$\\frac{{{_expr_poly(f.num_expr, names)}}}{{{_expr_poly(f.den_expr, names)}}}$"
+    params = []
+    for p in f.parameters:
+        lo, hi = p.interval
+        pct = (f" (${fmt_num(p.nominal)} \\pm {fmt_num(p.tolerance_percent)}\\,\\%$)"
+               if p.tolerance_percent is not None else f" (nominal ${fmt_num(p.nominal)}$)")
+        params.append(f"${names[p.name]} \\in [{fmt_num(lo)}, {fmt_num(hi)}]${pct}")
+    return Latex(f"{model} with {', '.join(params)}; coefficient box (interval enclosure) {box}")
+
+
 def spec_context(spec: Any) -> dict[str, Any]:
     """Title, design, uncertainty, reference and true plants as the spec states them."""
     plant = spec.plant
@@ -113,9 +158,7 @@ def spec_context(spec: Any) -> dict[str, Any]:
         "reference": {"a": ref.semi_axes[0], "b": ref.semi_axes[1], "N": ref.points_per_rev,
                       "revs": ref.revolutions, "ramp": ref.ramp_revs, "unit": ref.unit},
         "plants": plants,
-        "families": [{"name": f.name, "samples": f.samples,
-                      "model": Latex(f"$\\frac{{{_interval_poly(f.num)}}}"
-                                     f"{{{_interval_poly(f.den)}}}$")}
+        "families": [{"name": f.name, "samples": f.samples, "model": _family_model(f)}
                      for f in getattr(spec, "families", ())],
     }
 

@@ -274,12 +274,27 @@ def spec_html(spec: Any) -> str:
     rows.append(("reference", f"{r.kind} {fmt(a)} mm x {fmt(b)} mm, {r.points_per_rev} points/rev, "
                               f"{r.revolutions} revolutions ({r.ramp_revs} ramp), unit {r.unit}"))
     plants = [(tp.name, plant_text(tp.plant), tp.expect_diverge) for tp in spec.plants]
-    fams = [(f.name, f.samples, _intervals(f.num), _intervals(f.den), f.expect_diverge)
-            for f in spec.families]
+    fams = [(f.name, f.samples, _coefficients_text(f, "num"), _coefficients_text(f, "den"),
+             f.expect_diverge) for f in spec.families]
+    params = [(q.name, q.nominal, f"[{fmt(q.interval[0])}, {fmt(q.interval[1])}]",
+               "" if q.tolerance_percent is None else f"+-{fmt(q.tolerance_percent)} %")
+              for q in getattr(spec, "parameters", ())]
     return html_card(f"Spec: {spec.title}", rows, tables=(
+        ("parameters", ("name", "nominal", "interval", "tolerance"), params),
         ("true plants", ("name", "model", "expect_diverge"), plants),
         ("families (intervals, descending powers of s)",
          ("name", "samples", "num", "den", "expect_diverge"), fams)))
+
+
+def _coefficients_text(family: Any, key: str) -> str:
+    """A family's coefficients: its intervals, or (named parameters) each expression with
+    its interval enclosure."""
+    box = getattr(family, key)
+    exprs = getattr(family, f"{key}_expr", ())
+    if not exprs:
+        return _intervals(box)
+    return "[" + ", ".join(e.text() if e.op == "num" else f"{e.text()} in [{fmt(lo)}, {fmt(hi)}]"
+                           for e, (lo, hi) in zip(exprs, box, strict=True)) + "]"
 
 
 def _intervals(coeffs: Sequence[tuple[object, object]]) -> str:
