@@ -169,13 +169,13 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
         ``[[plants]]``: mappings (``name``, a model or ``system``), or systems.
     families : sequence, optional
         ``[[families]]``: mappings, e.g. from :func:`slidecert.family_from_control`.
-    parameters : sequence, optional
-        ``[[parameters]]``: mappings ``{"name", "nominal", "interval" or
-        "tolerance_percent"}``, used by name in the continuous coefficients.
     simulation : mapping, optional
         ``[simulation]``: ``divergence_bound``, ``steady_revs``.
     title, notes : str, optional
         The spec's title and notes.
+    parameters : sequence, optional
+        ``[[parameters]]``: mappings ``{"name", "nominal", "interval" or
+        "tolerance_percent"}``, used by name in the continuous coefficients.
 
     Returns
     -------

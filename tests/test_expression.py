@@ -143,8 +143,9 @@ def test_printing_round_trips() -> None:
 ])
 def test_bad_expressions_name_the_field(text: str, message: str) -> None:
     """Each refused construct is a SpecError of the given field, saying what is wrong."""
-    with pytest.raises(SpecError, match="f.den.0.") as exc:
+    with pytest.raises(SpecError) as exc:
         parse(text, "f.den[0]", NAMES)
+    assert exc.value.field == "f.den[0]"
     assert message in str(exc.value), str(exc.value)
 
 

@@ -98,7 +98,8 @@ def _check_members(name: str, dens: int, gains: int, cover: ZohCover | None = No
     fam = _family(name)
     box, own = _enclose(list(fam.num), list(fam.den), TS, fam.name, True)
     cover = cover or own
-    assert cover is not None and len(cover.polytopes) == 2  # K_lo, K_hi; one cell
+    assert cover is not None
+    assert len(cover.polytopes) == 2
     params = {p.name: p for p in fam.parameters}
     rng = random.Random(name)
     K_lo, K_hi = params["K"].interval

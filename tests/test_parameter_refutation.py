@@ -49,7 +49,8 @@ def test_independent_parameters_refute_with_the_box_corner() -> None:
     (res,) = _certify("K").sets
     assert res.verdict is Verdict.REFUTED
     assert res.counterexample is not None
-    assert res.counterexample.num == (55,) and res.counterexample.den[0] == F(1, 25)
+    assert res.counterexample.num == (55,)
+    assert res.counterexample.den[0] == F(1, 25)
 
 
 def test_a_box_corner_that_is_no_member_does_not_refute() -> None:
@@ -68,7 +69,9 @@ def test_a_member_counterexample_still_refutes() -> None:
     (res,) = _certify("1375 * T").sets
     assert res.verdict is Verdict.REFUTED
     ce = res.counterexample
-    assert ce is not None and ce.num is not None and ce.den is not None
+    assert ce is not None
+    assert ce.num is not None
+    assert ce.den is not None
     assert ce.num[0] == 1375 * ce.den[0]  # a member: the gain tied to its time constant
     assert ce.rho_lower_bound > 1
 
@@ -82,4 +85,5 @@ def test_without_the_guard_the_box_corner_would_refute(num: str, monkeypatch: py
     monkeypatch.setattr(Family, "box_is_members", property(lambda self: True))
     (res,) = _certify(num).sets
     assert res.verdict is Verdict.REFUTED
-    assert res.counterexample is not None and res.counterexample.num[0] != 1000 * res.counterexample.den[0]
+    assert res.counterexample is not None
+    assert res.counterexample.num[0] != 1000 * res.counterexample.den[0]

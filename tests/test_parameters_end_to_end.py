@@ -97,11 +97,13 @@ def test_certified_and_monte_carlo_never_above_the_bound(spec: slidecert.Spec, l
                        executor="serial")
     (res,) = cert.sets
     assert res.verdict is Verdict.CERTIFIED, res.notes
-    assert res.tracking_error is not None and res.s_ultimate is not None
+    assert res.tracking_error is not None
+    assert res.s_ultimate is not None
     assert any("named parameters" in n for n in res.notes)
     assert spec.plant.Ts is not None
     draw = draw_members(spec.families, 200, float(spec.plant.Ts), seed=17)
-    assert 1100 <= draw.num.min() and draw.num.max() <= 1400
+    assert 1100 <= draw.num.min()
+    assert draw.num.max() <= 1400
     ctrl = controller_coefficients(spec.plant, spec.design)
     T = spec.reference.steps
     y_m = reference_signal(spec.reference, T + ctrl.d)
@@ -114,7 +116,8 @@ def test_certified_and_monte_carlo_never_above_the_bound(spec: slidecert.Spec, l
     sim = api.simulate(spec, controller=law, monte_carlo=200, seed=3, crosscheck=False)
     assert sim.monte_carlo is not None
     (summary,) = sim.monte_carlo.by_controller
-    assert summary.members == 200 and summary.diverged == 0
+    assert summary.members == 200
+    assert summary.diverged == 0
     assert summary.worst_peak_error <= float(res.tracking_error)
 
 
@@ -129,6 +132,8 @@ def test_report_lists_the_parameter_family(spec: slidecert.Spec, tmp_path: Path)
                           check=True).stdout
     flat = " ".join(text.split())
     assert "K x T:" in flat
-    assert "[1100, 1400]" in flat and "[0.028, 0.042]" in flat
-    assert "1250 ± 12 %" in flat and "0.035 ± 20 %" in flat
+    assert "[1100, 1400]" in flat
+    assert "[0.028, 0.042]" in flat
+    assert "1250 ± 12 %" in flat
+    assert "0.035 ± 20 %" in flat
     assert "coefficient box" in flat

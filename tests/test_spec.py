@@ -111,7 +111,7 @@ BAD: dict[str, tuple[Callable[[dict[str, Any]], None], str, str]] = {
     "den not a list": (_set(("plants", 2, "continuous", "den"), "abc"),
                        "plants[2].continuous.den", "list of numbers"),
     "den entry a string": (_set(("plants", 2, "continuous", "den"), [D(1), "x"]),
-                           "plants[2].continuous.den[1]", "expected a number"),
+                           "plants[2].continuous.den[1]", "unknown parameter 'x'"),
     "misspelt key Phy": (_rename(("design", "Phi"), "Phy"), "design.Phy",
                          "did you mean 'Phi'"),
     "misspelt section": (_rename(("uncertainty",), "uncertainity"), "uncertainity",

@@ -48,8 +48,10 @@ def test_percentages_and_intervals_give_the_parameter_box() -> None:
     """K = 50 +- 10 % is [45, 55]; the nominal plant is the expressions at the nominals."""
     spec = _spec()
     K, T = spec.parameters
-    assert K.interval == (45, 55) and K.tolerance_percent == 10
-    assert T.interval == (F(1, 25), F(3, 50)) and T.tolerance_percent is None
+    assert K.interval == (45, 55)
+    assert K.tolerance_percent == 10
+    assert T.interval == (F(1, 25), F(3, 50))
+    assert T.tolerance_percent is None
     assert spec.plant.continuous_num == (50,)
     assert spec.plant.continuous_den == (F(1, 20), 1, 0)
     (fam,) = spec.families
@@ -73,7 +75,8 @@ def test_plants_evaluate_at_nominals_and_values_override() -> None:
                           "values": {"T": F(1, 10)}}])
     nom, heavy, own = spec.plants
     assert nom.plant.continuous_num == (100,)
-    assert heavy.plant.continuous_num == (52,) and heavy.plant.continuous_den == (F(1, 20), 1, 0)
+    assert heavy.plant.continuous_num == (52,)
+    assert heavy.plant.continuous_den == (F(1, 20), 1, 0)
     assert own.plant.continuous_den == (F(1, 10), 1, 0)
 
 
@@ -89,7 +92,8 @@ def test_family_with_products_and_lag() -> None:
     named = _spec(parameters=[*BASE["parameters"], {"name": "tau", "nominal": F(1, 1000),
                                                      "interval": [F(1, 2000), F(1, 500)]}],
                   families=[_family(lag="tau")]).families[0]
-    assert named.lag == "tau" and named.den[0] == (F(1, 25) * F(1, 2000), F(3, 50) * F(1, 500))
+    assert named.lag == "tau"
+    assert named.den[0] == (F(1, 25) * F(1, 2000), F(3, 50) * F(1, 500))
 
 
 def test_intervals_beside_expressions_become_parameters() -> None:
@@ -97,7 +101,8 @@ def test_intervals_beside_expressions_become_parameters() -> None:
     (fam,) = _spec(families=[_family(continuous={"num": ["K"], "den": ["T", [F(9, 10), F(11, 10)], 0]})]
                    ).families
     assert [p.name for p in fam.parameters] == ["K", "T", "den[1]"]
-    assert fam.den[1] == (F(9, 10), F(11, 10)) and fam.centre()[1][1] == 1
+    assert fam.den[1] == (F(9, 10), F(11, 10))
+    assert fam.centre()[1][1] == 1
 
 
 def test_centre_and_scaled_use_nominals() -> None:
@@ -110,13 +115,15 @@ def test_centre_and_scaled_use_nominals() -> None:
     assert fam.centre() == ((50,), (F(1, 20) * tau, F(1, 20) + tau, 1, 0))
     half = fam.scaled(F(1, 2))
     K, T, t = half.parameters
-    assert K.interval == (48, F(105, 2)) and T.interval == (F(9, 200), F(11, 200))
+    assert K.interval == (48, F(105, 2))
+    assert T.interval == (F(9, 200), F(11, 200))
     assert t.interval == (F(5, 8000), F(7, 8000))
     assert half.num == ((48, F(105, 2)),)
     assert half.den[0] == (F(9, 200) * F(5, 8000), F(11, 200) * F(7, 8000))
     assert fam.scaled(1) == fam
     zero = fam.scaled(0)
-    assert zero.num == ((50, 50),) and all(lo == hi for lo, hi in zero.den)
+    assert zero.num == ((50, 50),)
+    assert all(lo == hi for lo, hi in zero.den)
     assert tuple(lo for lo, _ in zero.den) == fam.centre()[1]
     # far out the lag's tau reaches 0: the assumption check the margin uses says so
     assert family_assumption(fam.scaled(F(4))) is not None
@@ -144,15 +151,18 @@ def test_monte_carlo_members_are_parameter_members() -> None:
     np.testing.assert_array_equal(num[:, 0], values["K"])
     for p in fam.parameters:
         v = values[p.name]
-        assert float(p.interval[0]) <= v.min() and v.max() <= float(p.interval[1])
+        assert float(p.interval[0]) <= v.min()
+        assert v.max() <= float(p.interval[1])
         assert v.max() - v.min() > 0.95 * float(p.interval[1] - p.interval[0])  # spread
     # the box holds every member; members leave much of the box empty (T tau vs T + tau)
     for j, (lo, hi) in enumerate(fam.den):
-        assert float(lo) <= den[:, j].min() and den[:, j].max() <= float(hi)
+        assert float(lo) <= den[:, j].min()
+        assert den[:, j].max() <= float(hi)
     corner = (den[:, 0] < float(fam.den[0][0]) * 1.2) & (den[:, 1] > float(fam.den[1][1]) * 0.9)
     assert not corner.any()  # small T tau with large T + tau: no member is there
     draw = draw_members((fam,), 50, 1e-3, seed=1)
-    assert draw.den.shape == (50, 4) and np.all(draw.den[:, 0] > 0)
+    assert draw.den.shape == (50, 4)
+    assert np.all(draw.den[:, 0] > 0)
 
 
 # --- errors --------------------------------------------------------------------------
@@ -257,4 +267,5 @@ def test_example_file_loads() -> None:
     assert fam.num == ((45, 55),)
     assert fam.den[0] == (F(1, 25), F(3, 50))
     assert spec.plant.Ts == F(1, 1000)
-    assert spec.plant.continuous_num == (50,) and spec.plant.continuous_den[0] == F(1, 20)
+    assert spec.plant.continuous_num == (50,)
+    assert spec.plant.continuous_den[0] == F(1, 20)

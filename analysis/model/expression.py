@@ -221,7 +221,8 @@ def _node(node: ast.AST, text: str, field: str, names: frozenset[str], depth: in
             close = difflib.get_close_matches(node.id, sorted(names), n=1, cutoff=0.5)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             known = (f"declared: {', '.join(sorted(names))}" if names
-                     else "no [[parameters]] table declares one")
+                     else "no [[parameters]] table declares one (a coefficient is a number, "
+                     "or an expression of [[parameters]] names)")
             raise SpecError(field, f"unknown parameter {node.id!r}{hint}; {known}")
         return Expr.parameter(node.id)
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
