@@ -275,6 +275,9 @@ def spec_html(spec: Any) -> str:
                               f"{r.revolutions} revolutions ({r.ramp_revs} ramp), unit {r.unit}"))
     plants = [(tp.name, plant_text(tp.plant), tp.expect_diverge) for tp in spec.plants]
     fams = [(f.name, f.samples, _coefficients_text(f, "num"), _coefficients_text(f, "den"),
+             f.expect_diverge)
+            if hasattr(f, "num") else  # a discrete family: z^-d B / A in its two columns
+            (f.name, f.samples, f"z^-{f.d} B = {_intervals(f.B)}", f"A = {_intervals(f.A)}",
              f.expect_diverge) for f in spec.families]
     params = [(q.name, q.nominal, f"[{fmt(q.interval[0])}, {fmt(q.interval[1])}]",
                "" if q.tolerance_percent is None else f"+-{fmt(q.tolerance_percent)} %")
@@ -282,7 +285,8 @@ def spec_html(spec: Any) -> str:
     return html_card(f"Spec: {spec.title}", rows, tables=(
         ("parameters", ("name", "nominal", "interval", "tolerance"), params),
         ("true plants", ("name", "model", "expect_diverge"), plants),
-        ("families (intervals, descending powers of s)",
+        ("families (intervals; continuous: descending powers of s, discrete: ascending "
+         "powers of z^-1)",
          ("name", "samples", "num", "den", "expect_diverge"), fams)))
 
 
