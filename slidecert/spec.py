@@ -230,8 +230,16 @@ def _coefficients(value: Any, path: str, at: Mapping[str, Fraction], *,
         raise SpecError(path, f"expected at least {min_len} coefficient(s), got {len(value)}")
     if len(value) > MAX_ORDER + 1:
         raise SpecError(path, f"{len(value)} coefficients: orders above {MAX_ORDER} are refused")
-    return [expression.parse(v, f"{path}[{i}]", at).evaluate(at) if isinstance(v, str)
-            else _number(v, f"{path}[{i}]") for i, v in enumerate(value)]
+    return [_in_range(expression.parse(v, f"{path}[{i}]", at).evaluate(at), f"{path}[{i}]")
+            if isinstance(v, str) else _number(v, f"{path}[{i}]") for i, v in enumerate(value)]
+
+
+def _in_range(x: Fraction, path: str) -> Fraction:
+    """The value of an expression, within the spec's number range (as a literal must be)."""
+    if x != 0 and not NUMBER_RANGE[0] <= abs(x) <= NUMBER_RANGE[1]:
+        raise SpecError(path, f"the expression's value {fmt_g(x)} is outside the range "
+                        "+-[1e-300, 1e300] that slidecert handles")
+    return x
 
 
 def _bool(value: Any, path: str) -> bool:
@@ -604,6 +612,11 @@ def _read_family(t: Mapping[str, Any], path: str, name: str, samples: int,
                                num_expr=num_expr, den_expr=den_expr,
                                expect_diverge=expect_diverge,
                                lag=None if tau is None else tau.name)
+    for key in ("num", "den"):
+        for j, iv in enumerate(getattr(fam, key)):
+            for x in iv:
+                _in_range(x, f"{path}.continuous.{key}[{j}]" if j < len(raw[key])
+                          else f"{path}.lag")
     _check_family_box(fam, path)
     return fam
 

@@ -269,3 +269,15 @@ def test_example_file_loads() -> None:
     assert spec.plant.Ts == F(1, 1000)
     assert spec.plant.continuous_num == (50,)
     assert spec.plant.continuous_den[0] == F(1, 20)
+
+
+def test_expression_values_stay_in_the_number_range() -> None:
+    """An expression whose value leaves +-[1e-300, 1e300] is refused like such a literal."""
+    huge = " * ".join(["1e200"] * 3)
+    with pytest.raises(SpecError) as exc:
+        _spec(plant={"continuous": {"num": [huge], "den": ["T", 1, 0]}, "Ts": F(1, 1000)})
+    assert exc.value.field == "plant.continuous.num[0]"
+    with pytest.raises(SpecError) as exc:
+        _spec(families=[_family(continuous={"num": [f"K * {huge}"], "den": ["T", 1, 0]})])
+    assert exc.value.field == "families[0].continuous.num[0]"
+    assert "outside the range" in str(exc.value)
