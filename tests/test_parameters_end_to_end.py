@@ -137,3 +137,29 @@ def test_report_lists_the_parameter_family(spec: slidecert.Spec, tmp_path: Path)
     assert "1250 ± 12 %" in flat
     assert "0.035 ± 20 %" in flat
     assert "coefficient box" in flat
+
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "dc_motor_parameters.toml"
+
+
+@pytest.mark.slow  # two certificates of the example (~30-60 s each under load) and 200 members
+@pytest.mark.parametrize("law", ["ptc", "robust"])
+def test_example_certified_under_both_laws(law: str) -> None:
+    """examples/dc_motor_parameters.toml (issue 15's DC motor, K = 50 +- 10 %, T = 0.05 s +-
+    20 %, Ts = 1 ms): the family is certified under (24) and (28), and 200 members drawn
+    as parameters stay within the certified |y - y_m| over the whole run."""
+    spec = slidecert.load(EXAMPLE)
+    cert = certify_lmi(spec, controller=law, include_plants=False, max_boxes=16,
+                       time_limit=600)
+    (res,) = cert.sets
+    assert res.verdict is Verdict.CERTIFIED, res.notes
+    assert res.tracking_error is not None
+    assert spec.plant.Ts is not None
+    draw = draw_members(spec.families, 200, float(spec.plant.Ts), seed=23)
+    ctrl = controller_coefficients(spec.plant, spec.design)
+    T = spec.reference.steps
+    y_m = reference_signal(spec.reference, T + ctrl.d)
+    batch = run_batch(ctrl, draw.a, draw.c, Law(law), y_m, sigma=float(spec.uncertainty.sigma),
+                      y_bound=1e9, steady_start=0, record=True)
+    assert np.all(batch.diverged_at < 0)
+    assert float(np.max(np.abs(batch.rec[0] - y_m[None, :T]))) <= float(res.tracking_error)

@@ -261,14 +261,18 @@ def test_model_errors(changes: dict[str, Any], field: str, message: str) -> None
 
 
 def test_example_file_loads() -> None:
-    """examples/dc_motor_parameters.toml: K in [45, 55], T in [0.04, 0.06], Ts = 1 ms."""
+    """examples/dc_motor_parameters.toml: K in [45, 55], T in [0.04, 0.06], Ts = 1 ms; the
+    design model has T_d = 20 ms, the true plants are the model at the nominals and at
+    values."""
     spec = slidecert.load(EXAMPLE)
     (fam,) = spec.families
     assert fam.num == ((45, 55),)
     assert fam.den[0] == (F(1, 25), F(3, 50))
     assert spec.plant.Ts == F(1, 1000)
     assert spec.plant.continuous_num == (50,)
-    assert spec.plant.continuous_den[0] == F(1, 20)
+    assert spec.plant.continuous_den[0] == F(1, 50)  # the design model, T_d = 20 ms
+    assert spec.plants[0].plant.continuous_den[0] == F(1, 20)  # the nominals
+    assert spec.plants[1].plant.continuous_num == (45,)
 
 
 def test_expression_values_stay_in_the_number_range() -> None:
