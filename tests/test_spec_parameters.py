@@ -285,3 +285,28 @@ def test_expression_values_stay_in_the_number_range() -> None:
         _spec(families=[_family(continuous={"num": [f"K * {huge}"], "den": ["T", 1, 0]})])
     assert exc.value.field == "families[0].continuous.num[0]"
     assert "outside the range" in str(exc.value)
+
+
+@pytest.mark.parametrize(("old", "new", "field"), [
+    ('num = ["K"], den = ["T", 1.0, 0.0] }\n\n[[plants]]', 'num = ["K"], den = ["Tm", 1.0, 0.0] }'
+     '\n\n[[plants]]', "plants[0].continuous.den[0]"),
+    ("tolerance_percent = 10", "tolerance_percent = 100", "parameters[0].tolerance_percent"),
+    ('samples = 1000\n', 'samples = 1000\nmultiplicative = { bound = 0.1 }\n',
+     "families[0].multiplicative"),
+])
+def test_cli_exit_2_naming_the_field(old: str, new: str, field: str, tmp_path: Path,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    """On the command line a bad parameter use is exit 2 with one line naming the field."""
+    from slidecert import cli
+
+    text = EXAMPLE.read_text(encoding="utf-8")
+    assert old in text, old
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace(old, new, 1), encoding="utf-8")
+    status = cli.main(["certify", str(bad), "--method", "lmi"])
+    out, err = capsys.readouterr()
+    assert status == 2, err
+    assert out == ""
+    assert field in err
+    assert "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1, err
