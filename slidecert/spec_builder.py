@@ -150,7 +150,8 @@ def from_dict(data: Mapping[str, Any]) -> Spec:
 
 def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: Any = None,
           families: Any = None, simulation: Any = None, title: str | None = None,
-          notes: str | None = None, parameters: Any = None) -> Spec:
+          notes: str | None = None, disturbance: Any = None,
+          parameters: Any = None) -> Spec:
     """Validate a spec given section by section (:func:`from_dict` with these keys).
 
     Parameters
@@ -173,6 +174,8 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
         ``[simulation]``: ``divergence_bound``, ``steady_revs``.
     title, notes : str, optional
         The spec's title and notes.
+    disturbance : mapping, optional
+        ``[disturbance]``: ``W`` (input disturbance), ``N`` (output noise), each >= 0.
     parameters : sequence, optional
         ``[[parameters]]``: mappings ``{"name", "nominal", "interval" or
         "tolerance_percent"}``, used by name in the continuous coefficients.
@@ -184,8 +187,8 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
     """
     data: dict[str, Any] = {"plant": plant, "design": design, "uncertainty": uncertainty,
                             "reference": reference}
-    for key, value in (("plants", plants), ("families", families), ("parameters", parameters),
-                       ("simulation", simulation),
+    for key, value in (("plants", plants), ("families", families), ("simulation", simulation),
+                       ("disturbance", disturbance), ("parameters", parameters),
                        ("title", title), ("notes", notes)):
         if value is not None:
             data[key] = value

@@ -1,5 +1,7 @@
 """``slidecert simulate SPEC [--plant NAME] [--controller ptc|robust|both] [--trace-dir DIR]
-[--monte-carlo N --seed S] [--eta none|random|adversarial --mu X] [--figures DIR]
+[--monte-carlo N --seed S] [--eta none|random|adversarial --mu X]
+[--disturbance none|random|worst|feedback|constant|alternating] [--lmi-crosscheck]
+[--figures DIR]
 [--figure-format pdf|png|svg] [--no-crosscheck]``.
 
 Exit 0 when no bound the certificate claims is violated by a run and no run diverged
@@ -50,6 +52,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="additive modelling error |eta(k)| <= mu m(k) (A2) on every run")
     p.add_argument("--mu", type=float, default=None,
                    help="mu of the additive eta (default: uncertainty.mu of the spec)")
+    p.add_argument("--disturbance", default=None,
+                   choices=["none", "random", "worst", "feedback", "constant", "alternating"],
+                   help="input disturbance |w| <= W and output noise |n| <= N of the spec's "
+                        "[disturbance] on every run (default: random, seeded by --seed, when "
+                        "the spec has W or N > 0)")
+    p.add_argument("--lmi-crosscheck", action="store_true",
+                   help="also compare every run (whole run: |y - y_m|, |s| = |D1 e|, |u|) and "
+                        "the Monte-Carlo worst with the LMI certificate of each law "
+                        "(certify --method lmi, computed or read from the cache)")
     p.add_argument("--no-crosscheck", action="store_true",
                    help="skip the comparison with the certificate's bounds")
     p.add_argument("--figures", default=None, metavar="DIR",
@@ -76,7 +87,9 @@ def format_result(res: object) -> str:
     lines = [f"{res.title}",
              f"{res.steps} steps, steady window = last {res.steady_steps}; Phi = {res.Phi:g}, "
              f"K = {res.K:g}; eta: {res.eta_mode.value}"
-             + (f" (mu = {res.mu:g})" if res.mu else ""), "",
+             + (f" (mu = {res.mu:g})" if res.mu else "")
+             + (f"; disturbance: {res.disturbance.value} (|w| <= {res.W:g}, |n| <= {res.N:g} "
+                f"{u})" if res.disturbance.value != "none" else ""), "",
              f"{'plant':<18} {'law':<7} {'rms e':>10} {'peak e':>10} {'peak |u|':>10} "
              f"{'max|s| st':>10} {'|s|<Phi':>7} {'diverged':>{w}} {'rho':>8}",
              f"{'':<18} {'':<7} {'[' + u + ']':>10} {'[' + u + ']':>10} {'':>10} "
@@ -95,9 +108,25 @@ def format_result(res: object) -> str:
             lines.append(f"  {s.controller.value:<7} diverged {s.diverged}, |s|<Phi in steady "
                          f"state {s.inside_boundary_layer}; rms e worst {_f(s.worst_rms_error)}"
                          f" median {_f(s.median_rms_error)} {u}; peak e worst "
-                         f"{_f(s.worst_peak_error)} {u}; peak |u| worst {_f(s.worst_peak_u)}")
+                         f"{_f(s.worst_peak_error)} {u}; peak |u| worst {_f(s.worst_peak_u)}"
+                         + (f"; whole run: peak e worst {_f(s.worst_peak_error_run)} {u}, "
+                            f"|s| worst {_f(s.worst_abs_s_run)} {u}"
+                            if res.disturbance.value != "none" else ""))
     if res.certificate_verdict is not None:
         lines += _format_checks(res)
+    return "\n".join(lines)
+
+
+def format_lmi_checks(checks: object) -> str:
+    """The LMI cross-check: one line per run and bound (observed / bound over the whole run)."""
+    rows = list(checks)  # type: ignore[call-overload]
+    if not rows:
+        return "LMI cross-check: no run is of a certified set (nothing compared)"
+    lines = ["LMI cross-check (whole run; observed / certified bound, '!' violated):"]
+    for c in rows:
+        mark = "!" if c.status.value == "violated" else " "
+        lines.append(f"  {c.plant:<18} {c.controller.value:<7} {c.ref:<8} {_f(c.worst_ratio, '.3g'):>8}{mark}"
+                     f"  (bound {c.bound:.6g})")
     return "\n".join(lines)
 
 
@@ -169,7 +198,9 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None and args.monte_carlo is None:
         raise SpecError("--scheduler", "applies to --monte-carlo N only (the single runs are "
                         "in this process)")
-    if args.seed is not None and args.monte_carlo is None and args.eta != "random":
+    random_dist = spec.disturbance.active and args.disturbance in (None, "random")
+    if (args.seed is not None and args.monte_carlo is None and args.eta != "random"
+            and not random_dist):
         warnings.warn(f"--seed {args.seed} is ignored: nothing is random without --monte-carlo "
                       "or --eta random", SeedIgnored, stacklevel=1)
     seed = 0 if args.seed is None else args.seed
@@ -200,6 +231,7 @@ def run(args: argparse.Namespace) -> int:
                 res = api.simulate(spec, plant=args.plant, controller=args.controller,
                                    monte_carlo=args.monte_carlo or 0, seed=seed,
                                    eta_mode=args.eta, mu=args.mu,
+                                   disturbance=args.disturbance,
                                    crosscheck=not args.no_crosscheck,
                                    time_limit=(args.time_limit or MONTE_CARLO_TIME_LIMIT)
                                    if args.monte_carlo else None, progress=progress)
@@ -219,8 +251,22 @@ def run(args: argparse.Namespace) -> int:
 
             with writing("--figures", args.figures):
                 make_figures(spec, figures, fmt=args.figure_format or "pdf")
-    print(dumps(res) if args.json else format_result(res))
-    bad = res.violated_claims
+    lmi: tuple = ()  # type: ignore[type-arg]
+    if args.lmi_crosscheck:
+        from slidecert.sim import lmi_checks
+
+        laws = dict.fromkeys(r.controller for r in res.runs)
+        if res.monte_carlo is not None:
+            laws.update(dict.fromkeys(s.controller for s in res.monte_carlo.by_controller))
+        lmi = lmi_checks(res, {law: api.certify(spec, method="lmi", controller=law)
+                               for law in laws})
+    if args.json:
+        print(dumps({"simulation": res, "lmi_checks": lmi}) if args.lmi_crosscheck else dumps(res))
+    else:
+        print(format_result(res))
+        if args.lmi_crosscheck:
+            print("\n" + format_lmi_checks(lmi))
+    bad = (*res.violated_claims, *(c for c in lmi if c.status.value == "violated"))
     for c in bad:
         sys.stderr.write(f"slidecert: VIOLATED: {c.ref} ({c.statement}) on plant {c.plant!r}"
                          f" under {c.controller.value}: worst ratio {c.worst_ratio:.6g} at "
