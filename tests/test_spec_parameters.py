@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import slidecert
 from slidecert.analysis.model.spec import Family, family_assumption
@@ -310,3 +312,50 @@ def test_cli_exit_2_naming_the_field(old: str, new: str, field: str, tmp_path: P
     assert field in err
     assert "Traceback" not in err
     assert len(err.strip().splitlines()) == 1, err
+
+
+@st.composite
+def _parameter_family(draw: st.DrawFn) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Random parameters (intervals or percentages) and a family of random expressions."""
+    names = ["a", "b", "c"]
+    params: list[dict[str, Any]] = []
+    for name in names:
+        nominal = F(draw(st.integers(1, 400)), draw(st.sampled_from([1, 10, 100, 1000])))
+        if draw(st.booleans()):
+            params.append({"name": name, "nominal": nominal,
+                           "tolerance_percent": draw(st.integers(0, 60))})
+        else:
+            lo = nominal * F(draw(st.integers(50, 100)), 100)
+            params.append({"name": name, "nominal": nominal,
+                           "interval": [lo, nominal * F(draw(st.integers(100, 150)), 100)]})
+    term = st.sampled_from(names + ["2", "0.5"])
+    expr = st.builds(lambda x, op, y: f"{x} {op} {y}", term, st.sampled_from(["+", "*", "-"]), term)
+    den = [draw(st.one_of(term, expr)), draw(st.one_of(term, expr, st.just(1))), 0]
+    family: dict[str, Any] = {"name": "h", "continuous": {"num": [draw(expr)], "den": den}}
+    if draw(st.booleans()):
+        family["lag"] = [F(1, 10**4), F(draw(st.integers(1, 5)), 10**4)]
+    return params, family
+
+
+@given(_parameter_family())
+def test_reader_boxes_hold_random_members(case: tuple[list[dict[str, Any]], dict[str, Any]]) -> None:
+    """Random parameter families: the reader refuses one with a SpecError of a families[0]
+    or parameters field, or its box holds the exact coefficients of random members."""
+    params, family = case
+    plant = {"continuous": {"num": [50], "den": [F(1, 20), 1, 0]}, "Ts": F(1, 1000)}
+    field = ""
+    try:
+        spec = _spec(parameters=params, families=[family], plant=plant)
+    except SpecError as exc:
+        field = exc.field
+    if field:
+        assert field.startswith(("families[0]", "parameters[")), field
+        return
+    (fam,) = spec.families
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        values = {p.name: p.interval[0] + (p.interval[1] - p.interval[0])
+                  * F(int(rng.integers(0, 1001)), 1000) for p in fam.parameters}
+        for exprs, box in ((fam.num_expr, fam.num), (fam.den_expr, fam.den)):
+            for e, (lo, hi) in zip(exprs, box, strict=True):
+                assert lo <= e.evaluate(values) <= hi
