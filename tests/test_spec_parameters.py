@@ -359,3 +359,42 @@ def test_reader_boxes_hold_random_members(case: tuple[list[dict[str, Any]], dict
         for exprs, box in ((fam.num_expr, fam.num), (fam.den_expr, fam.den)):
             for e, (lo, hi) in zip(exprs, box, strict=True):
                 assert lo <= e.evaluate(values) <= hi
+
+
+def test_margin_scales_the_parameters_about_their_nominals() -> None:
+    """family_margin on a parameter family passes the certificate families scaled about the
+    nominals (asymmetric K interval): a stand-in certificate that certifies iff K's upper
+    end is <= 53 (r <= 3/5 of K's +5 above 50) gives r_certified within the bracket of 3/5."""
+    from slidecert.analysis.lmi.certificate import LmiCertificate, SetResult
+    from slidecert.analysis.lmi.margin import family_margin
+    from slidecert.vocabulary import Law, SetKind, Verdict
+
+    params = [{"name": "K", "nominal": 50, "interval": [48, 55]},
+              {"name": "T", "nominal": F(1, 20), "tolerance_percent": 20}]
+    spec = _spec(parameters=params)
+    seen: list[Family] = []
+
+    def certify(one: slidecert.Spec, **kw: Any) -> LmiCertificate:
+        (fam,) = one.families
+        seen.append(fam)
+        K = next(p for p in fam.parameters if p.name == "K")
+        assert fam.num == (K.interval,)
+        assert K.nominal == 50
+        ok = K.interval[1] <= 53
+        st_ = SetResult(name=fam.name, kind=SetKind.FAMILY,
+                        verdict=Verdict.CERTIFIED if ok else Verdict.INCONCLUSIVE,
+                        certified=int(ok), refuted=0, inconclusive=int(not ok),
+                        s_ultimate=F(1) if ok else None, tracking_error=F(1) if ok else None,
+                        V_bar=None, counterexample=None)
+        return LmiCertificate(method="lmi", controller=Law.ROBUST, verdict=st_.verdict,
+                              unit="um", sets=(st_,), exact_rechecked=0, exact_failed=0,
+                              notes=(), time_limit=60.0)
+
+    m = family_margin(spec, 0, certify=certify, time_limit=60)
+    assert m.r_failed is not None
+    assert m.r_certified <= F(3, 5) <= m.r_failed
+    assert F(3, 5) - m.r_certified <= F(3, 5) * F(1, 8)
+    for fam in seen:  # each scaled family: K's interval [50 - 2 r, 50 + 5 r], the box recomputed
+        K = next(p for p in fam.parameters if p.name == "K")
+        r = (K.interval[1] - 50) / 5
+        assert K.interval[0] == 50 - 2 * r
