@@ -264,17 +264,17 @@ def test_model_errors(changes: dict[str, Any], field: str, message: str) -> None
 
 def test_example_file_loads() -> None:
     """examples/dc_motor_parameters.toml: K in [45, 55], T in [0.04, 0.06], Ts = 1 ms; the
-    design model has T_d = 20 ms, the true plants are the model at the nominals and at
-    values."""
+    nominal plant is the model at the nominals, "heavy load" the model at values."""
     spec = slidecert.load(EXAMPLE)
     (fam,) = spec.families
     assert fam.num == ((45, 55),)
     assert fam.den[0] == (F(1, 25), F(3, 50))
     assert spec.plant.Ts == F(1, 1000)
     assert spec.plant.continuous_num == (50,)
-    assert spec.plant.continuous_den[0] == F(1, 50)  # the design model, T_d = 20 ms
-    assert spec.plants[0].plant.continuous_den[0] == F(1, 20)  # the nominals
+    assert spec.plant.continuous_den[0] == F(1, 20)  # the expressions at the nominals
+    assert spec.plants[0].is_nominal
     assert spec.plants[1].plant.continuous_num == (45,)
+    assert spec.plants[1].plant.continuous_den[0] == F(3, 50)
 
 
 def test_expression_values_stay_in_the_number_range() -> None:
@@ -290,8 +290,9 @@ def test_expression_values_stay_in_the_number_range() -> None:
 
 
 @pytest.mark.parametrize(("old", "new", "field"), [
-    ('num = ["K"], den = ["T", 1.0, 0.0] }\n\n[[plants]]', 'num = ["K"], den = ["Tm", 1.0, 0.0] }'
-     '\n\n[[plants]]', "plants[0].continuous.den[0]"),
+    ('samples = 1000\ncontinuous = { num = ["K"], den = ["T"', 'samples = 1000\ncontinuous = '
+     '{ num = ["K"], den = ["Tm"', "families[0].continuous.den[0]"),
+    ("values = { K = 45.0,", "values = { Km = 45.0,", "plants[1].values.Km"),
     ("tolerance_percent = 10", "tolerance_percent = 100", "parameters[0].tolerance_percent"),
     ('samples = 1000\n', 'samples = 1000\nmultiplicative = { bound = 0.1 }\n',
      "families[0].multiplicative"),
