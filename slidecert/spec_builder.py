@@ -150,7 +150,8 @@ def from_dict(data: Mapping[str, Any]) -> Spec:
 
 def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: Any = None,
           families: Any = None, simulation: Any = None, title: str | None = None,
-          notes: str | None = None, disturbance: Any = None) -> Spec:
+          notes: str | None = None, disturbance: Any = None,
+          parameters: Any = None) -> Spec:
     """Validate a spec given section by section (:func:`from_dict` with these keys).
 
     Parameters
@@ -177,6 +178,9 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
         The spec's title and notes.
     disturbance : mapping, optional
         ``[disturbance]``: ``W`` (input disturbance), ``N`` (output noise), each >= 0.
+    parameters : sequence, optional
+        ``[[parameters]]``: mappings ``{"name", "nominal", "interval" or
+        "tolerance_percent"}``, used by name in the continuous coefficients.
 
     Returns
     -------
@@ -186,7 +190,8 @@ def build(*, plant: Any, design: Any, uncertainty: Any, reference: Any, plants: 
     data: dict[str, Any] = {"plant": plant, "design": design, "uncertainty": uncertainty,
                             "reference": reference}
     for key, value in (("plants", plants), ("families", families), ("simulation", simulation),
-                       ("disturbance", disturbance), ("title", title), ("notes", notes)):
+                       ("disturbance", disturbance), ("parameters", parameters),
+                       ("title", title), ("notes", notes)):
         if value is not None:
             data[key] = value
     return from_dict(data)
