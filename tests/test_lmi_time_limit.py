@@ -86,8 +86,12 @@ def test_time_limit_5_stops_a_family_that_needs_more(tmp_path: Path, monkeypatch
     """`--time-limit 5` on the third-order servo's 4-coefficient family under (28) (about
     20 s of work; the example's family now reaches its verdict within 5 s and only its
     refinement is stopped) answers inconclusive with "time limit" in the JSON within 20 s
-    (a loaded 2-core machine), its box counts adding up, and no worker process left running."""
+    (a loaded 2-core machine), its box counts adding up, and no worker process left running.
+    The known drive would certify this family within the budget, so it is switched off
+    (the forked workers inherit that): the LMIs alone are the work that needs more."""
     monkeypatch.setenv("SLIDECERT_SCHEDULER", "processes:2")
+    monkeypatch.setenv("SLIDECERT_NO_CACHE", "1")
+    monkeypatch.setattr(lmi_certificate, "_drive_box", lambda *a, **k: None)
     path = tmp_path / "family.toml"
     path.write_text((EXAMPLE.parent / "servo_third_order.toml").read_text())
     t0 = time.monotonic()
