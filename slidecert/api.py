@@ -20,11 +20,12 @@ if TYPE_CHECKING:
     from slidecert.analysis.chain.certificate import Certificate
     from slidecert.analysis.lmi.certificate import LmiCertificate
     from slidecert.analysis.search.chain_search import Run, SearchResult
+    from slidecert.analysis.search.design_result import DesignResult
     from slidecert.reports import ReportResult
     from slidecert.sim import SimulationResult
     from slidecert.spec import Spec
 
-__all__ = ["certify", "report", "search", "simulate", "true_plant_runs"]
+__all__ = ["certify", "design", "report", "search", "simulate", "true_plant_runs"]
 
 RUNS_TASK = "search: runs of the true plants"
 """The progress task of :func:`search` before the analysis: the coverage runs, one item."""
@@ -215,6 +216,55 @@ def search(spec: Spec, *, nu_2_form: str = "derived",
 
     return cached.search(spec, runs=simulated, nu_2_form=nu_2_form, forms=forms,
                          methods=methods, time_limit=time_limit, progress=progress)
+
+
+def design(spec: Spec, *, controller: Law | str = Law.ROBUST, time_limit: float | None = None,
+           executor: Any = None, progress: ProgressCallback | None = None,
+           **options: Any) -> DesignResult:
+    """Certified design synthesis: the D1, Φ, K (λ = 1 - K/Φ, (51)) whose LMI certificate
+    gives the smallest worst |y - y_m| over every plant set of ``spec``
+    (:func:`slidecert.analysis.search.design.design_search`), reused through
+    :mod:`slidecert.cache` (never a result stopped by its time limit).
+
+    Parameters
+    ----------
+    spec
+        A validated spec; its ``[design_space]`` (default: ranges from the spec's design)
+        bounds the search.
+    controller
+        ``"robust"`` (28): D1, Φ and K are searched; ``"ptc"`` (24): D1 only.
+    time_limit
+        Wall-time budget (s) of the whole search (default
+        :data:`slidecert.analysis.search.design.TIME_LIMIT`); when it runs out the status is
+        ``time limit`` and ``best`` the best design certified so far.
+    executor
+        Where the candidates' certificates run (an open executor or an address); default
+        that of an enclosing :func:`slidecert.executor.using`, else local processes.  The
+        result does not depend on it.
+    progress
+        Called with a :class:`~slidecert.vocabulary.progress.ProgressEvent` per item of each
+        stage (screen, certify, refine, frontier).
+    **options
+        Budgets of :func:`~slidecert.analysis.search.design.design_search`
+        (``evaluations``, ``candidates``, ``refine_steps``, ``frontier``, ``seed``,
+        ``candidate_seconds``) and ``members`` (Monte-Carlo members per family in the screen).
+
+    Returns
+    -------
+    DesignResult
+        ``status``, ``best`` (a :class:`~slidecert.analysis.search.design_result.CertifiedDesign`
+        or None), ``frontier``, ``paper_design``, the counts and the seconds.
+    """
+    from slidecert import cached
+    from slidecert.limits import check_time_limit
+
+    if time_limit is not None:
+        check_time_limit(time_limit, "time_limit")
+    opts = dict(options)
+    if executor is not None:
+        opts["executor"] = executor
+    return cached.design(spec, controller=controller, time_limit=time_limit, options=opts,
+                         progress=progress)
 
 
 def simulate(spec: Spec, *, plant: str | None = None, controller: Law | str = "both",

@@ -33,10 +33,11 @@ if TYPE_CHECKING:  # the components are imported when called (sympy, cvxpy, z3 a
     from slidecert.analysis.lmi.certificate import LmiCertificate
     from slidecert.analysis.model.spec import Spec
     from slidecert.analysis.search.chain_search import Run, SearchResult
+    from slidecert.analysis.search.design_result import DesignResult
     from slidecert.proofs.claims import AuditResult
     from slidecert.sim.simulate import SimulationResult
 
-__all__ = ["CODE", "audit", "chain", "lmi", "search", "simulation"]
+__all__ = ["CODE", "audit", "chain", "design", "lmi", "search", "simulation"]
 
 _ANALYSIS = ("slidecert.analysis", "slidecert.vocabulary", "slidecert.limits", "slidecert.errors",
              "slidecert.cache", "slidecert.cached")
@@ -46,6 +47,7 @@ CODE: dict[str, tuple[str, ...]] = {
     "simulation": (*_ANALYSIS, "slidecert.sim"),
     "search": (*_ANALYSIS, "slidecert.sim"),  # the coverage runs are the simulator's
     "audit": (*_ANALYSIS, "slidecert.proofs"),
+    "design": (*_ANALYSIS, "slidecert.sim", "slidecert.executor"),  # the screen is the simulator's
 }
 """The packages whose source computes each kind of result (part of its key)."""
 
@@ -181,3 +183,35 @@ def audit(*, norm: int | str = 2) -> AuditResult:
 
     return cache.memo("audit", lambda: run_audit(norm=norm), expect=AuditResult,
                       code=CODE["audit"], options={"norm": str(norm)})
+
+
+def design(spec: Spec, *, controller: Law | str = Law.ROBUST, time_limit: float | None = None,
+           options: dict[str, Any] | None = None,
+           progress: ProgressCallback | None = None) -> DesignResult:
+    """Certified design synthesis (:func:`slidecert.analysis.search.design.design_search`
+    with the simulator's screen, :class:`slidecert.sim.design_screen.Screener`).  A result
+    whose budget ran out (status ``time limit``) or one of whose candidate certificates hit
+    its own cap (``stopped``) depends on the machine's load and is never stored."""
+    from slidecert.analysis.search import design as design_module
+    from slidecert.analysis.search.design_result import DesignResult, DesignStatus
+    from slidecert.sim.design_screen import Screener
+
+    limit = design_module.TIME_LIMIT if time_limit is None else time_limit
+    opts = dict(options or {})
+    members = opts.pop("members", None)
+
+    def compute() -> DesignResult:
+        law = Law.parse(controller)
+        screen = Screener.of(spec, law, **({} if members is None else {"members": members}))
+        return design_module.design_search(spec, screen=screen, controller=law, time_limit=limit,
+                                           **opts, **_progress(progress))
+
+    try:
+        law = controller if isinstance(controller, Law) else Law(controller)
+    except ValueError:
+        return compute()
+    key = {"controller": law.value, "time_limit": limit, "members": members,
+           **{k: v for k, v in sorted(opts.items()) if k != "executor"}}
+    return cache.memo("design", compute, expect=DesignResult, code=CODE["design"], spec=spec,
+                      options=key,
+                      final=lambda r: r.status is not DesignStatus.TIME_LIMIT and not r.stopped)

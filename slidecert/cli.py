@@ -39,6 +39,7 @@ __all__ = ["main"]
 COMMANDS: dict[str, str] = {
     "certify": "the certificate of a design (paper chain, or --method lmi)",
     "search": "design search: best mu0 and admissible Phi, K, lambda",
+    "design": "certified design synthesis: the D1, Phi, K with the smallest certified |y - y_m|",
     "audit": "every numbered claim of the paper with its verdict",
     "simulate": "closed-loop runs and the cross-check of certified bounds",
     "report": "LaTeX/PDF report of a spec",

@@ -33,6 +33,11 @@ from slidecert.analysis.model.design import (
     check_uncertainty,
     d1_from_roots,
 )
+from slidecert.analysis.model.design_space import (
+    DesignSpace,
+    check_design_space,
+    default_design_space,
+)
 from slidecert.analysis.model.plant import (
     Plant,
     check_nominal,
@@ -55,7 +60,7 @@ from slidecert.limits import (
 )
 
 __all__ = ["Family", "SimulationSettings", "Spec", "TruePlant", "ZeroReference", "load", "loads",
-           "number_from_text", "parse", "read_plant"]
+           "number_from_text", "parse", "read_design_space", "read_plant"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""
@@ -67,7 +72,7 @@ SEMI_AXES_RANGE = (Fraction(1, 10**9), Fraction(10**9))
 
 _SCHEMA: dict[str, set[str]] = {
     "": {"title", "plant", "design", "uncertainty", "reference", "plants", "families",
-         "simulation", "notes"},
+         "simulation", "notes", "design_space"},
     "plant": {"continuous", "Ts", "A", "B", "d"},
     "continuous": {"num", "den"},
     "design": {"D1", "D1_roots", "Phi", "K", "lambda", "eta0"},
@@ -76,6 +81,8 @@ _SCHEMA: dict[str, set[str]] = {
     "plants": {"name", "continuous", "A", "B", "d", "expect_diverge"},
     "families": {"name", "samples", "continuous", "expect_diverge"},
     "simulation": {"divergence_bound", "steady_revs"},
+    "design_space": {"D1_degree", "D1_roots", "D1_radius", "Phi", "K", "lambda", "u_max",
+                     "s_over_Phi"},
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
              "design": ["Phi", "K"], "uncertainty": ["sigma"]}
@@ -449,6 +456,31 @@ def _read_simulation(t: Mapping[str, Any]) -> SimulationSettings:
     return SimulationSettings(divergence_bound=bound, steady_revs=revs)
 
 
+def read_design_space(t: Mapping[str, Any], plant: Plant, design: Design) -> DesignSpace:
+    """The ``[design_space]`` table of ``slidecert design``: each key omitted takes its
+    default from the spec (:func:`~slidecert.analysis.model.design_space.default_design_space`);
+    a number instead of ``[lo, hi]`` fixes the variable."""
+    _check_keys(t, "design_space", "design_space")
+    dflt = default_design_space(plant, design)
+
+    def rng(key: str, default: tuple[Fraction, Fraction] | None) -> tuple[Fraction, Fraction] | None:
+        return _interval(t[key], f"design_space.{key}") if key in t else default
+
+    def opt(key: str) -> Fraction | None:
+        return _number(t[key], f"design_space.{key}") if key in t else None
+
+    radius, Phi, lam = rng("D1_radius", dflt.D1_radius), rng("Phi", dflt.Phi), rng("lambda", dflt.lambda_)
+    assert radius is not None and Phi is not None and lam is not None
+    space = DesignSpace(
+        D1_degree=(_int(t["D1_degree"], "design_space.D1_degree", lo=0, hi=MAX_ORDER)
+                   if "D1_degree" in t else dflt.D1_degree),
+        D1_roots=_string(t.get("D1_roots", dflt.D1_roots), "design_space.D1_roots"),
+        D1_radius=radius, Phi=Phi, lambda_=lam, K=rng("K", None),
+        u_max=opt("u_max"), s_over_Phi=opt("s_over_Phi"))
+    check_design_space(space, plant, "design_space")
+    return space
+
+
 def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
     """Validate a spec already read from TOML (with Decimal floats)."""
     _check_keys(data, "", "")
@@ -460,11 +492,14 @@ def parse(data: Mapping[str, Any], *, sha256: str = "") -> Spec:
     plants = _read_plants(data.get("plants", [{"name": "nominal"}]), plant)
     families = _read_families(data.get("families", []), plant)
     simulation = _read_simulation(_table(data.get("simulation", {}), "simulation"))
+    space = (read_design_space(_table(data["design_space"], "design_space"), plant, design)
+             if "design_space" in data else None)
     if reference.steps <= simulation.steady_revs * reference.points_per_rev:
         raise SpecError("simulation.steady_revs", "the run must be longer than the steady window")
     return Spec(title=title, plant=plant, design=design, uncertainty=uncertainty,
                 reference=reference, plants=plants, families=families, simulation=simulation,
-                eta0=eta0, notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
+                eta0=eta0, design_space=space, notes=_string(data.get("notes", ""), "notes"),
+                sha256=sha256,
                 raw=data)
 
 

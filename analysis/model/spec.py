@@ -14,6 +14,7 @@ from fractions import Fraction
 from typing import Any
 
 from slidecert.analysis.model.design import Design, Uncertainty
+from slidecert.analysis.model.design_space import DesignSpace
 from slidecert.analysis.model.plant import Plant
 from slidecert.analysis.model.reference import Reference
 
@@ -139,6 +140,7 @@ class Spec:
     families: tuple[Family, ...] = ()
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     eta0: Fraction | None = None
+    design_space: DesignSpace | None = None  # [design_space] of ``slidecert design`` (None: defaults)
     notes: str = ""
     sha256: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
