@@ -470,7 +470,9 @@ def read_design_space(t: Mapping[str, Any], plant: Plant, design: Design) -> Des
         return _number(t[key], f"design_space.{key}") if key in t else None
 
     radius, Phi, lam = rng("D1_radius", dflt.D1_radius), rng("Phi", dflt.Phi), rng("lambda", dflt.lambda_)
-    assert radius is not None and Phi is not None and lam is not None
+    assert radius is not None
+    assert Phi is not None
+    assert lam is not None
     space = DesignSpace(
         D1_degree=(_int(t["D1_degree"], "design_space.D1_degree", lo=0, hi=MAX_ORDER)
                    if "D1_degree" in t else dflt.D1_degree),

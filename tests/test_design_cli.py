@@ -60,7 +60,9 @@ def test_text_output_says_the_status_and_the_snippet(small: Path,
     """The table for people ends with the status; the [design] snippet is in it."""
     assert main(["--quiet", "design", str(small), "--no-cache"]) == 0
     text = capsys.readouterr().out
-    assert "spec design" in text and "best design" in text and "[design]" in text
+    assert "spec design" in text
+    assert "best design" in text
+    assert "[design]" in text
     assert text.rstrip().endswith("status: certified")
 
 
@@ -78,7 +80,8 @@ def test_bad_options_exit_2(small: Path, argv: list[str], capsys: pytest.Capture
     """Bad options: exit 2, one line on stderr, nothing on stdout."""
     assert main(["design", str(small), *argv]) == 2
     cap = capsys.readouterr()
-    assert cap.out == "" and cap.err.count("\n") == 1
+    assert cap.out == ""
+    assert cap.err.count("\n") == 1
 
 
 def test_bad_design_space_exits_2_and_writes_nothing(tmp_path: Path,
@@ -89,5 +92,6 @@ def test_bad_design_space_exits_2_and_writes_nothing(tmp_path: Path,
     out = tmp_path / "never"
     assert main(["design", str(p), "-o", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "design_space.Phi_max" in err and err.count("\n") == 1
+    assert "design_space.Phi_max" in err
+    assert err.count("\n") == 1
     assert not out.exists()

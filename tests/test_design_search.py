@@ -69,7 +69,8 @@ def test_best_is_certified_on_every_set_and_not_worse_than_the_spec(result: Desi
     worst bound is the largest set bound and at most the spec design's."""
     assert result.status is DesignStatus.CERTIFIED
     best = result.best
-    assert best is not None and best.worst is not None
+    assert best is not None
+    assert best.worst is not None
     cert = best.certificate
     assert cert.verdict is Verdict.CERTIFIED
     assert all(s.verdict is Verdict.CERTIFIED for s in cert.sets)
@@ -77,8 +78,10 @@ def test_best_is_certified_on_every_set_and_not_worse_than_the_spec(result: Desi
     assert best.worst == max(v for v in best.tracking_error.values() if v is not None)
     assert result.paper_design.worst is not None
     assert best.worst <= result.paper_design.worst
-    assert result.certified >= 1 and result.screened >= result.certified
-    assert -1 < best.design.lambda_ < 1 and best.design.K > 0
+    assert result.certified >= 1
+    assert result.screened >= result.certified
+    assert -1 < best.design.lambda_ < 1
+    assert best.design.K > 0
 
 
 def test_recheck_accepts_the_best_and_rejects_changed_claims(plants_spec: Spec,
@@ -87,7 +90,8 @@ def test_recheck_accepts_the_best_and_rejects_changed_claims(plants_spec: Spec,
     design and rejects: its bound lowered, another design claiming its bounds, a D1 that is
     not Schur stable."""
     best = result.best
-    assert best is not None and best.worst is not None
+    assert best is not None
+    assert best.worst is not None
     assert recheck(plants_spec, best, Law.ROBUST)
     lowered = dataclasses.replace(best, tracking_error={k: v / 2 for k, v in best.tracking_error.items()
                                                          if v is not None}, worst=best.worst / 2)
@@ -113,7 +117,8 @@ def test_toml_snippet_pasted_into_the_spec_certifies_with_the_same_bounds(result
     before, after = (HEAD + PLANTS + SPACE).split("[design]")
     rest = after[after.index("[uncertainty]"):]
     spec2 = loads(before + best.toml() + "\n" + rest)
-    assert spec2.design.D1 == best.design.D1 and spec2.design.Phi == best.design.Phi
+    assert spec2.design.D1 == best.design.D1
+    assert spec2.design.Phi == best.design.Phi
     assert spec2.design.K == best.design.K
     cert = certify_lmi(spec2, controller="robust", executor="serial")
     assert {s.name: s.tracking_error for s in cert.sets} == dict(best.tracking_error)
@@ -131,7 +136,8 @@ def test_simulated_runs_never_exceed_the_best_designs_certified_bounds(plants_sp
         b = run_batch(ctrl, np.array([arx.a]), np.array([arx.c]), Law.ROBUST, y_m, sigma=0.9,
                       y_bound=1e9, steady_start=0)
         bound = best.tracking_error[tp.name]
-        assert bound is not None and b.diverged_at[0] == -1
+        assert bound is not None
+        assert b.diverged_at[0] == -1
         assert b.stats[0, 1] <= float(bound)
 
 
@@ -139,14 +145,16 @@ def test_json_has_the_documented_shape(result: DesignResult) -> None:
     """status / best (D1, D1_roots, Phi, K, lambda, bounds per set, exact_recheck) /
     frontier / paper_design / screened / certified / seconds."""
     data = json.loads(dumps(result))
-    assert data["status"] == "certified" and data["controller"] == "robust"
+    assert data["status"] == "certified"
+    assert data["controller"] == "robust"
     for key in ("best", "frontier", "paper_design", "screened", "certified", "seconds"):
         assert key in data
     best = data["best"]
     for key in ("D1", "D1_roots", "Phi", "K", "lambda", "bounds", "exact_recheck", "toml", "worst"):
         assert key in best
     assert set(best["bounds"]) == {"nominal", "parameter (63)"}
-    assert best["exact_recheck"]["passed"] >= 2 and best["exact_recheck"]["failed"] >= 0
+    assert best["exact_recheck"]["passed"] >= 2
+    assert best["exact_recheck"]["failed"] >= 0
     assert best["lambda"] == pytest.approx(1 - best["K"] / best["Phi"])
     assert isinstance(data["frontier"], list)
 
@@ -167,10 +175,12 @@ def test_ptc_searches_d1_and_certifies_or_says_why(plants_spec: Spec) -> None:
     r = _search(plants_spec, "ptc", refine_steps=0)
     assert r.controller is Law.PTC
     if r.best is not None:
-        assert r.best.design.Phi == plants_spec.design.Phi and r.best.design.K == plants_spec.design.K
+        assert r.best.design.Phi == plants_spec.design.Phi
+        assert r.best.design.K == plants_spec.design.K
         assert r.best.certificate.verdict is Verdict.CERTIFIED
     else:
-        assert r.status is not DesignStatus.CERTIFIED and r.notes
+        assert r.status is not DesignStatus.CERTIFIED
+        assert r.notes
 
 
 def test_time_limit_is_honoured(plants_spec: Spec) -> None:
@@ -187,11 +197,13 @@ def test_frontier_and_monte_carlo_of_the_best_design_on_a_family() -> None:
     run with the best design never exceed its certified family bound."""
     spec = loads(HEAD + PLANTS + FAMILY + SPACE)
     r = _search(spec, candidates=1, refine_steps=0, frontier=1)
-    assert r.best is not None and r.best.worst is not None
+    assert r.best is not None
+    assert r.best.worst is not None
     for p in r.frontier:
         assert p.design.certificate.verdict is Verdict.CERTIFIED
         assert p.design.certificate.exact_rechecked >= 1
-        assert p.r > 0 and p.error_bound >= min(v for v in p.design.tracking_error.values()
+        assert p.r > 0
+        assert p.error_bound >= min(v for v in p.design.tracking_error.values()
                                                 if v is not None)
     assert all(a.r < b.r and a.error_bound < b.error_bound
                for a, b in zip(r.frontier, r.frontier[1:], strict=False))

@@ -39,7 +39,9 @@ def test_keys_read_exactly_and_a_number_fixes_a_variable() -> None:
     assert space is not None
     assert space.Phi == (Fraction(3), Fraction(3))
     assert space.lambda_ == (Fraction(1, 2), Fraction(9, 10))
-    assert space.u_max == 100 and space.s_over_Phi == 1 and space.D1_roots == "real"
+    assert space.u_max == 100
+    assert space.s_over_Phi == 1
+    assert space.D1_roots == "real"
     assert space.D1_degree == default_design_space(spec.plant, spec.design).D1_degree
 
 
@@ -79,7 +81,8 @@ def test_coordinates_give_designs_inside_the_space(kind: str) -> None:
         d = co.design(x)
         assert d is not None
         roots = np.roots([float(c) for c in d.D1])
-        assert np.all(np.abs(roots) <= 0.8 + 1e-5) and np.all(np.abs(roots) >= 0.1 - 1e-5)
+        assert np.all(np.abs(roots) <= 0.8 + 1e-5)
+        assert np.all(np.abs(roots) >= 0.1 - 1e-5)
         if kind == "real":
             assert np.allclose(roots.imag, 0)
         assert 1 <= d.Phi <= 10

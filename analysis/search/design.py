@@ -254,7 +254,8 @@ def design_search(spec: Spec, *, screen: Screen,
         work.want([(d, item(d)) for d in chosen])
         best: CertifiedDesign | None = None if paper is None or spec.design in state.failures else paper
         for i, d in enumerate(chosen):
-            if best is not None and best.worst is not None and _lower(state.screened[d], d, law) >= best.worst:
+            if (best is not None and best.worst is not None
+                    and _lower(state.screened[d], d, law) >= best.worst):
                 continue  # its lower bound already exceeds the best certified bound
             cd = take(d)
             if cd is not None and d not in state.failures and (best is None or _better(cd, best)):
@@ -315,7 +316,8 @@ def _lower(s: Screening, design: Design, law: Law) -> float:
 
 
 def _better(a: CertifiedDesign, b: CertifiedDesign) -> bool:
-    assert a.worst is not None and b.worst is not None
+    assert a.worst is not None
+    assert b.worst is not None
     return a.worst < b.worst
 
 

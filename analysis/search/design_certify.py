@@ -72,7 +72,7 @@ class Packed:
         return cls(buf.getvalue())
 
     def value(self) -> Any:
-        return pickle.loads(self.payload)  # noqa: S301 - bytes this process's worker made
+        return pickle.loads(self.payload)
 
 
 def certify_candidate(shared: tuple[Spec, Law, str], item: CandidateItem) -> Packed:
