@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -44,6 +45,9 @@ def main() -> None:
         stage = ev.task.removeprefix("design: ")
         t = time.monotonic() - t0
         stages.setdefault(stage, [t, t])[1] = t
+        if ev.finished or stage != "screen":
+            print(f"[{t:6.1f} s] {ev.task} {ev.done}/{ev.total} {ev.best or ''}", file=sys.stderr,
+                  flush=True)
 
     load_before = os.getloadavg()
     executor, boxes = (("processes:2", "serial") if args.mode == "candidates"

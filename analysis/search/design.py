@@ -77,15 +77,18 @@ EVALUATIONS = 1500
 batched run of the true plants, the corners and 32 members per family)."""
 POPSIZE = 15
 """Population of the differential evolution, per coordinate."""
-CANDIDATES = 8
+CANDIDATES = 4
 """Screened designs given to the certificate (besides the spec's own)."""
 SEPARATION = 0.05
 """Smallest distance (in the unit box) between two candidates certified."""
-REFINE_STEPS = 3
+REFINE_STEPS = 2
 """Rounds of the pattern search on the certified bound."""
+NEIGHBOURS = 4
+"""Neighbours certified per round (those with the best screen value; the 2k of a round
+cost 2k certificates, the largest part of the run)."""
 STEP = 0.04
 """First step of the pattern search (unit box)."""
-FRONTIER = 3
+FRONTIER = 2
 """Designs whose robustness frontier is computed."""
 MARGIN_SECONDS = 120.0
 """Most seconds of one (design, family) margin."""
@@ -408,6 +411,7 @@ def _refine(best: CertifiedDesign, coords: Coordinates, screened: Callable[[Desi
                     continue  # a lower bound already at or above the bound to beat
                 neighbours.append(d)
         neighbours.sort(key=lambda d: state.screened[d].value)
+        neighbours = neighbours[:NEIGHBOURS]
         work.want([(d, item(d)) for d in neighbours if d not in state.certified])
         improved = False
         for d in neighbours:

@@ -28,7 +28,11 @@ from slidecert.vocabulary.laws import Law
 from slidecert.vocabulary.statuses import SetKind
 from slidecert.vocabulary.verdicts import Verdict
 
-__all__ = ["MarginItem", "design_points", "margin_of", "pareto"]
+__all__ = ["REL_TOL", "MarginItem", "design_points", "margin_of", "pareto"]
+
+REL_TOL = Fraction(1, 8)
+"""Width of each margin's final bracket relative to its upper end (one bisection step
+fewer than the margin's default 1/16: a frontier point is certified at whatever r it has)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -49,7 +53,8 @@ def margin_of(shared: tuple[Spec, Law], item: MarginItem) -> Margin:
     if item.deadline is not None:
         seconds = min(seconds, item.deadline.local().remaining())
     return family_margin(dataclasses.replace(spec, design=item.design), item.family,
-                         controller=law, time_limit=max(seconds, 0.01), executor="serial")
+                         controller=law, rel_tol=REL_TOL, time_limit=max(seconds, 0.01),
+                         executor="serial")
 
 
 def design_points(cd: CertifiedDesign, margins: Sequence[Margin]) -> list[FrontierPoint]:
