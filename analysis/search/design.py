@@ -81,7 +81,7 @@ CANDIDATES = 4
 """Screened designs given to the certificate (besides the spec's own)."""
 SEPARATION = 0.05
 """Smallest distance (in the unit box) between two candidates certified."""
-REFINE_STEPS = 2
+REFINE_STEPS = 1
 """Rounds of the pattern search on the certified bound."""
 NEIGHBOURS = 4
 """Neighbours certified per round (those with the best screen value; the 2k of a round
