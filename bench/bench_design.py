@@ -61,7 +61,10 @@ def main() -> None:
         "controller": args.controller, "mode": args.mode, "status": r.status.value,
         "seconds": round(wall, 1), "target_s": TARGET_S, "screened": r.screened,
         "certified": r.certified,
-        "stages_s": {k: round(v[1] - v[0], 1) for k, v in stages.items()},
+        # each stage from the previous one's last event to its own (the spec design's
+        # certificate starts at t = 0, beside the screen)
+        "stages_s": {k: round(v[1] - prev, 1) for (k, v), prev in
+                     zip(stages.items(), [0.0, *(v[1] for v in stages.values())], strict=False)},
         "stage_ends_s": {k: round(v[1], 1) for k, v in stages.items()},
         "paper_worst": None if r.paper_design.worst is None else float(r.paper_design.worst),
         "best_worst": None if best is None or best.worst is None else float(best.worst),
