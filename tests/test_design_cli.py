@@ -66,8 +66,11 @@ def test_text_output_says_the_status_and_the_snippet(small: Path,
     assert text.rstrip().endswith("status: certified")
 
 
-def test_time_limit_exits_1(small: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """--time-limit too small for the search: status 'time limit', exit 1."""
+def test_time_limit_exits_1(small: Path, capsys: pytest.CaptureFixture[str],
+                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """--time-limit too small for the search (10^6 screen evaluations): 'time limit', exit 1."""
+    monkeypatch.setattr(design_module, "design_search",
+                        functools.partial(design_module.design_search, evaluations=10**6))
     assert main(["--quiet", "design", str(small), "--json", "--time-limit", "0.5", "--no-cache"]) == 1
     assert json.loads(capsys.readouterr().out)["status"] == "time limit"
 
