@@ -36,6 +36,11 @@ from slidecert.analysis.model.design import (
     check_uncertainty,
     d1_from_roots,
 )
+from slidecert.analysis.model.design_space import (
+    DesignSpace,
+    check_design_space,
+    default_design_space,
+)
 from slidecert.analysis.model.expression import Expr
 from slidecert.analysis.model.parameters import Parameter, parameter_values, times_lag
 from slidecert.analysis.model.plant import (
@@ -79,7 +84,7 @@ from slidecert.spec_reference import (
 
 __all__ = ["DiscreteFamily", "Disturbance", "Family", "ReferenceBeforeDelay", "SimulationSettings",
            "Spec", "TruePlant", "UnboundedIdealInput", "UnfollowableReference", "ZeroReference",
-           "load", "loads", "number_from_text", "parse", "read_plant"]
+           "load", "loads", "number_from_text", "parse", "read_design_space", "read_plant"]
 
 NUMBER_RANGE = (Fraction(1, 10**300), Fraction(10**300))
 """Smallest and largest nonzero magnitude of a spec number."""
@@ -91,7 +96,7 @@ SEMI_AXES_RANGE = (Fraction(1, 10**9), Fraction(10**9))
 
 _SCHEMA: dict[str, set[str]] = {
     "": {"title", "plant", "design", "uncertainty", "reference", "plants", "families",
-         "parameters", "simulation", "disturbance", "notes"},
+         "parameters", "simulation", "disturbance", "notes", "design_space"},
     "plant": {"continuous", "Ts", "A", "B", "d"},
     "continuous": {"num", "den"},
     "design": {"D1", "D1_roots", "Phi", "K", "lambda", "eta0"},
@@ -105,6 +110,8 @@ _SCHEMA: dict[str, set[str]] = {
     "parameters": {"name", "nominal", "interval", "tolerance_percent"},
     "simulation": {"divergence_bound", "steady_revs", "steady_steps"},
     "disturbance": {"W", "N"},
+    "design_space": {"D1_degree", "D1_roots", "D1_radius", "Phi", "K", "lambda", "u_max",
+                     "s_over_Phi"},
 }
 _REQUIRED = {"": ["plant", "design", "uncertainty", "reference"],
              "design": ["Phi", "K"], "uncertainty": ["sigma"], "parameters": ["name", "nominal"],
@@ -797,6 +804,33 @@ def _read_disturbance(t: Mapping[str, Any]) -> Disturbance:
     return Disturbance(W=out["W"], N=out["N"])
 
 
+def read_design_space(t: Mapping[str, Any], plant: Plant, design: Design) -> DesignSpace:
+    """The ``[design_space]`` table of ``slidecert design``: each key omitted takes its
+    default from the spec (:func:`~slidecert.analysis.model.design_space.default_design_space`);
+    a number instead of ``[lo, hi]`` fixes the variable."""
+    _check_keys(t, "design_space", "design_space")
+    dflt = default_design_space(plant, design)
+
+    def rng(key: str, default: tuple[Fraction, Fraction] | None) -> tuple[Fraction, Fraction] | None:
+        return _interval(t[key], f"design_space.{key}") if key in t else default
+
+    def opt(key: str) -> Fraction | None:
+        return _number(t[key], f"design_space.{key}") if key in t else None
+
+    radius, Phi, lam = rng("D1_radius", dflt.D1_radius), rng("Phi", dflt.Phi), rng("lambda", dflt.lambda_)
+    assert radius is not None
+    assert Phi is not None
+    assert lam is not None
+    space = DesignSpace(
+        D1_degree=(_int(t["D1_degree"], "design_space.D1_degree", lo=0, hi=MAX_ORDER)
+                   if "D1_degree" in t else dflt.D1_degree),
+        D1_roots=_string(t.get("D1_roots", dflt.D1_roots), "design_space.D1_roots"),
+        D1_radius=radius, Phi=Phi, lambda_=lam, K=rng("K", None),
+        u_max=opt("u_max"), s_over_Phi=opt("s_over_Phi"))
+    check_design_space(space, plant, "design_space")
+    return space
+
+
 def parse(data: Mapping[str, Any], *, sha256: str = "", base_dir: Path | None = None) -> Spec:
     """Validate a spec already read from TOML (with Decimal floats); a relative
     ``reference.file`` is taken from ``base_dir`` (None: the working directory)."""
@@ -814,9 +848,11 @@ def parse(data: Mapping[str, Any], *, sha256: str = "", base_dir: Path | None = 
     simulation = _read_simulation(sim_table)
     _check_steady_window(sim_table, reference, simulation)
     disturbance = _read_disturbance(_table(data.get("disturbance", {}), "disturbance"))
+    space = (read_design_space(_table(data["design_space"], "design_space"), plant, design)
+             if "design_space" in data else None)
     return Spec(title=title, plant=plant, design=design, uncertainty=uncertainty,
                 reference=reference, plants=plants, families=families, parameters=params,
-                simulation=simulation, eta0=eta0, disturbance=disturbance,
+                simulation=simulation, eta0=eta0, disturbance=disturbance, design_space=space,
                 notes=_string(data.get("notes", ""), "notes"), sha256=sha256,
                 raw=data)
 
