@@ -35,6 +35,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--scheduler", type=parse_scheduler, default=None, metavar="ADDRESS",
                    help="for the LMI certificates and simulations: " + SCHEDULER_HELP)
+    p.add_argument("--design", choices=("ptc", "robust"), default=None, metavar="LAW",
+                   help="add the 'Certified design' section: run `slidecert design` for LAW "
+                        "(ptc or robust; about 5 minutes on the example, reused from the cache "
+                        "afterwards) and compare its best design with the spec's")
+    p.add_argument("--design-time-limit", type=float, default=600.0, metavar="SECONDS",
+                   help="wall-time budget of that design search (default: 600)")
     p.add_argument("--no-lmi", action="store_true",
                    help="leave out the LMI certificate of both laws (faster: it is most of "
                         "the report's time on a spec with families)")
@@ -66,11 +72,18 @@ def run(args: argparse.Namespace) -> int:
                         "choose another -o)")
     from slidecert.executor import using
 
+    if args.design is not None and not (math.isfinite(args.design_time_limit)
+                                        and args.design_time_limit > 0):
+        raise SpecError("--design-time-limit", f"design-time-limit={args.design_time_limit} "
+                        "must be > 0 seconds")
     with output_dir(args.output, "-o"), using(args.scheduler), progress_for(args) as progress:
+        design = (None if args.design is None else
+                  api.design(spec, controller=args.design, time_limit=args.design_time_limit,
+                             progress=progress))
         result = api.report(spec, args.output, timeout=args.timeout,
                             with_simulation=not args.no_simulation,
                             with_search=not args.no_search, with_audit=not args.no_audit,
-                            with_lmi=not args.no_lmi, progress=progress)
+                            with_lmi=not args.no_lmi, progress=progress, design=design)
     if args.json:
         sys.stdout.write(dumps(result) + "\n")
     else:
