@@ -102,9 +102,15 @@ def test_no_dask_worker_outlives_its_parent(tmp_path: Path) -> None:
     orphan_check("local:2", tmp_path)
 
 
-def test_ctrl_c_stops_the_cluster_and_writes_nothing(family_path: Path, tmp_path: Path) -> None:
+def test_ctrl_c_stops_the_cluster_and_writes_nothing(tmp_path: Path) -> None:
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) during certify on a
-    LocalCluster: exit 130, nothing on stdout, and every process it started is gone."""
+    LocalCluster: exit 130, nothing on stdout, and every process it started is gone.  The
+    family is the example's widened to K2 in [140, 170], T2 in [1, 6] ms (about 50 s of
+    boxes: the example's own family now finishes within the 8 s this test waits)."""
+    family_path = tmp_path / "wide.toml"
+    family_path.write_text(FAMILY.replace("[[150.0, 160.0]]", "[[140.0, 170.0]]").replace(
+        "[[0.002, 0.005]", "[[0.001, 0.006]"))
+    assert "[[140.0, 170.0]]" in family_path.read_text()
     out = tmp_path / "out.json"
     with out.open("w") as stdout:
         proc = subprocess.Popen([sys.executable, "-m", "slidecert.cli", "certify", str(family_path),

@@ -30,6 +30,10 @@ from slidecert.vocabulary import Law
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "cho_noncircular.toml"
 TEXT = EXAMPLE.read_text()
+WIDE = TEXT.split("[[plants]]")[0] + '[[plants]]\nname = "nominal"\n\n[[families]]' + \
+    TEXT.split("[[families]]")[1].replace("[[150.0, 160.0]]", "[[140.0, 170.0]]").replace(
+        "[[0.002, 0.005]", "[[0.001, 0.006]")
+"""The example's nominal plant and its family widened (r = 3 in T2, 3 in K2): many boxes."""
 FAMILY_ONLY = TEXT.split("[[plants]]")[0] + "[[families]]" + TEXT.split("[[families]]")[1]
 """The example without its explicit plants (the nominal one stays, implicitly) and its
 family K2 in [150, 160], T2 in [0.002, 0.005], which needs ~100 s under (28) with two
@@ -83,17 +87,15 @@ def _counting_box(*args, **kwargs):  # type: ignore[no-untyped-def]
 
 def test_time_limit_5_stops_a_family_that_needs_more(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                      capsys: pytest.CaptureFixture[str]) -> None:
-    """`--time-limit 5` on the third-order servo's 4-coefficient family under (28) (about
-    20 s of work; the example's family now reaches its verdict within 5 s and only its
-    refinement is stopped) answers inconclusive with "time limit" in the JSON within 20 s
-    (a loaded 2-core machine), its box counts adding up, and no worker process left running.
-    The known drive would certify this family within the budget, so it is switched off
-    (the forked workers inherit that): the LMIs alone are the work that needs more."""
+    """`--time-limit 5` on a family that needs more under (28): the example's family widened
+    to K2 in [140, 170], T2 in [1, 6] ms (about 50 s of boxes on two workers, the known
+    drive included; the example's own family now takes a few seconds) answers
+    inconclusive with "time limit" in the JSON within 20 s (a loaded 2-core machine), its
+    box counts adding up, and no worker process left running."""
     monkeypatch.setenv("SLIDECERT_SCHEDULER", "processes:2")
     monkeypatch.setenv("SLIDECERT_NO_CACHE", "1")
-    monkeypatch.setattr(lmi_certificate, "_drive_box", lambda *a, **k: None)
     path = tmp_path / "family.toml"
-    path.write_text((EXAMPLE.parent / "servo_third_order.toml").read_text())
+    path.write_text(WIDE)
     t0 = time.monotonic()
     rc = main(["certify", str(path), "--method", "lmi", "--controller", "robust",
                "--time-limit", "5", "--json"])
