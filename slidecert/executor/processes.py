@@ -29,7 +29,8 @@ from typing import Any
 
 from .base import Executor, Session, Ticket, WorkerLost
 
-__all__ = ["PRELOAD", "RESTARTS", "WATCHDOG_SECONDS", "ProcessExecutor", "ProcessSession"]
+__all__ = ["PRELOAD", "RESTARTS", "STOP_GRACE", "WATCHDOG_SECONDS", "ProcessExecutor",
+           "ProcessSession"]
 
 PRELOAD = ("slidecert.analysis.lmi.certificate", "slidecert.sim.monte_carlo")
 """Modules the fork server imports once: those whose functions the sessions run (named,
@@ -39,6 +40,8 @@ RESTARTS = 3
 """Times a session replaces a broken pool (a worker killed) before it gives up."""
 WATCHDOG_SECONDS = 0.5
 """How often a worker checks that its parent is alive (where the kernel cannot tell it)."""
+STOP_GRACE = 2.0
+"""Seconds a stopped worker has to exit after SIGTERM before it is sent SIGKILL."""
 _PR_SET_PDEATHSIG = 1
 
 _WORKER: tuple[Callable[[Any, Any], Any], Any] | None = None
@@ -84,6 +87,11 @@ def _init_worker(fn: Callable[[Any, Any], Any], shared: Any, owner: int) -> None
 
     global _WORKER
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    # SIGTERM (the pool's terminate) kills a worker at once: the parent's handler, inherited
+    # by a fork, raises in the main thread only, and when the kernel delivers the signal to
+    # the watchdog thread a main thread blocked on the call queue's lock never sees it (a
+    # worker hung in Queue.get and its parent in pool.shutdown, seen under make demo)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _die_with(owner)
     _WORKER = (fn, shared)
 
@@ -119,13 +127,19 @@ def _context() -> Any:
 
 def _stop(pool: cf.ProcessPoolExecutor) -> None:
     """Stop a pool's workers now, running items included, and reap them."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
     terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
     if terminate is not None:
         terminate()
     else:
-        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        for proc in procs:
             if proc.is_alive():
                 proc.terminate()
+    for proc in procs:  # a worker that did not die of SIGTERM within the grace is killed,
+        proc.join(STOP_GRACE)  # so that shutdown(wait=True) below cannot wait forever
+        if proc.is_alive():
+            proc.kill()
+            proc.join(STOP_GRACE)
     pool.shutdown(wait=True, cancel_futures=True)
 
 
