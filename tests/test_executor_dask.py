@@ -131,3 +131,32 @@ def test_ctrl_c_stops_the_cluster_and_writes_nothing(tmp_path: Path) -> None:
     assert proc.returncode == 130, err
     assert out.read_text() == ""
     assert _gone(workers, 15) == []
+
+
+def _length_plus(shared: bytes, item: int) -> int:
+    time.sleep(0.3)
+    return len(shared) + item
+
+
+def test_shared_lost_with_its_last_worker_is_scattered_again() -> None:
+    """Dask's memory manager keeps one copy of a broadcast: killing every worker that holds
+    ``shared`` makes the scheduler forget it and cancel its tasks ("already forgotten",
+    the CI failure of test_a_killed_worker_s_box_is_rerun).  The session scatters it
+    again and resubmits them: every item's result is right."""
+    with open_executor("local:2") as ex:
+        assert isinstance(ex, DaskExecutor)
+        client = ex._start()
+        pids = ex.worker_pids()
+        with ex.session(_length_plus, bytes(100)) as session:
+            tickets = [session.submit(i) for i in range(6)]
+            time.sleep(0.1)  # some items run
+            holders = client.who_has([session._shared])[session._shared.key]  # type: ignore[attr-defined]
+            assert holders
+            for address in holders:
+                os.kill(pids[address], signal.SIGKILL)
+            results = []
+            for t in tickets:
+                while not t.done:
+                    session.wait([t], 60.0)
+                results.append(session.result(t))
+    assert results == [100 + i for i in range(6)]

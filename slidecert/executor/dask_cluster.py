@@ -8,6 +8,12 @@ A worker that dies mid-item is replaced by the cluster and its task runs again o
 another worker (Dask's ``allowed-failures``, 3 by default); past that the task's
 ``KilledWorker`` is :class:`~slidecert.executor.base.WorkerLost`.  The cluster's logs
 are kept off the terminal (slidecert's stderr is one line per error).
+
+Scattered data is not recomputable, and a broadcast does not keep its copies: Dask's
+active memory manager (``ReduceReplicas``, on by default) drops all but one within
+seconds.  A worker killed while it holds the last copy of ``shared`` makes the scheduler
+forget it and cancel every task that needs it ("already forgotten").  The session then
+scatters ``shared`` again and resubmits those items, at most :data:`RESUBMITS` times each.
 """
 
 from __future__ import annotations
@@ -21,12 +27,15 @@ from slidecert.errors import SpecError
 
 from .base import Executor, Session, Ticket, WorkerLost
 
-__all__ = ["CONNECT_SECONDS", "RESULT_PACKAGES", "DaskExecutor", "DaskSession"]
+__all__ = ["CONNECT_SECONDS", "RESUBMITS", "RESULT_PACKAGES", "DaskExecutor", "DaskSession"]
 
 CONNECT_SECONDS = 3.0
 """How long joining a scheduler (and waiting for its first worker) may take."""
 RESULT_PACKAGES = ("slidecert", "numpy", "scipy", "cvxpy", "clarabel", "flint", "numba")
 """Packages whose versions decide the numbers: a worker must have this process's."""
+RESUBMITS = 3
+"""How often an item cancelled by the cluster (its ``shared`` lost with a worker) is
+resubmitted before it is :class:`~slidecert.executor.base.WorkerLost`."""
 
 
 def _versions() -> dict[str, str]:
@@ -54,15 +63,41 @@ class DaskSession(Session):
         self._client = client
         self._fn = fn
         self.workers = workers
-        self._shared = client.scatter(shared, broadcast=True, hash=False)
+        self._value = shared
+        self._shared = self._scatter()
         self._finished = threading.Event()  # set by a future's done-callback
+        self._resubmitted: dict[Ticket, int] = {}
+        self._closed = False
 
-    def submit(self, item: Any) -> Ticket:
+    def _scatter(self) -> Any:
+        # one key for the whole of shared (a tuple or dict would be scattered item by item)
+        return self._client.scatter([self._value], broadcast=True, hash=False)[0]
+
+    def _future(self, item: Any) -> Any:
         future = self._client.submit(self._fn, self._shared, item, pure=False)
         future.add_done_callback(lambda _: self._finished.set())
-        return Ticket(item, future)
+        return future
+
+    def submit(self, item: Any) -> Ticket:
+        return Ticket(item, self._future(item))
+
+    def _resubmit(self, ticket: Ticket) -> bool:
+        """Submit a cancelled item again (scattering ``shared`` again if the cluster lost
+        it); False when it was cancelled :data:`RESUBMITS` times already."""
+        count = self._resubmitted.get(ticket, 0) + 1
+        if count > RESUBMITS:
+            return False
+        self._resubmitted[ticket] = count
+        if self._shared.status != "finished":
+            self._shared.release()
+            self._shared = self._scatter()
+        ticket.handle.release()
+        ticket.handle = self._future(ticket.item)
+        return True
 
     def wait(self, tickets: Sequence[Ticket], timeout: float | None) -> list[Ticket]:
+        from concurrent.futures import CancelledError
+
         from distributed.scheduler import KilledWorker
 
         done = [t for t in tickets if t.done]
@@ -78,14 +113,24 @@ class DaskSession(Session):
                 except KilledWorker as exc:
                     t.error = WorkerLost(f"a Dask worker died running this item more often than "
                                          f"the cluster retries it: {exc}")
+                except CancelledError as exc:
+                    if self._closed:
+                        t.error = exc
+                    elif self._resubmit(t):
+                        continue
+                    else:
+                        t.error = WorkerLost(f"the Dask cluster cancelled this item {RESUBMITS + 1}"
+                                             f" times (its input lost with a worker): {exc}")
                 except Exception as exc:
                     t.error = exc
                 t.done = True
+                self._resubmitted.pop(t, None)
                 t.handle.release()
         return [t for t in tickets if t.done]
 
     def close(self, *, abandon: bool = False) -> None:
         # a running task cannot be stopped on a worker: its item checks its own deadline
+        self._closed = True
         self._client.cancel([self._shared], force=True)
 
 
