@@ -38,9 +38,9 @@ def _spec(num: str) -> slidecert.Spec:
     return slidecert.Spec.from_dict(data)
 
 
-def _certify(num: str):  # type: ignore[no-untyped-def]
-    return certify_lmi(_spec(num), controller="ptc", include_plants=False, max_boxes=1,
-                       time_limit=120, executor="serial")
+def _certify(num: str, **kw: Any):  # type: ignore[no-untyped-def]
+    return certify_lmi(_spec(num), controller="ptc", include_plants=False,
+                       **{"max_boxes": 1, "time_limit": 120, "executor": "serial", **kw})
 
 
 def test_independent_parameters_refute_with_the_box_corner() -> None:
@@ -54,11 +54,12 @@ def test_independent_parameters_refute_with_the_box_corner() -> None:
 
 
 def test_a_box_corner_that_is_no_member_does_not_refute() -> None:
-    """K = 1000 T: the box's unstable corner (60, 0.04) is no member; not refuted."""
+    """K = 1000 T, its coefficient box split (the previous path): the box's unstable
+    corner (60, 0.04) is no member; not refuted."""
     fam = _spec("1000 * T").families[0]
     assert not fam.box_is_members
     assert fam.num == ((40, 60),)
-    (res,) = _certify("1000 * T").sets
+    (res,) = _certify("1000 * T", parameter_boxes=False).sets
     assert res.verdict is not Verdict.REFUTED
     assert res.counterexample is None
     assert any("not shown to be a member" in n for n in res.notes)
@@ -83,7 +84,35 @@ def test_without_the_guard_the_box_corner_would_refute(num: str, monkeypatch: py
     from slidecert.analysis.model.spec import Family
 
     monkeypatch.setattr(Family, "box_is_members", property(lambda self: True))
-    (res,) = _certify(num).sets
+    (res,) = _certify(num, parameter_boxes=False).sets
     assert res.verdict is Verdict.REFUTED
     assert res.counterexample is not None
     assert res.counterexample.num[0] != 1000 * res.counterexample.den[0]
+
+
+def test_parameter_boxes_certify_what_the_coefficient_box_cannot() -> None:
+    """K = 1000 T is a curve in the coefficient box, whose corner (60, 0.04) is unstable:
+    no split of the coefficient box certifies it (the previous path stays inconclusive),
+    splitting T's interval does (the enclosure of each piece shrinks onto the curve).  Its
+    members (T on a grid, K = 1000 T), run under (24), stay within the bound."""
+    import numpy as np
+
+    from slidecert.analysis.model.reference import reference_signal
+    from slidecert.sim.batch import run_batch
+    from slidecert.sim.controller import controller_coefficients
+    from slidecert.sim.families import zoh_batch
+    from slidecert.vocabulary import Law
+
+    spec = _spec("1000 * T")
+    (old,) = _certify("1000 * T", parameter_boxes=False, max_boxes=16).sets
+    assert old.verdict is Verdict.INCONCLUSIVE
+    (res,) = _certify("1000 * T", max_boxes=64, time_limit=300).sets
+    assert res.verdict is Verdict.CERTIFIED
+    assert res.tracking_error is not None
+    ctrl = controller_coefficients(spec.plant, spec.design)
+    y_m = reference_signal(spec.reference, spec.reference.steps + spec.plant.d)
+    T = np.linspace(0.04, 0.06, 21)
+    a, c = zoh_batch(1000 * T[:, None], np.stack([T, np.ones(21), np.zeros(21)], axis=1), 1e-3)
+    b = run_batch(ctrl, np.asarray(a), np.asarray(c), Law.PTC, y_m, sigma=0.9, y_bound=1e9, steady_start=0)
+    assert np.all(b.diverged_at == -1)
+    assert float(np.max(b.stats[:, 4])) <= float(res.tracking_error)

@@ -507,6 +507,10 @@ def _member_check(ctx: _Context, loop: LureLoop, name: str, theta: list[Fraction
 _PARAMETER_NOTE = ("a family of named parameters: its coefficient box is the exact interval "
                    "enclosure of the coefficient expressions over the parameters' box, which "
                    "holds every member's coefficients; the box is what is certified")
+_PARAMETER_BOX_NOTE = ("a family of named parameters used in several coefficients: the "
+                       "boxes split are boxes of the parameters, each certified through the "
+                       "exact interval enclosure of the coefficient expressions over it "
+                       "(which holds its members' coefficients); a counterexample is a member")
 
 MAX_PARAMETER_CORNERS = 2**10
 """Most corners of a parameter box tried for a member that refutes it (10 free parameters)."""
@@ -1012,7 +1016,7 @@ def _discrete_plant(ctx: _Context, name: str, plant: Plant, counters: list[int],
 def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: int = MAX_BOXES,
                 refine: int = REFINE, include_plants: bool = True,
                 include_families: bool = True, time_limit: float = TIME_LIMIT,
-                drive: bool = True,
+                drive: bool = True, parameter_boxes: bool = True,
                 executor: Executor | str | None = None,
                 progress: ProgressCallback | None = None) -> LmiCertificate:
     """The LMI certificate of every true plant and family of ``spec`` for one law.
@@ -1030,7 +1034,11 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
     first given the known-drive bound of :mod:`.drive` (the centre loop's exact response
     to the member's own reference input plus a small-gain remainder; certified by
     :data:`SetMethod.DRIVE`), and the LMIs only where it does not apply; ``drive=False``
-    is the previous path (the LMIs alone).
+    is the previous path (the LMIs alone).  ``parameter_boxes``: a parameter family whose
+    coefficient box is larger than its members (:attr:`Family.box_is_members` false: a
+    lag, a parameter in several coefficients) is split in its parameters' box
+    (:mod:`.parameter_family`); False is the previous path (its coefficient box split,
+    a refutation re-checked at the parameters' corners by :func:`_member_refutation`).
     """
     deadline = Deadline.after(budget.check_time_limit(time_limit))
     if isinstance(max_boxes, bool) or not isinstance(max_boxes, int) or max_boxes < 1:
@@ -1078,13 +1086,22 @@ def certify_lmi(spec: Spec, *, controller: Law | str = Law.ROBUST, max_boxes: in
                                                 deadline, progress, spec.reference.unit))
                     continue
                 try:
-                    res = _family(ctx, fam.name, list(fam.num), list(fam.den),
-                                  SetKind.FAMILY, max_boxes, counters, refine, ex,
-                                  deadline, progress, spec.reference.unit)
-                    if res.verdict is Verdict.REFUTED and not fam.box_is_members:
+                    if parameter_boxes and not fam.box_is_members:
+                        from slidecert.analysis.lmi.parameter_family import parameter_family
+
+                        res = parameter_family(ctx, fam, max_boxes, counters, refine, ex,
+                                               deadline, progress, spec.reference.unit)
+                    else:
+                        res = _family(ctx, fam.name, list(fam.num), list(fam.den),
+                                      SetKind.FAMILY, max_boxes, counters, refine, ex,
+                                      deadline, progress, spec.reference.unit)
+                    if res.verdict is Verdict.REFUTED and not fam.box_is_members \
+                            and not parameter_boxes:
                         res = _member_refutation(ctx, fam, res)
                     if fam.parameters:
-                        res = dataclasses.replace(res, notes=res.notes + (_PARAMETER_NOTE,))
+                        note = (_PARAMETER_BOX_NOTE if parameter_boxes and not fam.box_is_members
+                                else _PARAMETER_NOTE)
+                        res = dataclasses.replace(res, notes=res.notes + (note,))
                     sets.append(res)
                 except ZohRefused as exc:  # a member outside what the exact ZOH handles
                     raise SpecError(f"families[{i}].continuous.den", f"a member of family "
