@@ -53,21 +53,26 @@ def lagged():  # type: ignore[no-untyped-def]
     return loads(LAGGED)
 
 
-def test_the_lag_family_is_split_in_its_parameters(lagged) -> None:  # type: ignore[no-untyped-def]
+@pytest.fixture(scope="module")
+def certified(lagged):  # type: ignore[no-untyped-def]
+    """The lag family's certificate under (28), serial."""
+    return certify_lmi(lagged, controller="robust", include_plants=False, executor="serial")
+
+
+def test_the_lag_family_is_split_in_its_parameters(lagged, certified) -> None:  # type: ignore[no-untyped-def]
     (fam,) = lagged.families
     assert not fam.box_is_members  # the case parameter boxes are for
-    cert = certify_lmi(lagged, controller="robust", include_plants=False, executor="serial")
+    cert = certified
     (s,) = cert.sets
     assert s.verdict is Verdict.CERTIFIED
     assert any("boxes of the parameters" in n for n in s.notes)
     assert cert.exact_rechecked >= s.certified >= 1
 
 
-def test_monte_carlo_members_stay_below_the_certified_bounds(lagged) -> None:  # type: ignore[no-untyped-def]
+def test_monte_carlo_members_stay_below_the_certified_bounds(lagged, certified) -> None:  # type: ignore[no-untyped-def]
     """300 members drawn from the parameters (members, not box corners), run with the
     spec's design under (28) over the whole reference: |e| and |u| within the bounds."""
-    cert = certify_lmi(lagged, controller="robust", include_plants=False, executor="serial")
-    (s,) = cert.sets
+    (s,) = certified.sets
     assert s.tracking_error is not None
     assert s.u_bound is not None
     draw = draw_members(lagged.families, 300, float(lagged.plant.Ts), seed=3)
@@ -141,10 +146,10 @@ def test_corner_checks_are_the_corners_and_the_centre() -> None:
 
 
 @pytest.mark.slow
-def test_the_result_is_the_same_on_local_processes(lagged) -> None:  # type: ignore[no-untyped-def]
+def test_the_result_is_the_same_on_local_processes(lagged, certified) -> None:  # type: ignore[no-untyped-def]
     """ParameterBoxes crosses to worker processes (pickled) and the work queue's order
     keeps the JSON byte for byte."""
-    serial = certify_lmi(lagged, controller="robust", include_plants=False, executor="serial")
+    serial = certified
     procs = certify_lmi(lagged, controller="robust", include_plants=False,
                         executor="processes:2")
     assert dumps(procs) == dumps(serial)
