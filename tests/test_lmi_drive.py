@@ -257,3 +257,39 @@ def test_box_radius_omega_is_sound_and_no_tighter(dc: Spec, monkeypatch: pytest.
     pts = lo + (hi - lo) * np.random.default_rng(5).random((100, len(lo)))
     e_sim, _ = _runs(dc, Law.ROBUST, pts[:, :1], pts[:, 1:])
     assert e_sim <= float(pair.tracking_error)
+
+
+@pytest.mark.parametrize(("law", "splits", "how"), [(Law.PTC, 4, "ellipsoid"),
+                                                    (Law.ROBUST, 2, "small gain")])
+def test_u_tilde_comes_from_either_remainder_and_holds(dc: Spec, law: Law, splits: int,
+                                                       how: str) -> None:
+    """|u| <= sup|u°| + u_tilde on the sub-boxes above, whichever remainder certified the
+    box: with the ellipsoid's (γ near or above 1) the bound of ũ is first term + the
+    ellipsoid's sqrt(Q_pp) (before, only the small gain gave one: None at γ >= 1).  The
+    members' whole-run |u| never exceeds it."""
+    from slidecert.analysis.lmi.exogenous import u0_sup
+
+    fam = dc.families[0]
+    assert dc.plant.Ts is not None
+    bnum, bden = list(fam.num), list(fam.den)
+    for i in range(splits):
+        bnum, bden = _split(bnum, bden)[i % 2]
+    box, cover = _enclose(bnum, bden, dc.plant.Ts, fam.name, True)
+    assert cover is not None
+    loop = lure_loop(dc.plant, dc.design, law, 2, 2)
+    enc = _enc(dc)
+    r = drive_bound(loop, enc, cover.vertices(integrator=True), box)
+    assert r.rechecked, r.reason
+    assert r.remainder == how
+    assert r.u_tilde is not None
+    bound = float(u0_sup(enc) + r.u_tilde)
+    rng = np.random.default_rng(5)
+    lo = np.array([float(a) for a, _ in bnum + bden])
+    hi = np.array([float(b) for _, b in bnum + bden])
+    pts = np.vstack([lo + (hi - lo) * rng.random((200, len(lo))), (lo + hi) / 2])
+    ctrl = controller_coefficients(dc.plant, dc.design)
+    y_m = reference_signal(dc.reference, dc.reference.steps + ctrl.d)
+    a, c = zoh_batch(pts[:, :1], pts[:, 1:], float(dc.plant.Ts))
+    b = run_batch(ctrl, a, c, law, y_m, sigma=0.9, y_bound=1e9, steady_start=0)
+    assert np.all(b.diverged_at < 0)
+    assert float(np.max(b.stats[:, 2])) <= bound

@@ -113,6 +113,12 @@ DRIVE_REFINE = 8
 """Further refinement splits allowed (``drive=True``, ``refine > 0``: ``refine=0`` asks for
 none, e.g. the margin's bisection) while the loosest certified box is a known-drive one
 (:mod:`.drive`: each costs no SDP, ~0.5 s)."""
+U_REFINE = 4
+"""Splits (``refine > 0``) of the certified box with the largest |u| bound, after the |e|
+refinement, while the budget allows: the family's |u| bound is that box's, and the |e|
+refinement never looks at it (on the example's best design a box with |e| <= 0.26 um held
+|u| <= 206 while the members' runs reach 50).  Its halves replace it when both are
+certified, their |u| bounds are smaller and their |e| bounds are within the family's."""
 DRIVE_FLOOR = Fraction(1, 10**9)
 """Unknown input |v_f| <= this times max |y_m| added to the known drive (:mod:`.drive`): the
 nominal plant's exact error is ~0, a float run's is ~1e-15 of max |y_m|."""
@@ -930,6 +936,34 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
                 leaves[i:i + 1] = [(boxes[k], res, V, True, k) for k, _, res, V in kids]
             else:
                 leaves[i] = (cbox, parent, Vp, False, bid)
+        # |u| refinement: the family's |u| bound is its largest box's; split that box
+        u_tried: set[str] = set()
+        u_steps = 0
+        while (not undecided and not stopped and refine > 0 and u_steps < U_REFINE
+               and created + 2 <= max_boxes and leaves
+               and all(leaf[1].u_bound is not None for leaf in leaves)):
+            if budget.expired(deadline):
+                stopped = True
+                notes.append("the time limit stopped the refinement (every box was already "
+                             "certified; the bound is that of the boxes refined so far)")
+                break
+            i = max(range(len(leaves)), key=lambda j: leaves[j][1].u_bound)
+            cbox, parent, Vp, flag, bid = leaves[i]
+            if bid in u_tried or not splittable(bid):
+                break  # the largest |u| box cannot be improved: neither can the family's
+            u_tried.add(bid)
+            u_steps += 1
+            work.want((k, item(k)) for k in children(bid))
+            kid_ids = children(bid)
+            kids = [(k, *take(k)) for k in kid_ids]
+            created += 2
+            report()
+            e_family = max(leaf[1].tracking_error for leaf in leaves)
+            if (all(ce is None and res.rechecked and res.u_bound is not None
+                    for _, ce, res, _ in kids)
+                    and max(res.u_bound for _, _, res, _ in kids) < parent.u_bound
+                    and max(res.tracking_error for _, _, res, _ in kids) <= e_family):
+                leaves[i:i + 1] = [(boxes[k], res, V, flag, k) for k, _, res, V in kids]
     finally:
         session.close(abandon=True)  # what still runs was speculative (or an error unwinds)
         report(finished=True)

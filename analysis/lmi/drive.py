@@ -112,7 +112,7 @@ class DriveResult:
     first_order_error: Fraction | None = None  # sup_k sup_θ |ỹ of x_1|: the exact part
     alpha: Fraction | None = None
     remainder: str = ""  # which bound of x_2 gave the |e| bound: "small gain" or "ellipsoid"
-    u_tilde: Fraction | None = None  # sup |u - u°| (small gain; None when only the ellipsoid held)
+    u_tilde: Fraction | None = None  # sup |u - u°|: first term + the remainder's (small gain or ellipsoid)
 
 
 def channel_of(loop: LureLoop, theta_c: Sequence[Fraction]) -> tuple[Matrix, list[Fraction],
@@ -235,10 +235,12 @@ def _l1(Af: np.ndarray, bf: np.ndarray, rows: np.ndarray, sqrt_alpha: float,
 
 def _remainder_ellipsoid(loop: LureLoop, thetas: Sequence[Sequence[Fraction]],
                          box: Sequence[tuple[Fraction, Fraction]], omega: Fraction,
-                         deadline: Deadline | None) -> tuple[Fraction, Fraction] | None:
-    """(|e|, |s|) bounds of x_2 from the invariant ellipsoid of :func:`.box.solve_box` for
-    x_2^+ = A(θ) x_2 + b ω_1, |ω_1| <= Ω_1 (B_v = -b: the loop of the LMIs with V̄ = Ω_1;
-    ψ = 0, also for (28), whose bounds are then checked against Φ), re-checked exactly."""
+                         deadline: Deadline | None,
+                         ) -> tuple[Fraction, Fraction, Fraction | None] | None:
+    """(|e|, |s|, |ũ|) bounds of x_2 from the invariant ellipsoid of :func:`.box.solve_box`
+    for x_2^+ = A(θ) x_2 + b ω_1, |ω_1| <= Ω_1 (B_v = -b: the loop of the LMIs with V̄ = Ω_1;
+    ψ = 0, also for (28), whose bounds are then checked against Φ), re-checked exactly;
+    |ũ| = |e_p x_2| <= the ellipsoid's sqrt(Q_pp) (or its second, ũ-direction ellipsoid's)."""
     lin = _LinearLoop(**{f.name: getattr(loop, f.name) for f in dataclasses.fields(loop)})
     th = [list(t) for t in thetas]
     rho = max(float(np.max(np.abs(np.linalg.eigvals(
@@ -248,7 +250,7 @@ def _remainder_ellipsoid(loop: LureLoop, thetas: Sequence[Sequence[Fraction]],
     res = solve_box(lin, box, max(omega, Fraction(1, 10**30)), rho, thetas=th, deadline=deadline)
     if not res.rechecked or res.tracking_error is None or res.s_bound is None:
         return None
-    return res.tracking_error, res.s_bound
+    return res.tracking_error, res.s_bound, res.u_tilde
 
 
 @dataclasses.dataclass(frozen=True, slots=True, kw_only=True)
@@ -370,17 +372,20 @@ def drive_bound(loop: LureLoop, enc: ReferenceEnclosure, thetas: Sequence[Sequen
                            f"{float(first_s):.3g} > Φ: (28) may leave the boundary layer",
                            gamma=gamma, omega=omega1, first_order_error=first, alpha=alpha)
     bounds: list[tuple[Fraction, Fraction, str]] = []
-    u_tilde = None  # |ũ(k-1)| = |e_p x(k)|: the same split, row e_p (the small gain only)
+    us: list[Fraction] = []  # |ũ(k-1)| = |e_p x(k)|: the same split, row e_p
     if gamma < 1:
         big = omega1 / (1 - gamma)
         bounds.append((first + norms[0] * big, first_s + norms[1] * big, "small gain"))
-        u_tilde = first_u + norms[2] * big
+        us.append(first_u + norms[2] * big)
     if ellipsoid and not gamma < GAMMA_ELLIPSOID:
         # x_2^+ = A(θ) x_2 + b ω_1: the vertex LMIs' invariant ellipsoid with V̄ = Ω_1
         rem = _remainder_ellipsoid(loop, thetas, box, omega1, deadline)
         if rem is not None:  # s = D1 e and e_2 = 0 before the run: |s_2| <= ||D1||_1 |e_2|
             d1 = sum((abs(d) for d in loop.D1), Fraction(0))
             bounds.append((first + rem[0], first_s + min(rem[1], d1 * rem[0]), "ellipsoid"))
+            if rem[2] is not None:  # every bound of x_2 holds: keep the smaller for ũ too
+                us.append(first_u + rem[2])
+    u_tilde = min(us) if us else None
     if not bounds:
         return DriveResult(rechecked=False, reason=f"small gain fails (γ = {float(gamma):.3g} >= 1)"
                            + (" and so does the remainder's ellipsoid" if ellipsoid else ""),
