@@ -88,7 +88,7 @@ def test_recheck_accepts_the_best_and_rejects_changed_claims(plants_spec: Spec,
                                                              result: DesignResult) -> None:
     """The re-check (a fresh certificate, exact LDL^T of every box) accepts the returned
     design and rejects: its bound lowered, another design claiming its bounds, a D1 that is
-    not Schur stable."""
+    not Schur stable, the certificate it carries with a set's |e| or |u| bound lowered."""
     best = result.best
     assert best is not None
     assert best.worst is not None
@@ -107,6 +107,13 @@ def test_recheck_accepts_the_best_and_rejects_changed_claims(plants_spec: Spec,
     assert not recheck(plants_spec, dataclasses.replace(best, design=stiff), Law.ROBUST)
     unstable = dataclasses.replace(best.design, D1=(Fraction(1), Fraction(-2), Fraction(1)))
     assert not recheck(plants_spec, dataclasses.replace(best, design=unstable), Law.ROBUST)
+    # the certificate it carries perturbed: one set's |e| bound, or its |u| bound, lowered
+    sets = best.certificate.sets
+    for field in ("tracking_error", "u_bound"):
+        changed = tuple(dataclasses.replace(x, **{field: getattr(x, field) / 2}) if i == 1 else x
+                        for i, x in enumerate(sets))
+        cert = dataclasses.replace(best.certificate, sets=changed)
+        assert not recheck(plants_spec, dataclasses.replace(best, certificate=cert), Law.ROBUST)
 
 
 def test_toml_snippet_pasted_into_the_spec_certifies_with_the_same_bounds(result: DesignResult) -> None:

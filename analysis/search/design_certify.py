@@ -126,7 +126,8 @@ def recheck(spec: Spec, cd: CertifiedDesign, controller: Law | str = Law.ROBUST,
             time_limit: float = CANDIDATE_SECONDS, executor: str = "serial") -> bool:
     """Re-check a returned design: D1 Schur stable (exactly), λ = 1 - K/Φ in (-1, 1), and a
     fresh certificate of the spec with ``cd.design`` certifies every set with bounds no
-    larger than the ones ``cd`` claims (its boxes re-checked exactly, rational LDL^T).
+    larger than the ones ``cd`` claims (its boxes re-checked exactly, rational LDL^T):
+    its |e|, |s| and |u| maps and the sets of the certificate it carries.
 
     A claim changed after the fact (a bound lowered, the design's D1, Φ or K moved while
     the bounds are kept) fails unless the changed claim is itself true."""
@@ -150,5 +151,22 @@ def recheck(spec: Spec, cd: CertifiedDesign, controller: Law | str = Law.ROBUST,
         s_got = fresh[name].s_ultimate
         if s_claim is not None and (s_got is None or s_got > s_claim):
             return False
+    for name, claimed_u in cd.u_bound.items():
+        u_got = fresh[name].u_bound
+        if claimed_u is not None and (u_got is None or u_got > claimed_u):
+            return False
+    # the certificate it carries (what the JSON's bounds, the table and the report show)
+    # claims no more than the fresh one shows either
+    carried = {s.name: s for s in cd.certificate.sets}
+    if set(carried) != set(fresh) or cd.certificate.verdict is not Verdict.CERTIFIED:
+        return False
+    for name, c in carried.items():
+        f = fresh[name]
+        if c.verdict is not Verdict.CERTIFIED:
+            return False
+        for claim, got in ((c.tracking_error, f.tracking_error), (c.s_ultimate, f.s_ultimate),
+                           (c.u_bound, f.u_bound)):
+            if claim is not None and (got is None or got > claim):
+                return False
     worst = max(cd.tracking_error.values(), key=lambda v: Fraction(0) if v is None else v)
     return cd.worst is not None and cd.worst >= worst
