@@ -118,7 +118,7 @@ U_REFINE = 4
 refinement, while the budget allows: the family's |u| bound is that box's, and the |e|
 refinement never looks at it (on the example's best design a box with |e| <= 0.26 um held
 |u| <= 206 while the members' runs reach 50).  Its halves replace it when both are
-certified, their |u| bounds are smaller and their |e| bounds are within the family's."""
+certified, their |u| bounds are no larger and their |e| bounds are within the family's."""
 DRIVE_FLOOR = Fraction(1, 10**9)
 """Unknown input |v_f| <= this times max |y_m| added to the known drive (:mod:`.drive`): the
 nominal plant's exact error is ~0, a float run's is ~1e-15 of max |y_m|."""
@@ -961,7 +961,9 @@ def _family(ctx: _Context, name: str, num: list[tuple[Fraction, Fraction]],
             e_family = max(leaf[1].tracking_error for leaf in leaves)
             if (all(ce is None and res.rechecked and res.u_bound is not None
                     for _, ce, res, _ in kids)
-                    and max(res.u_bound for _, _, res, _ in kids) < parent.u_bound
+                    # <=: a box certified as its two halves (a retry) has their bound, and
+                    # the split that can improve it is then a half's
+                    and max(res.u_bound for _, _, res, _ in kids) <= parent.u_bound
                     and max(res.tracking_error for _, _, res, _ in kids) <= e_family):
                 leaves[i:i + 1] = [(boxes[k], res, V, flag, k) for k, _, res, V in kids]
     finally:
