@@ -106,7 +106,7 @@ def test_parameter_boxes_certify_what_the_coefficient_box_cannot() -> None:
     spec = _spec("1000 * T")
     (old,) = _certify("1000 * T", parameter_boxes=False, max_boxes=16).sets
     assert old.verdict is Verdict.INCONCLUSIVE
-    (res,) = _certify("1000 * T", max_boxes=64, time_limit=300).sets
+    (res,) = _certify("1000 * T", max_boxes=12, time_limit=300).sets
     assert res.verdict is Verdict.CERTIFIED
     assert res.tracking_error is not None
     ctrl = controller_coefficients(spec.plant, spec.design)
