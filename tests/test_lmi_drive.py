@@ -78,13 +78,9 @@ def test_single_plant_bound_is_sound_and_tight(type0: Spec, law: Law) -> None:
     assert s_sim <= float(r.s_bound) <= 1.005 * s_sim
 
 
-@pytest.mark.parametrize(("law", "splits", "how"), [(Law.PTC, 4, "ellipsoid"),
-                                                    (Law.ROBUST, 2, "small gain")])
-def test_family_sub_box_is_sound(dc: Spec, law: Law, splits: int, how: str) -> None:
-    """A sub-box of the DC-motor family (``splits`` bisections, towards the worst corner
-    K = 45, T = 60 ms): certified by the drive (its remainder by the small gain, or by the
-    LMIs' ellipsoid where γ is near or above 1), and its corners, centre and 200 random
-    members never exceed the bounds."""
+def _sub_box_drive(dc: Spec, law: Law, splits: int):  # type: ignore[no-untyped-def]
+    """The DC-motor family's box after ``splits`` bisections (towards K = 45, T = 60 ms),
+    its drive bound, and the enclosure it used: (bnum, bden, result, enc)."""
     fam = dc.families[0]
     assert dc.plant.Ts is not None
     bnum, bden = list(fam.num), list(fam.den)
@@ -93,7 +89,17 @@ def test_family_sub_box_is_sound(dc: Spec, law: Law, splits: int, how: str) -> N
     box, cover = _enclose(bnum, bden, dc.plant.Ts, fam.name, True)
     assert cover is not None
     loop = lure_loop(dc.plant, dc.design, law, 2, 2)
-    r = drive_bound(loop, _enc(dc), cover.vertices(integrator=True), box)
+    enc = _enc(dc)
+    return bnum, bden, drive_bound(loop, enc, cover.vertices(integrator=True), box), enc
+
+@pytest.mark.parametrize(("law", "splits", "how"), [(Law.PTC, 4, "ellipsoid"),
+                                                    (Law.ROBUST, 2, "small gain")])
+def test_family_sub_box_is_sound(dc: Spec, law: Law, splits: int, how: str) -> None:
+    """A sub-box of the DC-motor family (``splits`` bisections, towards the worst corner
+    K = 45, T = 60 ms): certified by the drive (its remainder by the small gain, or by the
+    LMIs' ellipsoid where γ is near or above 1), and its corners, centre and 200 random
+    members never exceed the bounds."""
+    bnum, bden, r, _ = _sub_box_drive(dc, law, splits)
     assert r.rechecked, r.reason
     assert r.remainder == how
     assert r.tracking_error is not None
@@ -264,21 +270,12 @@ def test_box_radius_omega_is_sound_and_no_tighter(dc: Spec, monkeypatch: pytest.
 def test_u_tilde_comes_from_either_remainder_and_holds(dc: Spec, law: Law, splits: int,
                                                        how: str) -> None:
     """|u| <= sup|u°| + u_tilde on the sub-boxes above, whichever remainder certified the
-    box: with the ellipsoid's (γ near or above 1) the bound of ũ is first term + the
-    ellipsoid's sqrt(Q_pp) (before, only the small gain gave one: None at γ >= 1).  The
-    members' whole-run |u| never exceeds it."""
+    box (u_tilde is the smaller of the small gain's and the remainder ellipsoid's; on these
+    boxes γ < 1, so the small gain's exists): the members' whole-run |u| never exceeds it.
+    A soundness check: the previous code (small gain only) passes it too."""
     from slidecert.analysis.lmi.exogenous import u0_sup
 
-    fam = dc.families[0]
-    assert dc.plant.Ts is not None
-    bnum, bden = list(fam.num), list(fam.den)
-    for i in range(splits):
-        bnum, bden = _split(bnum, bden)[i % 2]
-    box, cover = _enclose(bnum, bden, dc.plant.Ts, fam.name, True)
-    assert cover is not None
-    loop = lure_loop(dc.plant, dc.design, law, 2, 2)
-    enc = _enc(dc)
-    r = drive_bound(loop, enc, cover.vertices(integrator=True), box)
+    bnum, bden, r, enc = _sub_box_drive(dc, law, splits)
     assert r.rechecked, r.reason
     assert r.remainder == how
     assert r.u_tilde is not None

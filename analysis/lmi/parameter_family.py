@@ -26,7 +26,6 @@ the coefficient boxes (the same boxes, up to the order of the split).
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -48,6 +47,7 @@ from slidecert.analysis.lmi.certificate import (
     _theta_of,
 )
 from slidecert.analysis.lmi.lure import LureLoop
+from slidecert.analysis.lmi.theta_family import theta_points
 from slidecert.analysis.model.expression import Expr
 from slidecert.analysis.model.spec import Family
 from slidecert.analysis.model.zoh import zoh
@@ -55,36 +55,21 @@ from slidecert.executor import Executor
 from slidecert.vocabulary.progress import ProgressCallback
 from slidecert.vocabulary.statuses import SetKind
 
-__all__ = ["CORNER_CHECKS", "ParameterBoxes", "parameter_family", "parameter_points"]
+__all__ = ["ParameterBoxes", "parameter_family", "parameter_points"]
 
 Intervals = list[tuple[Fraction, Fraction]]
-
-CORNER_CHECKS = 256
-"""Most corners of a parameter box checked for an unstable member: a box with more free
-parameters (2^k corners) has its centre and the 2k ends of its axes through the centre
-checked instead (a refutation is a proof at any member)."""
-
-COUNTEREXAMPLE_NOTE = ("the counterexample is a member of the family: the plant at a corner "
-                       "or the centre of a box of its parameters (its coefficients exact, its "
-                       "θ the 60-digit ZOH values)")
 
 
 def parameter_points(box: Intervals) -> list[list[Fraction]]:
     """The parameter values a box's refutation check tries: its corners (at most
-    :data:`CORNER_CHECKS`, else the ends of its axes through the centre) and its centre."""
-    centre = [(lo + hi) / 2 for lo, hi in box]
-    free = [i for i, (lo, hi) in enumerate(box) if lo != hi]
-    if 2 ** len(free) <= CORNER_CHECKS:
-        pts = [list(v) for v in itertools.product(*[(lo,) if lo == hi else (lo, hi)
-                                                    for lo, hi in box])]
-    else:
-        pts = []
-        for i in free:
-            for end in box[i]:
-                p = list(centre)
-                p[i] = end
-                pts.append(p)
-    return [*pts, centre]
+    :data:`.theta_family.CORNER_CHECKS`, else the ends of its axes through the centre) and
+    its centre, as for a θ box (:func:`.theta_family.theta_points`)."""
+    return theta_points(tuple(box))
+
+
+COUNTEREXAMPLE_NOTE = ("the counterexample is a member of the family: the plant at a corner "
+                       "or the centre of a box of its parameters (its coefficients exact, its "
+                       "θ the 60-digit ZOH values)")
 
 
 @dataclass(frozen=True, slots=True)
